@@ -1,0 +1,49 @@
+"""Static, hashable settings shared by several stages (Python scalars only).
+
+A field here fixes a shape, a loop count or a unit convention; anything swept or
+differentiated is an array leaf of a ``*Weights`` pytree instead (see the stage modules).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotConfig:
+    """A disc-shaped differential-drive (unicycle) robot, Eq 12-16.
+
+    Attributes:
+      radius_m: footprint radius [m]; the robot width is ``2 * radius_m``.
+      v_max: forward speed limit [m/s] (no reverse by default: ``v_min = 0``).
+      v_min: lowest forward speed [m/s].
+      w_max: yaw-rate limit [rad/s].
+      a_max: linear acceleration limit [m/s^2].
+      alpha_max: yaw acceleration limit [rad/s^2].
+      dt: control period [s].
+    """
+
+    radius_m: float = 0.25
+    v_max: float = 1.0
+    v_min: float = 0.0
+    w_max: float = 1.5
+    a_max: float = 1.0
+    alpha_max: float = 3.0
+    dt: float = 0.1
+
+    def __post_init__(self):
+        positive = ("radius_m", "v_max", "w_max", "a_max", "alpha_max", "dt")
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and value > 0 and value < float("inf")):
+                raise ValueError(
+                    f"RobotConfig.{name} must be a positive finite number, got {value}"
+                )
+        if not 0 <= self.v_min <= self.v_max:
+            raise ValueError(
+                f"need 0 <= v_min <= v_max, got v_min={self.v_min}, v_max={self.v_max}"
+            )
+
+    @property
+    def width_m(self) -> float:
+        return 2.0 * self.radius_m

@@ -1,0 +1,1 @@
+"""Matplotlib figures. Nothing in the numerical core imports this package."""

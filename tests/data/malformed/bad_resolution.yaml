@@ -1,0 +1,3 @@
+image: tiny.pgm
+resolution: fine
+origin: [0.0, 0.0, 0.0]

@@ -1,0 +1,4 @@
+image: tiny.pgm
+resolution: 0.1
+origin: [0.0, 0.0, 0.0
+  negate: [

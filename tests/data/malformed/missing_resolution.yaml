@@ -1,0 +1,3 @@
+image: tiny.pgm
+origin: [0.0, 0.0, 0.0]
+negate: 0
