@@ -10,7 +10,11 @@ from hypothesis.extra.numpy import arrays
 
 from gapjax.grid import distance_field, inflate, make_grid, reachable
 
-grids = arrays(bool, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.booleans())
+# a few fixed shapes (thin, square, odd) so that jit compiles once per shape
+SHAPES = st.sampled_from([(1, 1), (1, 7), (6, 1), (9, 11)])
+grids = SHAPES.flatmap(lambda shape: arrays(bool, shape, elements=st.booleans()))
+jit_distance_field = jax.jit(distance_field)
+jit_reachable = jax.jit(reachable)
 
 
 @settings(max_examples=60, deadline=None)
@@ -19,7 +23,7 @@ def test_distance_field_matches_scipy(occupied):
     if not occupied.any():
         occupied[0, 0] = True
     expected = ndi.distance_transform_edt(~occupied)
-    np.testing.assert_allclose(np.asarray(distance_field(occupied)), expected, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(jit_distance_field(occupied)), expected, atol=1e-9)
 
 
 def test_distance_field_jit_equals_eager_and_vmap_equals_loop():
@@ -60,7 +64,7 @@ def test_reachable_matches_scipy_label(occupied, data):
     seed = cells[data.draw(st.integers(0, len(cells) - 1))]
     labels, _ = ndi.label(free)  # 4-connectivity by default
     expected = labels == labels[tuple(seed)]
-    np.testing.assert_array_equal(np.asarray(reachable(free, seed)), expected)
+    np.testing.assert_array_equal(np.asarray(jit_reachable(free, seed)), expected)
 
 
 def test_make_grid_rejects_bad_input():

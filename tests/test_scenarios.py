@@ -43,8 +43,9 @@ GENERATORS = [
 @pytest.mark.parametrize("generator,config", GENERATORS)
 def test_generators_are_deterministic_free_and_connected(generator, config):
     keys = jax.random.split(jax.random.key(7), 8)
-    batch, ok = jax.vmap(lambda k: generator(k, config))(keys)
-    again, _ = jax.vmap(lambda k: generator(k, config))(keys)
+    batched = jax.jit(jax.vmap(lambda k: generator(k, config)))
+    batch, ok = batched(keys)
+    again, _ = batched(keys)
     np.testing.assert_array_equal(np.asarray(batch.grid.occupied), np.asarray(again.grid.occupied))
     occupied = np.asarray(batch.grid.occupied)
     assert len({occupied[k].tobytes() for k in range(8)}) > 1  # different keys differ
