@@ -14,7 +14,7 @@ class RobotConfig:
     """A disc-shaped differential-drive (unicycle) robot, Eq 12-16.
 
     Attributes:
-      radius_m: footprint radius [m]; the robot width is ``2 * radius_m``.
+      radius_m: footprint radius [m] (0 = a point robot); the width is ``2 * radius_m``.
       v_max: forward speed limit [m/s] (no reverse by default: ``v_min = 0``).
       v_min: lowest forward speed [m/s].
       w_max: yaw-rate limit [rad/s].
@@ -32,7 +32,9 @@ class RobotConfig:
     dt: float = 0.1
 
     def __post_init__(self):
-        positive = ("radius_m", "v_max", "w_max", "a_max", "alpha_max", "dt")
+        if not (isinstance(self.radius_m, int | float) and 0 <= self.radius_m < float("inf")):
+            raise ValueError(f"RobotConfig.radius_m must be finite and >= 0, got {self.radius_m}")
+        positive = ("v_max", "w_max", "a_max", "alpha_max", "dt")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and value > 0 and value < float("inf")):

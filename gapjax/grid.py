@@ -81,6 +81,18 @@ def world_to_cell(grid: Grid, point_world: jax.Array) -> jax.Array:
     return jnp.stack([height - 1 - row_from_bottom, col], axis=-1).astype(jnp.int32)
 
 
+def world_to_cell_float(grid: Grid, point_world: jax.Array) -> jax.Array:
+    """Continuous (row, col) (..., 2) of world point(s): cell centres sit at integers.
+
+    The inverse of `cell_to_world`; `world_to_cell` is its rounding to the containing cell.
+    """
+    point_world = jnp.asarray(point_world)
+    height = grid.occupied.shape[0]
+    col = (point_world[..., 0] - grid.origin_xy[0]) / grid.resolution - 0.5
+    row = height - 1 - ((point_world[..., 1] - grid.origin_xy[1]) / grid.resolution - 0.5)
+    return jnp.stack([row, col], axis=-1)
+
+
 def in_bounds(shape: tuple[int, int], cell_ij) -> bool:
     """True when integer cell ``cell_ij`` = (row, col) lies inside a grid of ``shape``."""
     row, col = int(cell_ij[0]), int(cell_ij[1])

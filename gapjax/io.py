@@ -288,6 +288,44 @@ def load_npy(path, resolution: float = 1.0) -> Grid:
     return make_grid(array != 0, resolution)
 
 
+MPD_SPLITS = {"train": 0, "validation": 4, "test": 8}
+
+
+class MPDMaps(NamedTuple):
+    """One split of a Neural A* "planning-datasets" ``.npz`` (omron-sinicx/planning-datasets).
+
+    Attributes:
+      occupied: (N, H, W) bool, True = obstacle (the file stores 1 = free).
+      goal_ij: (N, 2) int, the goal cell (row, col) of each map.
+      distance: (N, H, W) float, optimal distance-to-goal under the dataset's own cost rule
+        (every move costs 1, corner cutting allowed).
+    """
+
+    occupied: np.ndarray
+    goal_ij: np.ndarray
+    distance: np.ndarray
+
+
+def load_mpd(path, split: str = "test") -> MPDMaps:
+    """Reads one split ("train", "validation", "test") of a planning-datasets ``.npz``."""
+    path = pathlib.Path(path)
+    if split not in MPD_SPLITS:
+        raise ValueError(f"split must be one of {sorted(MPD_SPLITS)}, got {split!r}")
+    first = MPD_SPLITS[split]
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            maps, goals, _, dist = (data[f"arr_{first + k}"] for k in range(4))
+    except FileNotFoundError:
+        raise MapFormatError(path, "file not found") from None
+    except (KeyError, ValueError, OSError) as err:
+        raise MapFormatError(path, f"not a planning-datasets .npz ({err})") from None
+    if maps.ndim != 3 or goals.shape != (len(maps), 1, *maps.shape[1:]):
+        raise MapFormatError(path, f"unexpected array shapes {maps.shape}, {goals.shape}")
+    goal_flat = goals.reshape(len(maps), -1).argmax(axis=1)
+    goal_ij = np.stack(np.unravel_index(goal_flat, maps.shape[1:]), axis=-1)
+    return MPDMaps(maps == 0, goal_ij, dist[:, 0])
+
+
 _LOADERS = {
     ".map": load_movingai_map,
     ".yaml": load_ros_map,

@@ -102,24 +102,17 @@ _SCENARIO_RECTS = {
         (20, 27, 14, 18),
         (21, 26, 22, 27),
     ],
-    # Hybrid planning, scenario 4 (Fig 8): a chain of continuous narrow gaps: four walls, each
-    # pierced by one 3-cell (1 m) gap, the gaps alternating high and low.
-    4: [
-        (1, 4, 7, 9),
-        (7, 29, 7, 9),
-        (1, 22, 13, 15),
-        (25, 29, 13, 15),
-        (1, 6, 19, 21),
-        (9, 29, 19, 21),
-        (1, 21, 25, 27),
-        (24, 29, 25, 27),
-    ],
+    # Hybrid planning, scenario 4 (Fig 8): a chain of continuous narrow gaps: three 1-cell
+    # walls 7 cells apart (the rooms between them are wider than the 5-cell gap threshold),
+    # each pierced by one 3-cell (1 m) gap, the gaps alternating high, low, high.
+    4: [(1, 4, 7, 8), (7, 29, 7, 8), (1, 22, 14, 15), (25, 29, 14, 15),
+        (1, 5, 21, 22), (8, 29, 21, 22)],
 }
 _SCENARIO_ENDS = {
     1: ((26, 2), (2, 27), 0.0),
     2: ((15, 3), (14, 26), 0.0),
     3: ((26, 2), (2, 27), float(np.pi / 2)),
-    4: ((15, 3), (15, 28), 0.0),
+    4: ((15, 3), (15, 26), 0.0),
 }
 
 

@@ -74,3 +74,15 @@ def test_make_grid_rejects_bad_input():
         make_grid(np.zeros((2, 2)), resolution=float("nan"))
     with pytest.raises(ValueError, match="origin"):
         make_grid(np.zeros((2, 2)), origin_xy=(0.0, float("inf")))
+
+
+def test_world_cell_transforms_invert_each_other():
+    from gapjax.grid import cell_to_world, world_to_cell, world_to_cell_float
+
+    grid = make_grid(np.zeros((7, 5)), resolution=0.2, origin_xy=(-1.0, 3.0))
+    cells = np.stack(np.indices((7, 5)), axis=-1).reshape(-1, 2)
+    world = cell_to_world(grid, cells)
+    np.testing.assert_allclose(np.asarray(world_to_cell_float(grid, world)), cells, atol=1e-5)
+    np.testing.assert_array_equal(np.asarray(world_to_cell(grid, world)), cells)
+    # the top-left cell's centre: half a cell right of the origin, 6.5 cells above it
+    np.testing.assert_allclose(np.asarray(world[0]), [-0.9, 3.0 + 6.5 * 0.2], atol=1e-6)

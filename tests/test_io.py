@@ -181,3 +181,26 @@ def test_malformed_files_raise_map_format_error(data_dir, name, message, line):
 def test_crlf_map_parses(data_dir):
     grid = load_map(data_dir / "malformed/crlf_ok.map")
     np.testing.assert_array_equal(np.asarray(grid.occupied), [[0, 1, 0], [0, 1, 0]])
+
+
+@pytest.mark.parametrize("name", ["alternating_gaps_032_moore_c8", "shifting_gaps_032_moore_c8"])
+@pytest.mark.parametrize("split,count", [("train", 800), ("validation", 100), ("test", 100)])
+def test_mpd_splits(data_dir, name, split, count):
+    from gapjax.io import load_mpd
+
+    maps = load_mpd(data_dir / "mpd" / f"{name}.npz", split)
+    assert maps.occupied.shape == (count, 32, 32) and maps.occupied.dtype == bool
+    raw = np.load(data_dir / "mpd" / f"{name}.npz")
+    first = {"train": 0, "validation": 4, "test": 8}[split]
+    np.testing.assert_array_equal(maps.occupied, raw[f"arr_{first}"] == 0)
+    rows, cols = maps.goal_ij[:, 0], maps.goal_ij[:, 1]
+    assert np.all(raw[f"arr_{first + 1}"][np.arange(count), 0, rows, cols] == 1)
+    assert not maps.occupied[np.arange(count), rows, cols].any()  # goals are free
+    assert np.all(maps.distance[np.arange(count), rows, cols] == 0)
+
+
+def test_mpd_bad_file(data_dir):
+    from gapjax.io import load_mpd
+
+    with pytest.raises(MapFormatError, match="planning-datasets"):
+        load_mpd(data_dir / "malformed/garbage.npy")

@@ -23,9 +23,9 @@ def test_paper_scenarios_are_30x30_with_free_connected_ends(number):
     assert float(s.grid.resolution) == pytest.approx(1 / 3)
 
 
-def test_scenario_four_walls_each_have_one_narrow_gap():
+def test_scenario_four_has_three_walls_with_one_narrow_gap_each():
     occupied = np.asarray(sc.paper_scenario(4).grid.occupied)
-    for col in (7, 13, 19, 25):
+    for col in (7, 14, 21):
         free_rows = np.flatnonzero(~occupied[1:-1, col])
         assert len(free_rows) == 3 and np.ptp(free_rows) == 2  # one 3-cell opening
 
