@@ -1,0 +1,24 @@
+"""Smoke test of sweeps/bench_gapmap.py at its --quick size."""
+
+import importlib.util
+import json
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def test_bench_gapmap_quick_writes_json(tmp_path):
+    spec = importlib.util.spec_from_file_location("bench_gapmap", ROOT / "sweeps/bench_gapmap.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    result = bench.main(["--quick", "--out", str(tmp_path)])
+    saved = json.loads((tmp_path / "bench_gapmap.json").read_text())
+    assert saved == json.loads(json.dumps(result))
+    for key in ("gapjax", "peers", "ratios", "goals", "big_shape", "small_batch"):
+        assert key in saved
+    for key in ("big_s", "big_compile_s", "small_batch_s", "small_maps_per_s", "small_compile_s"):
+        assert saved["gapjax"][key] > 0
+    for key in ("scipy_big_s", "scipy_small_s_per_map", "oracle_small_s_per_map"):
+        assert saved["peers"][key] > 0
+    assert saved["big_shape"] == [256, 256] and saved["small_batch"] == 64
+    assert saved["ratios"]["scipy_over_gapjax_small"] > 0
