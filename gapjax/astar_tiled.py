@@ -1,0 +1,242 @@
+"""Active-tile engine of the wavefront A* (``AStarConfig(engine="tiled")``, classical mode).
+
+The grid is cut into T x T tiles (padded with a ring of obstacle tiles). A per-tile key holds
+the smallest open ``f`` of the tile. Each outer iteration takes the ``tile_capacity`` tiles
+with the smallest keys that lie within ``band`` of the global minimum, gathers each with a
+one-cell halo, runs ``local_steps`` closing/relaxation rounds inside it (same rule as the
+full-grid engine: close open interior cells with ``f <= min f + band``), scatters interiors
+back, merges halo improvements with a scatter-min (re-opening the cell), and refreshes the
+keys of the visited tiles and their eight neighbours. Work per iteration is
+O(tile_capacity T^2) instead of O(H W). The goal test uses the exact global minimum of the
+keys, so lengths stay exact; cells closed differ from the full-grid engine's order.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax import astar
+
+
+class TiledSearch(NamedTuple):
+    """Loop carry of the tiled engine (flat padded arrays)."""
+
+    g: jax.Array  # (Hp * Wp,)
+    open: jax.Array  # (Hp * Wp,) bool
+    closed: jax.Array  # (Hp * Wp,) bool
+    parent: jax.Array  # (Hp * Wp,) int8
+    key: jax.Array  # (nR * nC,) smallest open f per tile (inf if none)
+    expanded: jax.Array
+    iterations: jax.Array
+    done: jax.Array
+    found: jax.Array
+
+
+class _Layout(NamedTuple):
+    """Real tiles are (r, c) in [0, rows) x [0, cols); the padded tile grid adds a ring of
+    obstacle tiles, and the padded cell array one more cell around it, so that every window
+    of a padded tile (with its one-cell halo) lies inside the array."""
+
+    tile: int
+    rows: int
+    cols: int
+    height: int  # padded cells
+    width: int
+
+
+def _layout(shape, tile) -> _Layout:
+    rows, cols = -(-shape[0] // tile), -(-shape[1] // tile)
+    return _Layout(tile, rows, cols, (rows + 2) * tile + 2, (cols + 2) * tile + 2)
+
+
+def _pad(a, layout: _Layout, fill):
+    t = layout.tile + 1
+    out = jnp.full((layout.height, layout.width), fill, a.dtype)
+    return out.at[t : t + a.shape[0], t : t + a.shape[1]].set(a)
+
+
+def _padded_id(real, layout: _Layout):
+    """Padded tile id of real tile ids (row-major in the (rows + 2) x (cols + 2) grid)."""
+    return (real // layout.cols + 1) * (layout.cols + 2) + real % layout.cols + 1
+
+
+def _ring(layout: _Layout) -> np.ndarray:
+    """Padded ids of the obstacle ring tiles (harmless fillers for unused slots)."""
+    ids = np.arange((layout.rows + 2) * (layout.cols + 2)).reshape(layout.rows + 2, -1)
+    return np.concatenate([ids[0], ids[-1], ids[1:-1, 0], ids[1:-1, -1]])
+
+
+def _window_index(padded, layout: _Layout, halo: int):
+    """(N, T + 2 halo, T + 2 halo) flat cell indices of padded tiles ``padded`` (N,)."""
+    t = layout.tile
+    offsets = jnp.arange(-halo, t + halo)
+    row0 = (padded // (layout.cols + 2)) * t + 1
+    col0 = (padded % (layout.cols + 2)) * t + 1
+    rows = row0[:, None, None] + offsets[None, :, None]
+    cols = col0[:, None, None] + offsets[None, None, :]
+    return rows * layout.width + cols
+
+
+def _tile_keys(real, g, open_, h, layout):
+    """Smallest open f of each real tile in ``real`` (N,)."""
+    idx = _window_index(_padded_id(real, layout), layout, 0)
+    f = jnp.where(open_[idx], g[idx] + h[idx], jnp.inf)
+    return jnp.min(f, axis=(1, 2))
+
+
+def _neighbours(real, layout):
+    """(N * 9,) real tiles and their 8 neighbours, clipped to the map (duplicates allowed)."""
+    r, c = real // layout.cols, real % layout.cols
+    out = []
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            rr = jnp.clip(r + dr, 0, layout.rows - 1)
+            cc = jnp.clip(c + dc, 0, layout.cols - 1)
+            out.append(rr * layout.cols + cc)
+    return jnp.concatenate(out)
+
+
+class _Window(NamedTuple):
+    g: jax.Array
+    open: jax.Array
+    closed: jax.Array
+    parent: jax.Array
+    expanded: jax.Array
+
+
+def _visit(win: _Window, h, masks, active, threshold, config, tol) -> _Window:
+    """``local_steps`` closing/relaxation rounds inside one tile window (halo never closes)."""
+    interior = jnp.zeros(win.g.shape, bool).at[1:-1, 1:-1].set(True)
+
+    def expandable(w):
+        return w.open & interior & (w.g + h <= threshold) & active
+
+    def more(carry):
+        step, w = carry
+        return (step < config.local_steps) & jnp.any(expandable(w))
+
+    def round_(carry):
+        step, w = carry
+        expand = expandable(w)
+        best, move = astar._relax(jnp.where(expand, w.g, jnp.inf), masks, None, config)
+        improved = best < w.g - tol
+        return step + 1, _Window(
+            g=jnp.where(improved, best, w.g),
+            open=(w.open & ~expand) | improved,
+            closed=(w.closed | expand) & ~improved,
+            parent=jnp.where(improved, move, w.parent),
+            expanded=w.expanded + jnp.sum(expand, dtype=jnp.int32),
+        )
+
+    return jax.lax.while_loop(more, round_, (jnp.int32(0), win))[1]
+
+
+def _merge(state, idx, before, after, layout, tol):
+    """Scatter interiors back and merge halo improvements (scatter-min, then re-open)."""
+    inner = idx[:, 1:-1, 1:-1]
+    g = state.g.at[inner].set(after.g[:, 1:-1, 1:-1])
+    open_ = state.open.at[inner].set(after.open[:, 1:-1, 1:-1])
+    closed = state.closed.at[inner].set(after.closed[:, 1:-1, 1:-1])
+    parent = state.parent.at[inner].set(after.parent[:, 1:-1, 1:-1])
+    halo = jnp.ones(idx.shape[1:], bool).at[1:-1, 1:-1].set(False)
+    offer = halo & (after.g < before.g - tol)
+    g = g.at[idx].min(jnp.where(offer, after.g, jnp.inf))
+    win = offer & (after.g <= g[idx])
+    target = jnp.where(win, idx, g.shape[0])  # out of range: dropped
+    parent = parent.at[target].set(after.parent, mode="drop")
+    open_ = open_.at[target].set(True, mode="drop")
+    closed = closed.at[target].set(False, mode="drop")
+    return g, open_, closed, parent
+
+
+def _step(state: TiledSearch, goal_flat, h, masks, layout, config, tol) -> TiledSearch:
+    f_min = jnp.min(state.key)
+    g_goal = state.g[goal_flat]
+    found = jnp.isfinite(g_goal) & (g_goal <= f_min + tol)
+    stop = found | ~jnp.isfinite(f_min)
+    threshold = f_min + config.band + tol
+    capacity = min(config.tile_capacity, layout.rows * layout.cols, len(_ring(layout)))
+    (real,) = jnp.nonzero(state.key <= threshold, size=capacity, fill_value=0)
+    active = (state.key[real] <= threshold) & ~stop
+    active &= (jnp.arange(capacity) == 0) | (real != 0)  # fill slots repeat tile 0
+    filler = jnp.asarray(_ring(layout)[:capacity])
+    idx = _window_index(jnp.where(active, _padded_id(real, layout), filler), layout, 1)
+    before = _Window(
+        state.g[idx],
+        state.open[idx],
+        state.closed[idx],
+        state.parent[idx],
+        jnp.zeros(real.shape, jnp.int32),
+    )
+    win_masks = jnp.moveaxis(masks[:, idx], 0, 1)
+    visit = jax.vmap(_visit, in_axes=(0, 0, 0, 0, None, None, None))
+    after = visit(before, h[idx], win_masks, active, threshold, config, tol)
+    g, open_, closed, parent = _merge(state, idx, before, after, layout, tol)
+    touched = _neighbours(jnp.where(active, real, real[0]), layout)
+    key = state.key.at[touched].set(_tile_keys(touched, g, open_, h, layout))
+    goal_open = state.open[goal_flat]
+    return TiledSearch(
+        g,
+        open_,
+        closed,
+        parent,
+        key,
+        expanded=state.expanded + jnp.sum(after.expanded, dtype=jnp.int32) + (found & goal_open),
+        iterations=state.iterations + (~stop).astype(jnp.int32),
+        done=stop,
+        found=found,
+    )
+
+
+def search(occupied, start_ij, goal_ij, h, config, tol):
+    """Runs the tiled wavefront; returns the (H, W) int8 parent moves and the final carry.
+
+    Args:
+      occupied: (H, W) bool.
+      start_ij, goal_ij: (2,) int32 cells.
+      h: (H, W) heuristic plane (admissible for exact lengths).
+      config: `AStarConfig` with ``engine="tiled"`` (static).
+      tol: comparison tolerance (Python float).
+    """
+    shape = occupied.shape
+    layout = _layout(shape, config.tile)
+    t = layout.tile + 1
+    occ_p = _pad(occupied, layout, True)
+    masks = astar.move_masks(occ_p, config).reshape(config.connectivity, -1)
+    h_p = _pad(h, layout, 0.0).ravel()
+    start = (start_ij[0] + t) * layout.width + start_ij[1] + t
+    goal_flat = (goal_ij[0] + t) * layout.width + goal_ij[1] + t
+    ends_free = ~occ_p.ravel()[start] & ~occ_p.ravel()[goal_flat]
+    n_cells = occ_p.size
+    g = jnp.full((n_cells,), jnp.inf, h.dtype).at[start].set(0.0)
+    open_ = jnp.zeros((n_cells,), bool).at[start].set(ends_free)
+    all_tiles = jnp.arange(layout.rows * layout.cols)
+    key = _tile_keys(all_tiles, g, open_, h_p, layout)
+    zero = jnp.int32(0)
+    init = TiledSearch(
+        g,
+        open_,
+        jnp.zeros((n_cells,), bool),
+        jnp.full((n_cells,), -1, jnp.int8),
+        key,
+        zero,
+        zero,
+        jnp.asarray(False),
+        jnp.asarray(False),
+    )
+    budget = config.iterations_for(shape)
+
+    def running(state):
+        return ~state.done & (state.iterations < budget)
+
+    def body(state):
+        return _step(state, goal_flat, h_p, masks, layout, config, tol)
+
+    final = jax.lax.while_loop(running, body, init)
+
+    parent = final.parent.reshape(layout.height, layout.width)
+    return parent[t : t + shape[0], t : t + shape[1]], final

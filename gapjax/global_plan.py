@@ -1,0 +1,175 @@
+"""Eager front door of the global planner: a batch of queries -> table rows (for the CLI).
+
+`plan_queries` validates its input, plans every query with one vmapped, compiled call of
+`gapjax.astar.plan` followed by the path optimization of `gapjax.prune`, and returns one plain
+dict per query (JSON-ready: non-finite numbers become None).
+"""
+
+from __future__ import annotations
+
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.astar import AStarConfig, AStarWeights, GapGuide, plan
+from gapjax.grid import inflate
+from gapjax.prune import PruneConfig, prune_path, simplify_line_of_sight, turning_points
+from gapjax.status import Status, status_name
+
+PLANNERS = ("classical", "gap")
+
+
+TILED_MIN_CELLS = 128 * 128  # measured: the full-grid engine is faster below this size
+
+
+def default_config(planner: str, shape: tuple[int, int]) -> AStarConfig:
+    """Fastest measured exact settings: for classical, the full-grid engine (band 2) on small
+    maps and the tiled engine (band 6) from 128 x 128 up; the full grid for gap mode."""
+    if planner == "gap":
+        return AStarConfig(mode="gap", band=2.0)
+    if shape[0] * shape[1] >= TILED_MIN_CELLS:
+        return AStarConfig(engine="tiled", band=6.0)
+    return AStarConfig(band=2.0)
+
+
+def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
+    """(N, 2) x,y cells -> (N, 2) int32 (row, col), with eager checks."""
+    arr = np.asarray(cells_xy)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
+        raise ValueError(f"{name} must be (N, 2) cells x,y, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+            raise ValueError(f"{name} must hold integer cells x,y")
+    arr = arr.astype(np.int64)
+    bad = (arr[:, 0] < 0) | (arr[:, 0] >= shape[1]) | (arr[:, 1] < 0) | (arr[:, 1] >= shape[0])
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} x,y = {tuple(arr[i])} is outside the {shape[1]}x{shape[0]} map")
+    return arr[:, ::-1].astype(np.int32)
+
+
+def default_guide(occupied, robot_width_cells: float = 1.0) -> GapGuide:
+    """The gap map of `gapjax.gapmap` with the paper's defaults (`GapConfig.from_robot`)."""
+    from gapjax.gapmap import GapConfig, gap_map
+
+    occupied = jnp.asarray(occupied, bool)
+    gap_config = GapConfig.from_robot(occupied.shape, robot_width_cells)
+    return GapGuide.from_gapmap(gap_map(occupied, gap_config))
+
+
+def _query_fn(config: AStarConfig, prune_config: PruneConfig, planner: str):
+    """One query: search, prune (gap points or plain line of sight), count turning points."""
+
+    def one(occ, occ_inflated, start, goal, weights, guide):
+        result = plan(occ_inflated, start, goal, config, weights, guide)
+        if planner == "gap":
+            pruned = prune_path(
+                occ_inflated, result.path_ij, result.path_len, guide.gap_mask, prune_config
+            )
+        else:
+            pruned = simplify_line_of_sight(
+                occ_inflated, result.path_ij, result.path_len, prune_config
+            )
+        turns = turning_points(pruned.waypoints_ij, pruned.count)
+        return result, pruned, turns
+
+    return one
+
+
+def _finite(value) -> float | None:
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def _row(result, pruned, turns, k: int, time_s: float) -> dict:
+    ok = int(result.status[k]) == Status.OK
+    count = int(pruned.count[k])
+    waypoints = np.asarray(pruned.waypoints_ij[k][:count])
+    return {
+        "status": status_name(result.status[k]),
+        "length": _finite(result.length[k]),
+        "expanded": int(result.expanded[k]),
+        "iterations": int(result.iterations[k]),
+        "pruned_length": _finite(pruned.length[k]) if ok else None,
+        "pruned_status": status_name(pruned.status[k]),
+        "turning_points": int(turns[k]) if ok else None,
+        "time_s": time_s,
+        "pruned_xy": waypoints[:, ::-1].tolist() if ok else [],
+    }
+
+
+def plan_queries(
+    occupied,
+    starts_xy,
+    goals_xy,
+    planner: str = "classical",
+    *,
+    config: AStarConfig | None = None,
+    weights: AStarWeights | None = None,
+    guide: GapGuide | None = None,
+    inflate_cells: float = 0.0,
+    prune_config: PruneConfig | None = None,
+) -> list[dict]:
+    """Plans N queries on one map as one compiled call (eager; validates its input).
+
+    The queries run one after another inside the call (`jax.lax.map`): measured in
+    `sweeps/bench_global.py`, a `vmap` batch of while-loop searches is slower per query
+    than a sequence (every query waits for the slowest, and batched scatters copy).
+
+    Args:
+      occupied: (H, W) bool-like grid, nonzero = obstacle.
+      starts_xy, goals_xy: (N, 2) int cells x = column, y = row.
+      planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
+        paper's Eq 1-6 and gap-point pruning; needs `gapjax.gapmap` unless ``guide`` given).
+      config: search settings; default `default_config` (``expanded`` then counts the cells
+        closed by that engine; pass ``AStarConfig(mode=planner)`` for best-first A* counts).
+      weights: default `AStarWeights.classical()` / `AStarWeights.paper()`.
+      guide: gap map for ``planner="gap"``; default `default_guide`.
+      inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
+      prune_config: `PruneConfig`; default `PruneConfig()`.
+
+    Returns:
+      One dict per query: status, length, expanded, iterations, pruned_length,
+      pruned_status, turning_points (of the pruned path), time_s (batch time / N, compile
+      excluded) and pruned_xy (waypoints as [x, y] cells). Lengths are None without a path.
+
+    Raises:
+      ValueError: on a bad planner name, grid or cell.
+    """
+    if planner not in PLANNERS:
+        raise ValueError(f"planner must be one of {PLANNERS}, got {planner!r}")
+    occ = np.asarray(occupied)
+    if occ.ndim != 2 or occ.size == 0:
+        raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occ.shape}")
+    if not np.isfinite(inflate_cells) or inflate_cells < 0:
+        raise ValueError(f"inflate_cells must be a finite number >= 0, got {inflate_cells}")
+    occ = jnp.asarray(occ != 0)
+    starts = _cells_ij("start", starts_xy, occ.shape)
+    goals = _cells_ij("goal", goals_xy, occ.shape)
+    if starts.shape != goals.shape:
+        raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
+    config = config or default_config(planner, occ.shape)
+    if weights is None:
+        weights = AStarWeights.classical() if planner == "classical" else AStarWeights.paper()
+    if planner == "gap" and guide is None:
+        guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
+    occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
+    one = _query_fn(config, prune_config or PruneConfig(), planner)
+
+    def batched(occ, occ_inflated, starts, goals, weights, guide):
+        def query(ends):
+            return one(occ, occ_inflated, ends[0], ends[1], weights, guide)
+
+        return jax.lax.map(query, (starts, goals))
+
+    batched = jax.jit(batched)
+    args = (occ, occ_inflated, jnp.asarray(starts), jnp.asarray(goals), weights, guide)
+    compiled = batched.lower(*args).compile()
+    t0 = time.perf_counter()
+    result, pruned, turns = jax.block_until_ready(compiled(*args))
+    per_query = (time.perf_counter() - t0) / len(starts)
+    return [_row(result, pruned, turns, k, per_query) for k in range(len(starts))]

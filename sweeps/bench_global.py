@@ -1,0 +1,452 @@
+"""Benchmark of the global planner (issue 4): gapjax wavefront A* vs scipy, pyastar2d,
+networkx and pathfinding on shared MovingAI maps, and gap vs classical mode on 30 x 30
+paper-like scenarios.
+
+Usage: python sweeps/bench_global.py [--quick] [--out DIR]
+
+Part 1 (MovingAI): for each map, the same scen queries go to every planner. gapjax runs one
+query per jitted call ("single") and all queries in one vmapped call ("batch", time / query);
+compilation is timed separately. scipy.sparse.csgraph.dijkstra gets the grid graph prebuilt
+(not timed) and is exact; pyastar2d cuts corners (not exact, length reported); networkx A*
+and pathfinding run a subset of the queries on big maps. Ratios are gapjax time / peer time
+(> 1: gapjax slower), measured in the same run.
+
+Part 2 (paper-like): the paper's four reconstructed scenarios plus generated narrow-gap walls
+and random fields (30 x 30): cells closed and grid path length of each gap-mode preset
+relative to the exact classical search on the same query.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import statistics
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+SQRT2 = math.sqrt(2.0)
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "movingai"
+FULL_MAPS = (
+    ("mapf/random-32-32-20.map", "mapf/random-32-32-20-random-1.scen", 64),
+    ("mapf/maze-32-32-2.map", "mapf/maze-32-32-2-random-1.scen", 64),
+    ("mapf/random-64-64-10.map", "mapf/random-64-64-10-random-1.scen", 32),
+    ("mapf/den312d.map", "mapf/den312d-random-1.scen", 32),
+    ("mapf/maze-128-128-2.map", "mapf/maze-128-128-2-random-1.scen", 8),
+    ("single/Boston_0_256.map", "single/Boston_0_256.map.scen", 8),
+    ("single/random512-40-5.map", "single/random512-40-5.map.scen", 4),
+)
+QUICK_MAPS = (("mapf/random-32-32-20.map", "mapf/random-32-32-20-random-1.scen", 4),)
+SLOW_PEER_QUERIES = 4  # networkx / pathfinding queries per map (pure Python)
+FULL_ENGINE_MAX_CELLS = (10_000, 70_000)  # full-grid engine: band 0 / band > 0 map sizes
+
+
+# ------------------------------------------------------------------------------ peers
+def grid_graph(occ):
+    """8-connected, no-corner-cutting grid graph as CSR (vectorized numpy)."""
+    import scipy.sparse
+
+    h, w = occ.shape
+    free = ~occ
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols, vals = [], [], []
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if di == dj == 0:
+                continue
+            src = free[max(0, -di) : h - max(0, di), max(0, -dj) : w - max(0, dj)]
+            dst = free[max(0, di) : h - max(0, -di), max(0, dj) : w - max(0, -dj)]
+            ok = src & dst
+            if di and dj:
+                side_a = free[max(0, di) : h - max(0, -di), max(0, -dj) : w - max(0, dj)]
+                side_b = free[max(0, -di) : h - max(0, di), max(0, dj) : w - max(0, -dj)]
+                ok &= side_a & side_b
+            s = idx[max(0, -di) : h - max(0, di), max(0, -dj) : w - max(0, dj)][ok]
+            d = idx[max(0, di) : h - max(0, -di), max(0, dj) : w - max(0, -dj)][ok]
+            rows.append(s)
+            cols.append(d)
+            vals.append(np.full(s.shape, SQRT2 if di and dj else 1.0))
+    rows, cols, vals = (np.concatenate(x) for x in (rows, cols, vals))
+    return scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
+
+
+def run_scipy(graph, occ, start, goal):
+    from scipy.sparse.csgraph import dijkstra
+
+    w = occ.shape[1]
+    dist = dijkstra(graph, indices=start[0] * w + start[1])
+    return float(dist[goal[0] * w + goal[1]])
+
+
+def path_length(path):
+    steps = np.abs(np.diff(np.asarray(path), axis=0))
+    return float(np.sum(np.where(steps.sum(1) == 2, SQRT2, 1.0)))
+
+
+def run_pyastar(weights, start, goal):
+    import pyastar2d
+
+    path = pyastar2d.astar_path(weights, tuple(start), tuple(goal), allow_diagonal=True)
+    return math.inf if path is None else path_length(path)
+
+
+def nx_graph(occ):
+    import networkx as nx
+
+    coo = grid_graph(occ).tocoo()
+    graph = nx.DiGraph()
+    w = occ.shape[1]
+    for s, d, c in zip(coo.row, coo.col, coo.data, strict=True):
+        graph.add_edge(divmod(int(s), w), divmod(int(d), w), weight=float(c))
+    return graph
+
+
+def run_networkx(graph, start, goal):
+    import networkx as nx
+
+    def octile(a, b):
+        dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
+        return max(dr, dc) + (SQRT2 - 1) * min(dr, dc)
+
+    return float(nx.astar_path_length(graph, tuple(start), tuple(goal), octile, "weight"))
+
+
+def run_pathfinding(occ, start, goal):
+    from pathfinding.core.diagonal_movement import DiagonalMovement
+    from pathfinding.core.grid import Grid
+    from pathfinding.finder.a_star import AStarFinder
+
+    grid = Grid(matrix=(~occ).astype(int).tolist())
+    finder = AStarFinder(diagonal_movement=DiagonalMovement.only_when_no_obstacle)
+    path, _ = finder.find_path(grid.node(start[1], start[0]), grid.node(goal[1], goal[0]), grid)
+    return path_length([(n.y, n.x) for n in path]) if path else math.inf
+
+
+def time_each(fn, queries, repeats):
+    """Median seconds per query (each query timed ``repeats`` times) and the results."""
+    times, values = [], []
+    for start, goal in queries:
+        best = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            value = fn(start, goal)
+            best.append(time.perf_counter() - t0)
+        times.append(statistics.median(best))
+        values.append(value)
+    return statistics.median(times), values
+
+
+# ------------------------------------------------------------------------------ gapjax
+def gapjax_single(occ, config, weights):
+    from gapjax.astar import plan
+
+    occ = jnp.asarray(occ)
+
+    def run(start, goal):
+        out = plan(
+            occ, jnp.asarray(start, jnp.int32), jnp.asarray(goal, jnp.int32), config, weights
+        )
+        return jax.block_until_ready(out)
+
+    return run
+
+
+def gapjax_batch(occ, starts, goals, config, weights, repeats, how="vmap"):
+    """(compile s, median s per query, PlanResult) for one call over all queries, batched
+    with ``jax.vmap`` or run in sequence with ``jax.lax.map`` (``how="map"``)."""
+    from gapjax.astar import plan
+
+    def sequence(occ, starts, goals, config, weights):
+        def query(ends):
+            return plan(occ, ends[0], ends[1], config, weights)
+
+        return jax.lax.map(query, (starts, goals))
+
+    batch = jax.vmap(plan, in_axes=(None, 0, 0, None, None)) if how == "vmap" else sequence
+    fn = jax.jit(batch, static_argnums=3)
+    args = (jnp.asarray(occ), jnp.asarray(starts, jnp.int32), jnp.asarray(goals, jnp.int32))
+    t0 = time.perf_counter()
+    compiled = fn.lower(*args, config, weights).compile()
+    compile_s = time.perf_counter() - t0
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = jax.block_until_ready(compiled(*args, weights))
+        times.append(time.perf_counter() - t0)
+    return compile_s, statistics.median(times) / len(starts), out
+
+
+def heapq_expanded(occ, start, goal):
+    """Cells closed by a textbook heapq A* (octile, ties to larger g), goal included."""
+    import heapq
+
+    h, w = occ.shape
+
+    def octile(i, j):
+        dr, dc = abs(i - goal[0]), abs(j - goal[1])
+        return max(dr, dc) + (SQRT2 - 1) * min(dr, dc)
+
+    g = {tuple(start): 0.0}
+    heap = [(octile(*start), 0.0, tuple(start))]
+    closed = set()
+    while heap:
+        _, _, cell = heapq.heappop(heap)
+        if cell in closed:
+            continue
+        closed.add(cell)
+        if cell == tuple(goal):
+            break
+        i, j = cell
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di == dj == 0) or not (0 <= a < h and 0 <= b < w) or occ[a, b]:
+                    continue
+                if di and dj and (occ[i + di, j] or occ[i, j + dj]):
+                    continue
+                cand = g[cell] + (SQRT2 if di and dj else 1.0)
+                if cand < g.get((a, b), math.inf) - 1e-12:
+                    g[(a, b)] = cand
+                    heapq.heappush(heap, (cand + octile(a, b), -cand, (a, b)))
+    return len(closed)
+
+
+# ------------------------------------------------------------------------------ part 1
+def load_queries(map_rel, scen_rel, n):
+    from gapjax.io import load_map, load_scen
+
+    occ = np.asarray(load_map(DATA / map_rel).occupied)
+    scen = load_scen(DATA / scen_rel)
+    rows = np.linspace(0, len(scen.optimal) - 1, n).round().astype(int)
+    return occ, scen.start_xy[rows, ::-1], scen.goal_xy[rows, ::-1], scen.optimal[rows]
+
+
+def bench_map(map_rel, scen_rel, n, variants, repeats):
+    from gapjax.astar import AStarConfig, AStarWeights
+
+    occ, starts, goals, optimal = load_queries(map_rel, scen_rel, n)
+    queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
+    slow = queries[:SLOW_PEER_QUERIES]
+    graph = grid_graph(occ)
+    weights_py = np.where(occ, np.inf, 1.0).astype(np.float32)
+    nxg = nx_graph(occ)
+    row = {"map": pathlib.Path(map_rel).stem, "shape": list(occ.shape), "queries": n}
+    scipy_s, scipy_len = time_each(lambda s, g: run_scipy(graph, occ, s, g), queries, repeats)
+    scipy_slow_s, _ = time_each(lambda s, g: run_scipy(graph, occ, s, g), slow, repeats)
+    pya_s, pya_len = time_each(lambda s, g: run_pyastar(weights_py, s, g), queries, repeats)
+    nx_s, _ = time_each(lambda s, g: run_networkx(nxg, s, g), slow, 1)
+    pf_s, _ = time_each(lambda s, g: run_pathfinding(occ, s, g), slow, 1)
+    row["scipy_s"], row["pyastar2d_s"] = scipy_s, pya_s
+    row["networkx_s"], row["pathfinding_s"] = nx_s, pf_s
+    row["scipy_max_err"] = float(np.max(np.abs(np.asarray(scipy_len) - optimal)))
+    row["pyastar2d_len_ratio"] = float(np.median(np.asarray(pya_len) / optimal))
+    row["heapq_expanded"] = float(np.median([heapq_expanded(occ, s, g) for s, g in slow]))
+    for engine, band in variants:
+        if engine == "full" and occ.size > FULL_ENGINE_MAX_CELLS[band > 0]:
+            continue
+        config = AStarConfig(engine=engine, band=band, path_capacity=4 * sum(occ.shape))
+        weights = AStarWeights.classical()
+        single = gapjax_single(occ, config, weights)
+        t0 = time.perf_counter()
+        single(*queries[0])
+        compile_single = time.perf_counter() - t0
+        single_s, outs = time_each(single, slow, repeats)
+        compile_s, batch_s, out = gapjax_batch(occ, starts, goals, config, weights, repeats)
+        compile_map_s, map_s, out_map = gapjax_batch(
+            occ, starts, goals, config, weights, repeats, "map"
+        )
+        assert np.array_equal(np.asarray(out.length), np.asarray(out_map.length))
+        key = f"{engine}_b{band:g}"
+        row[key] = {
+            "compile_single_s": compile_single,
+            "compile_batch_s": compile_s,
+            "single_s": single_s,
+            "batch_s_per_query": batch_s,
+            "max_err": float(np.max(np.abs(np.asarray(out.length) - optimal))),
+            "all_ok": bool(np.all(np.asarray(out.status) == 0)),
+            "expanded_median": float(np.median(np.asarray(out.expanded))),
+            "expanded_median_slow": float(np.median([int(o.expanded) for o in outs])),
+            "iterations_median": float(np.median(np.asarray(out.iterations))),
+            "ratio_single_vs_scipy": single_s / scipy_slow_s,
+            "ratio_batch_vs_scipy": batch_s / scipy_s,
+            "ratio_batch_vs_pyastar2d": batch_s / pya_s,
+            "compile_map_s": compile_map_s,
+            "map_s_per_query": map_s,
+            "ratio_map_vs_scipy": map_s / scipy_s,
+        }
+    return row
+
+
+# ------------------------------------------------------------------------------ part 2
+def paper_like(n_generated):
+    """(occupied (N, 30, 30), starts (N, 2), goals (N, 2), names) of paper-like queries."""
+    from gapjax import scenarios
+
+    occ, starts, goals, names = [], [], [], []
+    for k in range(1, 5):
+        sc = scenarios.paper_scenario(k)
+        occ.append(np.asarray(sc.grid.occupied))
+        starts.append(np.asarray(sc.start_ij))
+        goals.append(np.asarray(sc.goal_ij))
+        names.append(f"paper{k}")
+    keys = jax.random.split(jax.random.PRNGKey(0), max(n_generated, 1))
+    generators = (
+        ()
+        if n_generated == 0
+        else (
+            ("walls", scenarios.narrow_gap_walls, scenarios.NarrowGapConfig()),
+            ("field", scenarios.random_field, scenarios.RandomFieldConfig()),
+        )
+    )
+    for kind, fn, cfg in generators:
+        batch, ok = jax.vmap(lambda k, fn=fn, cfg=cfg: fn(k, cfg))(keys)
+        for i in np.flatnonzero(np.asarray(ok)):
+            occ.append(np.asarray(batch.grid.occupied[i]))
+            starts.append(np.asarray(batch.start_ij[i]))
+            goals.append(np.asarray(batch.goal_ij[i]))
+            names.append(kind)
+    return np.stack(occ), np.stack(starts), np.stack(goals), names
+
+
+def gap_presets(quick=False):
+    from gapjax.astar import AStarConfig, AStarWeights
+
+    classical = AStarConfig(mode="gap")
+    presets = {
+        "paper_literal": (AStarConfig(mode="gap", eq6="literal"), AStarWeights.paper()),
+        "paper_normalized": (classical, AStarWeights.paper()),
+        "paper_static": (classical, AStarWeights.make(0, 1, 1, 1, 1, 0)),
+        "paper_static_pruned": (
+            AStarConfig(mode="gap", direction_pruning=True),
+            AStarWeights.make(0, 1, 1, 1, 1, 0),
+        ),
+        "paper_static_k2_cap3": (classical, AStarWeights.make(0, 1, 1, 2, 3, 0)),
+        "octile_gap_ratio": (classical, AStarWeights.make(1, 0, 0, 1, 1, 0)),
+        "weighted_octile_x2": (classical, AStarWeights.make(2, 0, 0, 0, 1, 0)),
+    }
+    if quick:
+        return {"paper_normalized": presets["paper_normalized"]}
+    return presets
+
+
+def bench_gap(n_generated, repeats, quick=False):
+    from gapjax.astar import AStarConfig, AStarWeights, GapGuide, plan
+    from gapjax.gapmap import GapConfig, gap_map
+    from gapjax.scenarios import PAPER_RESOLUTION_M
+
+    occ, starts, goals, names = paper_like(n_generated)
+    gap_config = GapConfig.from_robot((30, 30), 0.5 / PAPER_RESOLUTION_M)
+    guides = GapGuide.from_gapmap(jax.vmap(lambda o: gap_map(o, gap_config))(jnp.asarray(occ)))
+    fn = jax.jit(jax.vmap(plan, in_axes=(0, 0, 0, None, None, 0)), static_argnums=3)
+    args = (jnp.asarray(occ), jnp.asarray(starts), jnp.asarray(goals))
+
+    def run(config, weights):
+        compiled = fn.lower(*args, config, weights, guides).compile()
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            out = jax.block_until_ready(compiled(*args, weights, guides))
+            times.append(time.perf_counter() - t0)
+        return out, statistics.median(times) / len(names)
+
+    base, base_s = run(AStarConfig(), AStarWeights.classical())
+    base_len, base_exp = np.asarray(base.length), np.asarray(base.expanded)
+    result = {
+        "queries": len(names),
+        "regions_median": float(np.median(guides.region_valid.sum(1))),
+        "classical": {"expanded_median": float(np.median(base_exp)), "s_per_query": base_s},
+        "paper_scenarios": {},
+    }
+    for name, (config, weights) in gap_presets(quick).items():
+        out, secs = run(config, weights)
+        ok = np.asarray(out.status) == 0
+        exp_ratio = np.asarray(out.expanded) / base_exp
+        len_ratio = np.where(ok, np.asarray(out.length) / base_len, np.nan)
+        result[name] = {
+            "success": float(np.mean(ok)),
+            "expanded_ratio_median": float(np.median(exp_ratio)),
+            "expanded_ratio_mean": float(np.mean(exp_ratio)),
+            "length_ratio_median": float(np.nanmedian(len_ratio)),
+            "length_ratio_max": float(np.nanmax(len_ratio)),
+            "s_per_query": secs,
+        }
+        result["paper_scenarios"][name] = [
+            {
+                "expanded": int(out.expanded[k]),
+                "classical_expanded": int(base_exp[k]),
+                "length": float(out.length[k]),
+                "classical_length": float(base_len[k]),
+            }
+            for k in range(4)
+        ]
+    return result
+
+
+# ------------------------------------------------------------------------------ report
+def print_tables(maps, gap, quick=False):
+    print("\nMovingAI (median s/query; ratio = gapjax / peer, >1 = gapjax slower)")
+    head = f"{'map':<22}{'scipy':>10}{'pyastar':>10}{'nx':>10}{'pathf':>10}"
+    print(
+        head + f"{'gapjax':>10}{'single':>10}{'s/scipy':>8}{'vmap':>10}{'v/scipy':>8}"
+        f"{'lax.map':>10}{'m/scipy':>8}{'exp':>8}{'heapq':>8}"
+    )
+    for row in maps:
+        for key in [k for k in row if k.startswith(("full_", "tiled_"))]:
+            b = row[key]
+            print(
+                f"{row['map']:<22}{row['scipy_s']:>10.2e}{row['pyastar2d_s']:>10.2e}"
+                f"{row['networkx_s']:>10.2e}{row['pathfinding_s']:>10.2e}{key:>10}"
+                f"{b['single_s']:>10.2e}{b['ratio_single_vs_scipy']:>8.2f}"
+                f"{b['batch_s_per_query']:>10.2e}{b['ratio_batch_vs_scipy']:>8.2f}"
+                f"{b['map_s_per_query']:>10.2e}{b['ratio_map_vs_scipy']:>8.2f}"
+                f"{b['expanded_median_slow']:>8.0f}{row['heapq_expanded']:>8.0f}"
+            )
+    print(f"\nPaper-like 30x30 ({gap['queries']} queries; ratios vs exact classical)")
+    print(f"{'preset':<22}{'success':>8}{'exp med':>9}{'exp mean':>9}{'len med':>9}{'len max':>9}")
+    for name in gap_presets(quick):
+        r = gap[name]
+        print(
+            f"{name:<22}{r['success']:>8.2f}{r['expanded_ratio_median']:>9.3f}"
+            f"{r['expanded_ratio_mean']:>9.3f}{r['length_ratio_median']:>9.4f}"
+            f"{r['length_ratio_max']:>9.4f}"
+        )
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
+    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument(
+        "--variants", default="full:0,full:2,tiled:6", help="comma-separated engine:band"
+    )
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)  # exact lengths (the benchmark's own process)
+    variants = [(v.split(":")[0], float(v.split(":")[1])) for v in args.variants.split(",")]
+    maps_spec = QUICK_MAPS if args.quick else FULL_MAPS
+    repeats = 1 if args.quick else 3
+    t0 = time.perf_counter()
+    maps = [bench_map(m, s, n, variants, repeats) for m, s, n in maps_spec]
+    gap = bench_gap(0 if args.quick else 60, repeats, args.quick)
+    print_tables(maps, gap, args.quick)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    report = {
+        "quick": args.quick,
+        "variants": [f"{e}:{b:g}" for e, b in variants],
+        "device": jax.devices()[0].device_kind,
+        "jax": jax.__version__,
+        "maps": maps,
+        "gap": gap,
+        "wall_s": time.perf_counter() - t0,
+    }
+    (out / "bench_global.json").write_text(json.dumps(report, indent=1))
+    return report
+
+
+if __name__ == "__main__":
+    main()

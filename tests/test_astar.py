@@ -1,0 +1,544 @@
+"""Wavefront A* (gapjax.astar) against heapq / set-based references, scipy and MovingAI."""
+
+from __future__ import annotations
+
+import functools
+import heapq
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.sparse
+import scipy.sparse.csgraph
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gapjax.astar import (
+    DIRECTIONS,
+    AStarConfig,
+    AStarWeights,
+    GapGuide,
+    check_query,
+    plan,
+)
+from gapjax.io import load_map, load_scen
+from gapjax.status import Status
+
+SQRT2 = math.sqrt(2.0)
+
+
+# ---------------------------------------------------------------- plain references
+def neighbors(occ, cell, connectivity=8, corner_cutting=False):
+    """Valid moves out of ``cell`` as (cell, cost) (numpy loop semantics of the MovingAI rule)."""
+    h, w = occ.shape
+    i, j = cell
+    for di, dj in DIRECTIONS[:connectivity]:
+        a, b = i + di, j + dj
+        if not (0 <= a < h and 0 <= b < w) or occ[a, b]:
+            continue
+        if di and dj and not corner_cutting and (occ[i + di, j] or occ[i, j + dj]):
+            continue
+        yield (a, b), (SQRT2 if di and dj else 1.0)
+
+
+def dijkstra(occ, start, connectivity=8, corner_cutting=False):
+    """heapq Dijkstra: (H, W) distances from ``start`` (inf where unreachable)."""
+    dist = np.full(occ.shape, np.inf)
+    if occ[start]:
+        return dist
+    dist[start] = 0.0
+    heap = [(0.0, start)]
+    while heap:
+        d, cell = heapq.heappop(heap)
+        if d > dist[cell]:
+            continue
+        for nxt, cost in neighbors(occ, cell, connectivity, corner_cutting):
+            if d + cost < dist[nxt]:
+                dist[nxt] = d + cost
+                heapq.heappush(heap, (d + cost, nxt))
+    return dist
+
+
+def octile(a, b):
+    dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return max(dr, dc) + (SQRT2 - 1) * min(dr, dc)
+
+
+def heapq_astar(occ, start, goal):
+    """Textbook heapq A* (octile, ties to larger g): (length, cells closed incl. the goal)."""
+    g = {start: 0.0}
+    heap = [(octile(start, goal), 0.0, start)]
+    closed = set()
+    while heap:
+        _, neg_g, cell = heapq.heappop(heap)
+        if cell in closed:
+            continue
+        closed.add(cell)
+        if cell == goal:
+            return g[cell], len(closed)
+        for nxt, cost in neighbors(occ, cell):
+            cand = g[cell] + cost
+            if cand < g.get(nxt, np.inf) - 1e-12:
+                g[nxt] = cand
+                heapq.heappush(heap, (cand + octile(nxt, goal), -cand, nxt))
+    return np.inf, len(closed)
+
+
+def layered_astar(occ, start, goal, h, band=0.0, tol=1e-9, connectivity=8):
+    """Set-based A* closing every open cell with f <= min f + band per round (same rule as
+    the wavefront, written with Python sets): (length, expanded, rounds)."""
+    g = {start: 0.0}
+    open_, expanded, rounds = {start}, 0, 0
+    while open_:
+        f_min = min(g[c] + h[c] for c in open_)
+        if goal in g and g[goal] <= f_min + tol:
+            return g[goal], expanded + (goal in open_), rounds
+        batch = [c for c in open_ if g[c] + h[c] <= f_min + band + tol]
+        best = {}
+        for c in batch:
+            for nxt, cost in neighbors(occ, c, connectivity):
+                best[nxt] = min(best.get(nxt, np.inf), g[c] + cost)
+        open_.difference_update(batch)
+        expanded += len(batch)
+        rounds += 1
+        for nxt, cand in best.items():
+            if cand < g.get(nxt, np.inf) - tol:
+                g[nxt] = cand
+                open_.add(nxt)
+    return np.inf, expanded, rounds
+
+
+def random_grid(rng, shape, density):
+    return rng.random(shape) < density
+
+
+def free_cells(occ):
+    return np.argwhere(~occ)
+
+
+def check_path(occ, result, start, goal, connectivity=8, corner_cutting=False):
+    """Path starts/ends right, uses valid moves only, and its step sum equals ``length``."""
+    n = int(result.path_len)
+    path = np.asarray(result.path_ij)
+    assert tuple(path[0]) == tuple(start) and tuple(path[n - 1]) == tuple(goal)
+    assert np.all(path[n:] == np.asarray(goal))
+    total = 0.0
+    for a, b in zip(path[: n - 1], path[1:n], strict=True):
+        moves = dict(neighbors(occ, tuple(a), connectivity, corner_cutting))
+        assert tuple(b) in moves, f"invalid move {a} -> {b}"
+        total += moves[tuple(b)]
+    assert abs(total - float(result.length)) < 1e-9
+
+
+# ---------------------------------------------------------------- exactness
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    size=st.integers(3, 11),
+    density=st.floats(0.0, 0.45),
+    variant=st.sampled_from([(8, False, 0.0), (8, True, 1.5), (4, False, 1.5), (4, True, 0.0)]),
+)
+def test_length_equals_dijkstra(seed, size, density, variant):
+    connectivity, corner_cutting, band = variant
+    rng = np.random.default_rng(seed)
+    occ = np.ones((11, 12), bool)  # one padded shape: one compile per config
+    occ[:size, : size + 1] = random_grid(rng, (size, size + 1), density)
+    free = free_cells(occ)
+    if len(free) == 0:
+        return
+    start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+    config = AStarConfig(
+        connectivity=connectivity, corner_cutting=corner_cutting, band=band, path_capacity=132
+    )
+    result = plan(occ, start, goal, config, AStarWeights.classical())
+    dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
+    if np.isfinite(dist):
+        assert int(result.status) == Status.OK
+        assert abs(float(result.length) - dist) < 1e-9
+        check_path(occ, result, start, goal, connectivity, corner_cutting)
+    else:
+        assert int(result.status) == Status.NO_PATH
+        assert np.isinf(float(result.length)) and int(result.path_len) == 0
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    density=st.floats(0.0, 0.45),
+    band=st.sampled_from([0.0, 3.0]),
+)
+def test_tiled_engine_length_equals_dijkstra(seed, density, band):
+    """Tiles of 4 on an 11 x 13 grid: starts and goals on tile edges, halo merges, re-opening."""
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, (11, 13), density)
+    free = free_cells(occ)
+    if len(free) == 0:
+        return
+    start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+    config = AStarConfig(
+        engine="tiled", tile=4, tile_capacity=3, local_steps=2, band=band, path_capacity=143
+    )
+    result = plan(occ, start, goal, config, AStarWeights.classical())
+    dist = dijkstra(occ, start)[goal]
+    if np.isfinite(dist):
+        assert int(result.status) == Status.OK
+        assert abs(float(result.length) - dist) < 1e-9
+        check_path(occ, result, start, goal)
+    else:
+        assert int(result.status) == Status.NO_PATH
+
+
+@pytest.mark.parametrize("band", [0.0, 1.0, 3.0])
+@pytest.mark.parametrize("connectivity", [8, 4])
+def test_expanded_equals_set_reference(band, connectivity):
+    rng = np.random.default_rng(7)
+    config = AStarConfig(band=band, connectivity=connectivity)
+    for _ in range(6):
+        occ = random_grid(rng, (14, 17), 0.3)
+        free = free_cells(occ)
+        start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+        d_row = np.abs(np.arange(14)[:, None] - goal[0]) + np.zeros((14, 17))
+        d_col = np.abs(np.arange(17)[None, :] - goal[1]) + np.zeros((14, 17))
+        if connectivity == 8:
+            h = np.maximum(d_row, d_col) + (SQRT2 - 1) * np.minimum(d_row, d_col)
+        else:
+            h = d_row + d_col
+        ref_len, ref_exp, ref_rounds = layered_astar(
+            occ, start, goal, h, band, connectivity=connectivity
+        )
+        result = plan(occ, start, goal, config, AStarWeights.classical())
+        assert int(result.expanded) == ref_exp
+        assert int(result.iterations) == ref_rounds
+        if np.isfinite(ref_len):
+            assert abs(float(result.length) - ref_len) < 1e-9
+
+
+def _scipy_graph(occ):
+    """8-connected no-corner-cutting grid graph as a CSR matrix (independent of gapjax)."""
+    h, w = occ.shape
+    rows, cols, vals = [], [], []
+    for i, j in np.argwhere(~occ):
+        for (a, b), cost in neighbors(occ, (i, j)):
+            rows.append(i * w + j)
+            cols.append(a * w + b)
+            vals.append(cost)
+    return scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
+
+
+def test_expanded_within_astar_bounds(data_dir):
+    """Band 0 closes every cell with g* + h < C* and none with g* + h > C* (consistent h);
+    a textbook heapq A* lies in the same interval."""
+    occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)
+    scen = load_scen(data_dir / "movingai/mapf/den312d-random-1.scen")
+    graph = _scipy_graph(occ)
+    h_w = occ.shape[1]
+    for k in range(0, 1000, 250):
+        start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
+        g_star = scipy.sparse.csgraph.dijkstra(graph, indices=start[0] * h_w + start[1])
+        g_star = g_star.reshape(occ.shape)
+        rr, cc = np.mgrid[: occ.shape[0], : occ.shape[1]]
+        dr, dc = np.abs(rr - goal[0]), np.abs(cc - goal[1])
+        f = g_star + np.maximum(dr, dc) + (SQRT2 - 1) * np.minimum(dr, dc)
+        c_star = g_star[goal]
+        must, may = int(np.sum(f < c_star - 1e-9)), int(np.sum(f <= c_star + 1e-9))
+        result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
+        ref_len, ref_closed = heapq_astar(occ, start, goal)
+        assert abs(float(result.length) - c_star) < 1e-9 and abs(ref_len - c_star) < 1e-9
+        assert must < int(result.expanded) <= may
+        assert must < ref_closed <= may
+
+
+def _scen_queries(data_dir, map_rel, scen_rel, rows):
+    occ = np.asarray(load_map(data_dir / map_rel).occupied)
+    scen = load_scen(data_dir / scen_rel)
+    rows = np.arange(len(scen.optimal)) if rows is None else np.asarray(rows)
+    return occ, scen.start_xy[rows, ::-1], scen.goal_xy[rows, ::-1], scen.optimal[rows]
+
+
+def _batched_lengths(occ, starts, goals, config):
+    fn = jax.jit(jax.vmap(plan, in_axes=(None, 0, 0, None, None)), static_argnums=3)
+    out = fn(occ, jnp.asarray(starts), jnp.asarray(goals), config, AStarWeights.classical())
+    return np.asarray(out.status), np.asarray(out.length)
+
+
+@functools.partial(jax.jit, static_argnums=3)
+def _sequential_lengths(occ, starts, goals, config):
+    """Queries one after another in one call (faster than vmap for the tiled engine)."""
+
+    def query(ends):
+        out = plan(occ, ends[0], ends[1], config, AStarWeights.classical())
+        return out.status, out.length
+
+    return jax.lax.map(query, (starts, goals))
+
+
+FAST_SCENS = [
+    ("movingai/mapf/maze-32-32-2.map", "movingai/mapf/maze-32-32-2-random-1.scen"),
+    ("movingai/mapf/room-32-32-4.map", "movingai/mapf/room-32-32-4-random-1.scen"),
+    ("movingai/mapf/random-32-32-20.map", "movingai/mapf/random-32-32-20-random-1.scen"),
+    ("movingai/mapf/den312d.map", "movingai/mapf/den312d-random-1.scen"),
+]
+
+
+@pytest.mark.parametrize(
+    "map_rel,scen_rel,engine",
+    [(m, s, "full") for m, s in FAST_SCENS] + [(m, s, "tiled") for m, s in FAST_SCENS[2:]],
+)
+def test_movingai_subset_exact(data_dir, map_rel, scen_rel, engine):
+    occ, starts, goals, optimal = _scen_queries(data_dir, map_rel, scen_rel, range(0, 300, 20))
+    status, length = _batched_lengths(occ, starts, goals, AStarConfig(band=6.0, engine=engine))
+    assert np.all(status == Status.OK)
+    np.testing.assert_allclose(length, optimal, atol=1e-6, rtol=0)
+
+
+def _all_scens(data_dir):
+    pairs = []
+    for scen in sorted((data_dir / "movingai").glob("*/*.scen")):
+        name = scen.name.replace("-random-1.scen", ".map").replace(".map.scen", ".map")
+        pairs.append((scen.parent / name, scen))
+    return pairs
+
+
+@pytest.mark.slow
+def test_movingai_all_rows_exact(data_dir):
+    """Every row of every shared MovingAI scen file (long: minutes to hours on 512 maps)."""
+    for map_path, scen_path in _all_scens(data_dir):
+        occ, starts, goals, optimal = _scen_queries(data_dir, map_path, scen_path, None)
+        config = AStarConfig(band=6.0, engine="tiled", path_capacity=occ.size)  # mazes
+        for lo in range(0, len(optimal), 64):
+            status, length = _sequential_lengths(
+                occ, starts[lo : lo + 64], goals[lo : lo + 64], config
+            )
+            assert np.all(status == Status.OK), map_path.name
+            np.testing.assert_allclose(length, optimal[lo : lo + 64], atol=1e-6, rtol=0)
+
+
+# ---------------------------------------------------------------- edge cases and statuses
+def test_start_equals_goal():
+    occ = np.zeros((5, 6), bool)
+    result = plan(occ, (2, 3), (2, 3), AStarConfig(), AStarWeights.classical())
+    assert int(result.status) == Status.OK and float(result.length) == 0.0
+    assert int(result.path_len) == 1 and int(result.expanded) == 1
+    assert np.all(np.asarray(result.path_ij) == [2, 3])
+
+
+def test_unreachable_and_blocked_ends():
+    occ = np.zeros((6, 6), bool)
+    occ[:, 3] = True
+    for start, goal in [((1, 1), (1, 5)), ((1, 3), (1, 1)), ((1, 1), (4, 3))]:
+        result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
+        assert int(result.status) == Status.NO_PATH
+        assert np.isinf(float(result.length)) and not np.isnan(float(result.length))
+        assert int(result.path_len) == 0
+
+
+def test_budget_exhausted_and_overflow():
+    occ = np.zeros((12, 12), bool)
+    tight = AStarConfig(max_iterations=3)
+    result = plan(occ, (0, 0), (11, 11), tight, AStarWeights.classical())
+    assert int(result.status) == Status.BUDGET_EXHAUSTED and int(result.iterations) == 3
+    small = AStarConfig(path_capacity=5)
+    result = plan(occ, (0, 0), (0, 11), small, AStarWeights.classical())
+    assert int(result.status) == Status.PATH_OVERFLOW
+    assert float(result.length) == 11.0 and int(result.path_len) == 5
+    assert tuple(np.asarray(result.path_ij)[-1]) == (0, 11)
+
+
+def test_no_corner_cutting_blocks_diagonal():
+    occ = np.array([[0, 1], [0, 0]], bool)
+    diag = plan(occ, (0, 0), (1, 1), AStarConfig(), AStarWeights.classical())
+    cut = plan(occ, (0, 0), (1, 1), AStarConfig(corner_cutting=True), AStarWeights.classical())
+    assert float(diag.length) == 2.0 and abs(float(cut.length) - SQRT2) < 1e-12
+
+
+def test_check_query_and_config_errors():
+    occ = np.zeros((4, 5), bool)
+    check_query(occ, np.array([0, 0]), np.array([3, 4]))
+    with pytest.raises(ValueError, match="outside"):
+        check_query(occ, np.array([4, 0]), np.array([0, 0]))
+    with pytest.raises(ValueError, match="two integers"):
+        check_query(occ, np.array([0.5, 0]), np.array([0, 0]))
+    with pytest.raises(ValueError, match="2-D"):
+        check_query(np.zeros(3), np.array([0, 0]), np.array([0, 0]))
+    for bad in [
+        {"connectivity": 6},
+        {"mode": "fast"},
+        {"eq6": "x"},
+        {"band": -1.0},
+        {"path_capacity": 0},
+    ]:
+        with pytest.raises(ValueError):
+            AStarConfig(**bad)
+
+
+# ---------------------------------------------------------------- batching and tracing
+@pytest.mark.parametrize("engine", ["full", "tiled"])
+def test_vmap_equals_loop_and_jit_equals_eager(engine):
+    rng = np.random.default_rng(3)
+    occ = random_grid(rng, (16, 16), 0.25)
+    free = free_cells(occ)
+    pick = rng.integers(0, len(free), (4, 2))
+    starts, goals = free[pick[:, 0]], free[pick[:, 1]]
+    config = AStarConfig(band=1.0, engine=engine, tile=4, tile_capacity=2)
+    weights = AStarWeights.classical()
+    batched = jax.vmap(plan, in_axes=(None, 0, 0, None, None))(occ, starts, goals, config, weights)
+    for k in range(4):
+        single = plan(occ, starts[k], goals[k], config, weights)
+        for field in single._fields:
+            np.testing.assert_array_equal(
+                np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
+            )
+    if engine == "tiled":
+        return  # eager (disable_jit) runs of the tiled engine are slow; the full one suffices
+    small = occ[:6, :6].copy()
+    small[0, 0] = small[5, 5] = False
+    jitted = plan(small, (0, 0), (5, 5), config, weights)
+    with jax.disable_jit():
+        eager = plan.__wrapped__(small, (0, 0), (5, 5), config, weights)
+    for field in jitted._fields:
+        np.testing.assert_array_equal(
+            np.asarray(getattr(eager, field)), np.asarray(getattr(jitted, field))
+        )
+
+
+def _guide_for(occ, centers):
+    """A hand-built gap guide: one region of radius 1 around each center."""
+    k = len(centers)
+    label = -np.ones(occ.shape, np.int32)
+    for r, (ci, cj) in enumerate(centers):
+        label[max(ci - 1, 0) : ci + 2, max(cj - 1, 0) : cj + 2] = r
+    label[occ] = -1
+    return GapGuide(
+        gap_mask=label >= 0,
+        region_label=label,
+        region_center_ij=np.asarray(centers, float).reshape(k, 2),
+        region_valid=np.ones(k, bool),
+    )
+
+
+def test_no_retrace_across_weights():
+    occ = np.zeros((10, 10), bool)
+    guide = _guide_for(occ, [(5, 5)])
+    config = AStarConfig(mode="gap")
+    plan(occ, (0, 0), (9, 9), config, AStarWeights.paper(), guide)
+    size = plan._cache_size()
+    for weights in [AStarWeights.make(0.5, 1.0, 0.2, 2.0, 0.5, 0.0), AStarWeights.classical()]:
+        plan(occ, (1, 0), (9, 8), config, weights, guide)
+    assert plan._cache_size() == size
+
+
+def test_weights_have_explicit_dtype():
+    for weights in [AStarWeights.classical(), AStarWeights.paper(jnp.float32)]:
+        for leaf in weights:
+            assert not leaf.weak_type
+
+
+# ---------------------------------------------------------------- gap mode
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    variant=st.sampled_from([("literal", 0.0), ("normalized", 2.0)]),
+)
+def test_gap_mode_length_bound(seed, variant):
+    eq6, band = variant
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, (12, 14), 0.25)
+    free = free_cells(occ)
+    start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
+    guide = _guide_for(occ, [c1, c2])
+    weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), rng.integers(0, 2))
+    result = plan(
+        occ,
+        start,
+        goal,
+        AStarConfig(mode="gap", eq6=eq6, band=band, path_capacity=200),
+        weights,
+        guide,
+    )
+    opt = dijkstra(occ, start)[goal]
+    if not np.isfinite(opt):
+        assert int(result.status) == Status.NO_PATH
+        return
+    assert int(result.status) == Status.OK
+    check_path(occ, result, start, goal)
+    bound = weights.inflation_bound()
+    assert opt - 1e-9 <= float(result.length) <= bound * opt + 1e-9
+
+
+def test_gap_mode_with_classical_weights_is_exact():
+    rng = np.random.default_rng(11)
+    occ = random_grid(rng, (15, 15), 0.3)
+    free = free_cells(occ)
+    start, goal, c1 = (tuple(free[k]) for k in rng.integers(0, len(free), 3))
+    guide = _guide_for(occ, [c1])
+    result = plan(occ, start, goal, AStarConfig(mode="gap"), AStarWeights.classical(), guide)
+    classical = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
+    for field in ("status", "length", "expanded", "path_len"):
+        np.testing.assert_array_equal(getattr(result, field), getattr(classical, field))
+
+
+def test_direction_pruning_keeps_valid_paths():
+    rng = np.random.default_rng(5)
+    config = AStarConfig(mode="gap", direction_pruning=True, path_capacity=300)
+    for _ in range(8):
+        occ = random_grid(rng, (14, 14), 0.2)
+        free = free_cells(occ)
+        start, goal, c1 = (tuple(free[k]) for k in rng.integers(0, len(free), 3))
+        result = plan(occ, start, goal, config, AStarWeights.paper(), _guide_for(occ, [c1]))
+        assert int(result.status) in (Status.OK, Status.NO_PATH)
+        if int(result.status) == Status.OK:
+            check_path(occ, result, start, goal)
+            assert float(result.length) >= dijkstra(occ, start)[goal] - 1e-9
+
+
+def test_direction_pruning_drops_moves_away_from_gap():
+    """A gap straight ahead: the first expansion must not generate the three cells behind."""
+    occ = np.zeros((9, 9), bool)
+    guide = _guide_for(occ, [(4, 6)])
+    # Pruned: 5 of 8 neighbours opened; unpruned: all 8 (seen through the next iteration).
+    pruned2 = plan(
+        occ,
+        (4, 3),
+        (4, 8),
+        AStarConfig(mode="gap", direction_pruning=True, max_iterations=2, band=50.0),
+        AStarWeights.paper(),
+        guide,
+    )
+    full2 = plan(
+        occ,
+        (4, 3),
+        (4, 8),
+        AStarConfig(mode="gap", max_iterations=2, band=50.0),
+        AStarWeights.paper(),
+        guide,
+    )
+    assert int(pruned2.expanded) == 1 + 5 and int(full2.expanded) == 1 + 8
+
+
+def test_gap_guide_from_gapmap():
+    gapmap = pytest.importorskip("gapjax.gapmap")
+    occ = np.zeros((20, 20), bool)
+    occ[:, 10] = True
+    occ[9:12, 10] = False
+    gm = gapmap.gap_map(jnp.asarray(occ), gapmap.GapConfig(max_gap_cells=6, min_passable_cells=1))
+    guide = GapGuide.from_gapmap(gm)
+    assert guide.gap_mask.shape == occ.shape
+    result = plan(occ, (2, 2), (17, 17), AStarConfig(mode="gap"), AStarWeights.paper(), guide)
+    assert int(result.status) == Status.OK
+    assert float(result.length) >= dijkstra(occ, (2, 2))[17, 17] - 1e-9
+
+
+def test_float32_runs_and_is_close(data_dir):
+    occ, starts, goals, optimal = _scen_queries(
+        data_dir,
+        "movingai/mapf/den312d.map",
+        "movingai/mapf/den312d-random-1.scen",
+        range(0, 100, 25),
+    )
+    with jax.enable_x64(False):
+        status, length = _batched_lengths(occ, starts, goals, AStarConfig(band=2.0))
+        assert length.dtype == np.float32
+    assert np.all(status == Status.OK)
+    np.testing.assert_allclose(length, optimal, rtol=1e-5)

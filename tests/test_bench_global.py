@@ -1,0 +1,33 @@
+"""Smoke run of sweeps/bench_global.py (quick size) and its JSON keys."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import pathlib
+
+BENCH = pathlib.Path(__file__).resolve().parents[1] / "sweeps" / "bench_global.py"
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location("bench_global", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_global_quick(tmp_path):
+    _load().main(["--quick", "--out", str(tmp_path), "--variants", "full:2"])
+    report = json.loads((tmp_path / "bench_global.json").read_text())
+    assert {"maps", "gap", "variants", "wall_s"} <= set(report)
+    for row in report["maps"]:
+        for key in ("scipy_s", "pyastar2d_s", "networkx_s", "pathfinding_s", "heapq_expanded"):
+            assert row[key] > 0
+        result = row["full_b2"]
+        assert result["all_ok"] and result["max_err"] < 1e-6
+        assert {"compile_batch_s", "batch_s_per_query", "ratio_batch_vs_scipy"} <= set(result)
+    gap = report["gap"]
+    assert gap["classical"]["expanded_median"] > 0
+    for name in ("paper_normalized",):
+        assert 0 < gap[name]["expanded_ratio_median"]
+        assert gap[name]["length_ratio_median"] >= 1 - 1e-9
