@@ -1,0 +1,322 @@
+"""Benchmark: minimum-jerk quintic solves, equality-only and with corridor boxes.
+
+For N segments (default 10, 50, 200) on the same random zig-zag waypoints, times
+
+* equality-only: gapjax banded `lax.scan` (jit, one trajectory, and vmap over a batch),
+  a LAPACK banded solve of the same joint system (scipy ``solve_banded``, the O(N) limit),
+  and the sparse QP through gapjax.qp (ProxQP) and qpsolvers (osqp, clarabel, piqp, proxqp
+  dense);
+* corridor: tight boxes (segment bounding box + margin) so that constraints bind; gapjax.qp
+  cold (ProxQP sparse via qpsolvers), gapjax.qp.WarmQP warm re-solve after moving the
+  waypoints by a few millimetres, and the same peers.
+
+Prints median milliseconds, ratios to the banded LAPACK / gapjax proxqp rows and the max
+control-point difference to the reference solution; writes ``<out>/bench_qp.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import statistics
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import qpsolvers
+import scipy.linalg
+
+from gapjax import qp
+from gapjax import trajectory as tj
+from gapjax import trajectory_qp as tq
+
+PEERS = ("osqp", "clarabel", "piqp")
+PEER_OPTIONS = {
+    "osqp": {
+        "eps_abs": 1e-9,
+        "eps_rel": 0.0,
+        "max_iter": 200_000,
+        "polish": True,
+        "verbose": False,
+    },
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "piqp": {"eps_abs": 1e-9, "eps_rel": 0.0},
+}
+
+
+def make_waypoints(seed: int, n_seg: int) -> np.ndarray:
+    """Zig-zag waypoints [m]: steps of 0.5-1.5 m, turning left and right."""
+    rng = np.random.default_rng(seed)
+    angle = np.cumsum(rng.uniform(-1.2, 1.2, n_seg))
+    step = rng.uniform(0.5, 1.5, n_seg)[:, None] * np.stack([np.cos(angle), np.sin(angle)], -1)
+    return np.concatenate([np.zeros((1, 2)), np.cumsum(step, axis=0)])
+
+
+def tight_boxes(waypoints: np.ndarray, margin: float):
+    """Per-segment bounding boxes grown by ``margin`` [m]."""
+    lo = np.minimum(waypoints[:-1], waypoints[1:]) - margin
+    hi = np.maximum(waypoints[:-1], waypoints[1:]) + margin
+    return lo, hi
+
+
+def median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def joint_system_numpy(waypoints, durations):
+    """Banded (LAPACK) form of the joint system of `tj.min_jerk_banded`, one matrix for both
+    axes: ``ab`` (7, 2(N+1)) diagonal-ordered and ``rhs`` (2(N+1), 2)."""
+    diag, lower, upper, rhs = (
+        np.asarray(a)
+        for a in tj._joint_system(
+            jnp.asarray(durations), jnp.asarray(waypoints), jnp.zeros((2, 2)), jnp.zeros((2, 2))
+        )
+    )
+    n = diag.shape[0]
+    dense_rows = np.zeros((2 * n, 2 * n))
+    idx = np.arange(n)
+    for r in range(2):
+        for c in range(2):
+            dense_rows[2 * idx + r, 2 * idx + c] = diag[:, r, c]
+            dense_rows[2 * idx[1:] + r, 2 * idx[:-1] + c] = lower[1:, r, c]
+            dense_rows[2 * idx[:-1] + r, 2 * idx[1:] + c] = upper[:-1, r, c]
+    ab = np.zeros((7, 2 * n))
+    for offset in range(-3, 4):
+        diagonal = np.diagonal(dense_rows, offset)
+        if offset >= 0:
+            ab[3 - offset, offset:] = diagonal
+        else:
+            ab[3 - offset, : 2 * n + offset] = diagonal
+    return ab, rhs.reshape(2 * n, 2)
+
+
+def lapack_banded(waypoints, durations, ab, rhs):
+    """Solve + control points from the joint (v, a) values (numpy only)."""
+    joint = scipy.linalg.solve_banded((3, 3), ab, rhs, check_finite=False).reshape(-1, 2, 2)
+    hermite = np.concatenate(
+        [waypoints[:-1, None], joint[:-1], waypoints[1:, None], joint[1:]], axis=1
+    )
+    scale = durations[:, None, None] ** np.array([0, 1, 2, 0, 1, 2])[None, :, None]
+    return np.einsum("ij,njd->nid", tj.hermite_unit(), hermite * scale)
+
+
+def peer_solve(problem: qp.QPProblem, solver: str, to_cp):
+    """Solves ``problem`` with a qpsolvers backend; control points or None on failure."""
+    kwargs = dict(PEER_OPTIONS.get(solver, {}))
+    qps = qp.to_qpsolvers(problem)
+    if solver == "proxqp_dense":
+        solver, kwargs = "proxqp", {"backend": "dense", "eps_abs": 1e-9, "eps_rel": 0.0}
+        qps = qpsolvers.Problem(
+            *(m.toarray() if hasattr(m, "toarray") else m for m in qps.unpack())
+        )
+    solution = qpsolvers.solve_problem(qps, solver=solver, **kwargs)
+    if solution.x is None or not solution.found:
+        return None
+    return to_cp(solution.x)
+
+
+def row(n_seg, kind, method, ms, diff, note=""):
+    return {
+        "n_segments": n_seg,
+        "problem": kind,
+        "method": method,
+        "median_ms": ms,
+        "max_diff": diff,
+        "note": note,
+    }
+
+
+def diff_to(ref, value) -> float:
+    return math.inf if value is None else float(np.max(np.abs(np.asarray(value) - ref)))
+
+
+def forms(waypoints, durations, boxes):
+    """The two QP forms of the same trajectory problem: name -> (problem, x -> cp)."""
+    config = tj.TrajectoryConfig()
+    fixed = np.ones(len(waypoints), bool)
+    lo, hi = boxes if boxes is not None else (None, None)
+    cp_problem = tq.build_qp(waypoints, fixed, durations, config, None, lo, hi)
+    hermite = tq.build_hermite_qp(waypoints, fixed, durations, config, None, lo, hi)
+    k = len(durations)
+    return {
+        "control_points": (cp_problem, lambda x: tq.control_points_from_qp(x, k)),
+        "hermite": (hermite.problem, hermite.control_points),
+    }
+
+
+GAPJAX_VARIANTS = (
+    ("hermite", qp.QPConfig(interface="proxsuite")),
+    ("hermite", qp.QPConfig(interface="proxsuite", preconditioner=False)),
+    ("hermite", qp.QPConfig(interface="qpsolvers")),
+    ("control_points", qp.QPConfig(interface="qpsolvers")),
+    ("control_points", qp.QPConfig(interface="proxsuite")),
+)
+
+
+def qp_rows(n_seg, kind, problems, ref, repeats):
+    """gapjax.qp variants, then the qpsolvers peers on both forms."""
+    rows = []
+    for form, config in GAPJAX_VARIANTS:
+        problem, to_cp = problems[form]
+        result = qp.solve_qp(problem, config)
+        ms = median_ms(lambda p=problem, c=config: qp.solve_qp(p, c), repeats)
+        name = f"gapjax.qp proxqp {config.interface} {form}"
+        name += "" if config.preconditioner else " no-precond"
+        note = f"{result.message}, {result.iterations} it"
+        rows.append(row(n_seg, kind, name, ms, diff_to(ref, to_cp(result.x)), note))
+    for form, (problem, to_cp) in problems.items():
+        if problem.A is None and problem.C is None:
+            continue  # unconstrained (hermite, equality-only): peers fall back to LSQR
+        for solver in ("proxqp_dense",) + PEERS:
+            if solver == "proxqp_dense" and (n_seg > 50 or form == "control_points"):
+                continue
+            value = peer_solve(problem, solver, to_cp)
+            ms = median_ms(lambda s=solver, p=problem, f=to_cp: peer_solve(p, s, f), repeats)
+            rows.append(row(n_seg, kind, f"qpsolvers {solver} {form}", ms, diff_to(ref, value)))
+    return rows
+
+
+def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
+    wp_j, dur_j = jnp.asarray(waypoints), jnp.asarray(durations)
+    start = time.perf_counter()
+    ref = np.asarray(jax.block_until_ready(tj.min_jerk_banded(wp_j, dur_j)).control_points)
+    compile_s[f"banded_N{n_seg}"] = time.perf_counter() - start
+    rows = [
+        row(n_seg, "eq", "gapjax banded jit", median_ms(
+            lambda: jax.block_until_ready(tj.min_jerk_banded(wp_j, dur_j)), repeats), 0.0)
+    ]  # fmt: skip
+    wps = jnp.asarray(np.stack([waypoints + 0.01 * k for k in range(batch)]))
+    durs = jnp.broadcast_to(dur_j, (batch, n_seg))
+    batched = jax.jit(jax.vmap(tj.min_jerk_banded))
+    start = time.perf_counter()
+    jax.block_until_ready(batched(wps, durs))
+    compile_s[f"banded_vmap{batch}_N{n_seg}"] = time.perf_counter() - start
+    ms = median_ms(lambda: jax.block_until_ready(batched(wps, durs)), max(3, repeats // 4))
+    rows.append(row(n_seg, "eq", f"gapjax banded vmap x{batch} (per traj)", ms / batch, 0.0,
+                    f"batch call {ms:.2f} ms"))  # fmt: skip
+    ab, rhs = joint_system_numpy(waypoints, durations)
+    lapack = lapack_banded(waypoints, durations, ab, rhs)
+    rows.append(row(n_seg, "eq", "LAPACK solve_banded", median_ms(
+        lambda: scipy.linalg.solve_banded((3, 3), ab, rhs, check_finite=False), repeats),
+        diff_to(ref, lapack), "solve only"))  # fmt: skip
+    rows.append(row(n_seg, "eq", "LAPACK solve_banded + control points", median_ms(
+        lambda: lapack_banded(waypoints, durations, ab, rhs), repeats),
+        diff_to(ref, lapack), "solve + Hermite->Bernstein (numpy)"))  # fmt: skip
+    rows += qp_rows(n_seg, "eq", forms(waypoints, durations, None), ref, repeats)
+    return rows
+
+
+def bench_corridor(n_seg, waypoints, durations, margin, repeats):
+    config = tj.TrajectoryConfig()
+    boxes = tight_boxes(waypoints, margin)
+    problems = forms(waypoints, durations, boxes)
+    problem, to_cp = problems["hermite"]
+    result = qp.solve_qp(problem, qp.QPConfig(interface="proxsuite"))
+    ref = to_cp(result.x)
+    fixed = np.ones(n_seg + 1, bool)
+    build_ms = median_ms(
+        lambda: tq.build_hermite_qp(waypoints, fixed, durations, config, None, *boxes), repeats
+    )
+    rows = [row(n_seg, "corridor", "gapjax build_hermite_qp (assembly)", build_ms, 0.0)]
+    rows += qp_rows(n_seg, "corridor", problems, ref, repeats)
+    rows.append(warm_row(n_seg, waypoints, durations, boxes, problem, result, repeats))
+    active = int(np.sum(np.isclose(problem.C @ result.x, problem.l, atol=1e-7)))
+    active += int(np.sum(np.isclose(problem.C @ result.x, problem.u, atol=1e-7)))
+    rows[1]["note"] += f"; {active} active box rows of {problem.C.shape[0]}"
+    return rows
+
+
+def warm_row(n_seg, waypoints, durations, boxes, problem, cold, repeats):
+    """WarmQP re-solves after moving the waypoints by up to 5 mm (same structure)."""
+    config = tj.TrajectoryConfig()
+    fixed = np.ones(n_seg + 1, bool)
+    rng = np.random.default_rng(n_seg)
+    moved = [waypoints + rng.uniform(-0.005, 0.005, waypoints.shape) for _ in range(repeats)]
+    hermites = [tq.build_hermite_qp(w, fixed, durations, config, None, *boxes) for w in moved]
+    solver = qp.WarmQP(qp.QPConfig(interface="proxsuite"))
+    solver.solve(problem)
+    times, iters, diffs = [], [], []
+    for h in hermites:
+        start = time.perf_counter()
+        warm = solver.solve(h.problem)
+        times.append(time.perf_counter() - start)
+        iters.append(warm.iterations)
+        again = qp.solve_qp(h.problem, qp.QPConfig(interface="proxsuite"))
+        diffs.append(diff_to(h.control_points(again.x), h.control_points(warm.x)))
+    note = (f"median iterations {statistics.median(iters)} (cold {cold.iterations}); "
+            "diff vs a cold solve of the moved problem")  # fmt: skip
+    name = "gapjax.qp WarmQP re-solve hermite"
+    return row(n_seg, "corridor", name, 1e3 * statistics.median(times), max(diffs), note)
+
+
+def print_table(rows):
+    header = f"{'N':>4} {'problem':9} {'method':50} {'median ms':>10} {'ratio':>8} {'max diff':>9}"
+    print(header)
+    print("-" * len(header))
+    for r in rows:
+        print(f"{r['n_segments']:>4} {r['problem']:9} {r['method']:50} {r['median_ms']:>10.3f} "
+              f"{r['ratio']:>8.2f} {r['max_diff']:>9.1e}  {r['note']}")  # fmt: skip
+
+
+def add_ratios(rows):
+    """Ratio to LAPACK banded (equality rows) or to gapjax proxqp sparse (corridor rows)."""
+    for r in rows:
+        base_method = (
+            "LAPACK solve_banded" if r["problem"] == "eq" else "gapjax.qp proxqp proxsuite hermite"
+        )
+        base = next(
+            b["median_ms"]
+            for b in rows
+            if b["n_segments"] == r["n_segments"]
+            and b["problem"] == r["problem"]
+            and b["method"] == base_method
+        )
+        r["ratio"] = r["median_ms"] / base
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
+    parser.add_argument("--out", default="sweeps/results", help="output directory")
+    parser.add_argument("--sizes", default="10,50,200", help="segment counts")
+    parser.add_argument("--batch", type=int, default=1000, help="vmap batch size")
+    parser.add_argument("--repeats", type=int, default=21)
+    parser.add_argument("--margin", type=float, default=0.1, help="box margin [m]")
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)
+    sizes = [10] if args.quick else [int(s) for s in args.sizes.split(",")]
+    batch, repeats = (20, 3) if args.quick else (args.batch, args.repeats)
+    rows, compile_s = [], {}
+    for n_seg in sizes:
+        waypoints = make_waypoints(n_seg, n_seg)
+        durations = np.asarray(tj.allocate_times(jnp.asarray(waypoints), tj.TrajectoryConfig()))
+        rows += bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s)
+        rows += bench_corridor(n_seg, waypoints, durations, args.margin, repeats)
+    add_ratios(rows)
+    print_table(rows)
+    print("compile / first call [s]:", {k: round(v, 3) for k, v in compile_s.items()})
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "sizes": sizes,
+        "batch": batch,
+        "repeats": repeats,
+        "margin_m": args.margin,
+        "float64": True,
+        "compile_s": compile_s,
+        "rows": rows,
+    }
+    (out / "bench_qp.json").write_text(json.dumps(payload, indent=2))
+    return payload
+
+
+if __name__ == "__main__":
+    main()

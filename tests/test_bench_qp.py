@@ -1,0 +1,41 @@
+"""Smoke test of sweeps/bench_qp.py at its --quick size."""
+
+import importlib.util
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+BENCH = pathlib.Path(__file__).parents[1] / "sweeps" / "bench_qp.py"
+
+
+def load_bench():
+    spec = importlib.util.spec_from_file_location("bench_qp", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_qp_quick(tmp_path):
+    for peer in ("osqp", "clarabel", "piqp"):  # the [bench] extras
+        pytest.importorskip(peer)
+    load_bench().main(["--quick", "--out", str(tmp_path)])
+    payload = json.loads((tmp_path / "bench_qp.json").read_text())
+    assert {"sizes", "batch", "repeats", "compile_s", "rows"} <= set(payload)
+    rows = payload["rows"]
+    keys = {"n_segments", "problem", "method", "median_ms", "ratio", "max_diff", "note"}
+    assert all(keys <= set(r) for r in rows)
+    methods = {(r["problem"], r["method"]) for r in rows}
+    for needed in [
+        ("eq", "gapjax banded jit"),
+        ("eq", "LAPACK solve_banded"),
+        ("corridor", "gapjax.qp proxqp proxsuite hermite"),
+        ("corridor", "gapjax.qp WarmQP re-solve hermite"),
+        ("corridor", "qpsolvers piqp hermite"),
+    ]:
+        assert needed in methods
+    for r in rows:
+        assert r["median_ms"] > 0 and np.isfinite(r["median_ms"])
+        if r["method"].startswith(("gapjax", "LAPACK", "qpsolvers piqp", "qpsolvers clarabel")):
+            assert r["max_diff"] < 1e-6, r
