@@ -66,10 +66,147 @@ def cmd_info(args) -> None:
         print(f"{key:20s} {value}")
 
 
+def _robot(args):
+    from gapjax.config import RobotConfig
+
+    return RobotConfig(radius_m=args.robot_radius, v_max=args.v_max, a_max=args.a_max)
+
+
+def cmd_gaps(args) -> None:
+    from gapjax.gapmap import GapConfig, gap_map, regions_to_records
+
+    grid = load_map(args.map)
+    shape, resolution = grid.shape, float(grid.resolution)
+    config = GapConfig.from_metres(
+        shape, resolution, 2 * args.robot_radius, max_gap_m=args.max_gap,
+        min_passable_m=args.min_passable, reading=args.reading, max_regions=args.max_regions,
+    )  # fmt: skip
+    result = gap_map(grid.occupied, config)
+    records = regions_to_records(result)
+    if args.json:
+        for record in records:
+            print(json.dumps(record))
+        return
+    from tabulate import tabulate
+
+    table = [[r["center"], r["width"], r["cells"], r["orientation"]] for r in records]
+    print(
+        tabulate(table, headers=["center [x, y]", "width", "cells", "orientation"], floatfmt=".3g")
+    )
+    overflow = (
+        " (more than --max-regions: the rest are not listed)" if bool(result.overflow) else ""
+    )
+    print(f"{int(result.region_count)} gap regions{overflow}")
+
+
+def _query_cells(args, grid) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(starts_xy, goals_xy, optimal or None) from --start/--goal or --scen."""
+    from gapjax.io import load_scen
+
+    if args.scen is not None:
+        if args.start or args.goal:
+            raise CliError("give either --scen or --start/--goal, not both")
+        scen = load_scen(args.scen, map_shape=grid.shape)
+        n = len(scen.optimal) if args.limit is None else args.limit
+        return scen.start_xy[:n], scen.goal_xy[:n], scen.optimal[:n]
+    if not (args.start and args.goal):
+        raise CliError("plan needs --start X,Y and --goal X,Y, or --scen FILE")
+    cells = [_cell_arg(grid, text, args.world, name) for name, text in
+             (("start", args.start), ("goal", args.goal))]  # fmt: skip
+    return np.array([cells[0]]), np.array([cells[1]]), None
+
+
+def _cell_arg(grid, text: str, world: bool, name: str) -> tuple[int, int]:
+    """One --start/--goal value as cell (x, y), from cells or (with --world) metres."""
+    from gapjax.grid import world_to_cell
+
+    if not world:
+        row, col = parse_cell(text)
+        return col, row
+    try:
+        x, y = (float(v) for v in text.split(",")[:2])
+    except ValueError:
+        raise CliError(f"--{name}: expected X,Y in metres, got {text!r}") from None
+    row, col = (int(v) for v in np.asarray(world_to_cell(grid, np.array([x, y]))))
+    return col, row
+
+
+def _check_free(grid, starts_xy, goals_xy) -> None:
+    occupied = np.asarray(grid.occupied)
+    height, width = occupied.shape
+    for name, cells in (("start", starts_xy), ("goal", goals_xy)):
+        for k, (x, y) in enumerate(np.asarray(cells)):
+            which = f"{name} {x},{y}" + (f" (query {k})" if len(cells) > 1 else "")
+            if not (0 <= x < width and 0 <= y < height):
+                raise CliError(f"{which} is outside the {width}x{height} map")
+            if occupied[y, x]:
+                raise CliError(f"{which} is on an obstacle cell")
+
+
+def cmd_plan(args) -> None:
+    from gapjax.global_plan import plan_queries
+    from gapjax.pipeline import PipelineConfig, fit_waypoints, trajectory_row
+
+    grid = load_map(args.map)
+    starts, goals, optimal = _query_cells(args, grid)
+    _check_free(grid, starts, goals)
+    radius_cells = args.robot_radius / float(grid.resolution)
+    rows = plan_queries(grid.occupied, starts, goals, args.planner, inflate_cells=radius_cells)
+    config = PipelineConfig(robot=_robot(args))
+    for k, row in enumerate(rows):
+        if optimal is not None:
+            row["optimal"] = float(optimal[k])
+        if args.trajectory and row["status"] == "OK":
+            waypoints_ij = np.asarray(row["pruned_xy"], dtype=float).reshape(-1, 2)[:, ::-1]
+            result = fit_waypoints(grid, waypoints_ij, config)
+            if result is not None:
+                row.update(trajectory_row(result))
+    _print_rows(rows, args.json)
+
+
+def _print_rows(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        for row in rows:
+            print(json.dumps(row))
+        return
+    from tabulate import tabulate
+
+    keys = [k for k in rows[0] if k not in ("pruned_xy", "pruned_status", "iterations")]
+    print(tabulate([[row.get(k) for k in keys] for row in rows], headers=keys, floatfmt=".4g"))
+
+
 def cmd_demo(args) -> None:
     from gapjax import demo
 
     demo.run_demo(pathlib.Path(args.out))
+
+
+def _positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return int(text)
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _robot_flags(parser, radius_default: float) -> None:
+    from gapjax.config import RobotConfig
+
+    robot = RobotConfig()
+    parser.add_argument("--robot-radius", type=_finite_float, default=radius_default,
+                        help=f"robot radius [m] (default {radius_default})")  # fmt: skip
+    parser.add_argument("--v-max", type=_finite_float, default=robot.v_max,
+                        help=f"speed limit [m/s] (default {robot.v_max})")  # fmt: skip
+    parser.add_argument("--a-max", type=_finite_float, default=robot.a_max,
+                        help=f"acceleration limit [m/s^2] (default {robot.a_max})")  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -79,6 +216,29 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("map", type=pathlib.Path)
     info.add_argument("--json", action="store_true")
     info.set_defaults(func=cmd_info)
+    gaps = sub.add_parser("gaps", help="gap regions of a map (Sec 2.1)")
+    gaps.add_argument("map", type=pathlib.Path)
+    gaps.add_argument("--json", action="store_true", help="one JSON object per region")
+    gaps.add_argument("--robot-radius", type=float, default=0.25, help="[m] (default 0.25)")
+    gaps.add_argument("--max-gap", type=float, default=None,
+                      help="widest gap [m] (default: 1/6 of the map size)")  # fmt: skip
+    gaps.add_argument("--min-passable", type=float, default=None,
+                      help="narrowest gap [m] (default: 1.5 x robot width)")  # fmt: skip
+    gaps.add_argument("--reading", choices=("passage", "literal"), default="passage")
+    gaps.add_argument("--max-regions", type=int, default=256)
+    gaps.set_defaults(func=cmd_gaps)
+    plan = sub.add_parser("plan", help="global plans: A*, pruning, optional trajectory")
+    plan.add_argument("map", type=pathlib.Path)
+    plan.add_argument("--start", help="start cell X,Y (x = column, y = row from the top)")
+    plan.add_argument("--goal", help="goal cell X,Y")
+    plan.add_argument("--world", action="store_true", help="--start/--goal are metres")
+    plan.add_argument("--scen", type=pathlib.Path, help="MovingAI .scen file of queries")
+    plan.add_argument("--limit", type=_positive_int, help="first N rows of --scen")
+    plan.add_argument("--planner", choices=("classical", "gap"), default="classical")
+    plan.add_argument("--json", action="store_true", help="one JSON object per query")
+    plan.add_argument("--trajectory", action="store_true", help="fit the quintic trajectory")
+    _robot_flags(plan, radius_default=0.0)
+    plan.set_defaults(func=cmd_plan)
     demo = sub.add_parser("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
     demo.set_defaults(func=cmd_demo)
@@ -86,7 +246,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``gapjax`` command; returns the exit status."""
+    """Entry point of the ``gapjax`` command; returns the exit status.
+
+    The command computes in float64 (exact path lengths; the library itself leaves the
+    ``jax_enable_x64`` flag to its user).
+    """
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
     try:
         args = build_parser().parse_args(argv)
         args.func(args)

@@ -1,4 +1,8 @@
-"""``gapjax demo``: the embedded default scenario end to end, a table and a figure."""
+"""``gapjax demo``: the embedded default scenario, conventional vs gap pipeline, end to end.
+
+Prints one metrics table (a column per pipeline) and writes one figure: the map with its gap
+regions, both pruned global paths and both quintic trajectories.
+"""
 
 from __future__ import annotations
 
@@ -7,38 +11,71 @@ import pathlib
 import numpy as np
 from tabulate import tabulate
 
+from gapjax.pipeline import PIPELINES, GlobalPlan, PipelineConfig, plan_global
 from gapjax.scenarios import default_scenario
 
+METRICS = (
+    ("status", "status"),
+    ("grid path length [cells]", "length"),
+    ("cells expanded", "expanded"),
+    ("pruned length [cells]", "pruned_length"),
+    ("turning points", "turning_points"),
+    ("planning time [ms]", "time_s"),
+    ("trajectory status", "traj_status"),
+    ("trajectory duration [s]", "traj_duration"),
+    ("max curvature [1/m]", "traj_max_curvature"),
+    ("min clearance [cells]", "traj_min_clearance"),
+    ("QP time [ms]", "qp_time_s"),
+)
 
-def scenario_rows(scenario) -> list[list]:
-    occupied = np.asarray(scenario.grid.occupied)
-    start, goal = np.asarray(scenario.start_ij), np.asarray(scenario.goal_ij)
-    return [
-        ["map [cells]", f"{occupied.shape[1]} x {occupied.shape[0]}"],
-        ["resolution [m/cell]", f"{float(scenario.grid.resolution):.3f}"],
-        ["free fraction", f"{1 - occupied.mean():.3f}"],
-        ["start (x, y)", f"({start[1]}, {start[0]})"],
-        ["goal (x, y)", f"({goal[1]}, {goal[0]})"],
+
+def _cell(key: str, value):
+    if value is None:
+        return "-"
+    if key.endswith("time_s"):
+        return f"{1e3 * value:.2f}"
+    return f"{value:.3f}" if isinstance(value, float) else value
+
+
+def metrics_table(plans: dict[str, GlobalPlan]) -> str:
+    rows = [
+        [label, *(_cell(key, p.row.get(key)) for p in plans.values())] for label, key in METRICS
     ]
+    return tabulate(rows, headers=["metric", *plans])
 
 
-def write_figure(scenario, path: pathlib.Path) -> None:
+def _trajectory_cells(grid, plan: GlobalPlan) -> np.ndarray | None:
+    """Dense trajectory samples as (row, col) cell coordinates for plotting."""
+    from gapjax.grid import world_to_cell_float
+    from gapjax.trajectory import evaluate, sample_times
+
+    if plan.trajectory is None:
+        return None
+    traj = plan.trajectory.trajectory
+    pos_world = evaluate(traj, sample_times(traj, 32))[0]
+    return np.asarray(world_to_cell_float(grid, pos_world))
+
+
+def write_figure(scenario, plans: dict[str, GlobalPlan], gapmap, path: pathlib.Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from gapjax.plot.gaps import plot_gap_map
     from gapjax.plot.grid import plot_grid
 
-    fig, ax = plt.subplots(figsize=(6, 6))
-    plot_grid(
-        ax,
-        scenario.grid.occupied,
-        scenario.start_ij,
-        scenario.goal_ij,
-        title="gapjax demo: paper scenario 4 (reconstruction)",
-    )
-    ax.legend(loc="upper left", fontsize=8)
+    fig, ax = plt.subplots(figsize=(7, 7))
+    plot_grid(ax, scenario.grid.occupied, scenario.start_ij, scenario.goal_ij,
+              title="gapjax demo: paper scenario 4 (reconstruction)")  # fmt: skip
+    plot_gap_map(ax, scenario.grid.occupied, gapmap, annotate=False, arrows=False)
+    for (name, plan), color in zip(plans.items(), ("tab:blue", "tab:orange"), strict=True):
+        wp = plan.waypoints_ij
+        ax.plot(wp[:, 1], wp[:, 0], "o--", color=color, ms=4, lw=1, label=f"{name}: waypoints")
+        dense = _trajectory_cells(scenario.grid, plan)
+        if dense is not None:
+            ax.plot(dense[:, 1], dense[:, 0], "-", color=color, lw=2, label=f"{name}: trajectory")
+    ax.legend(loc="lower left", fontsize=7)
     fig.tight_layout()
     tmp = path.with_suffix(".tmp.png")
     fig.savefig(tmp, dpi=120)
@@ -47,11 +84,26 @@ def write_figure(scenario, path: pathlib.Path) -> None:
 
 
 def run_demo(out_dir: pathlib.Path) -> pathlib.Path:
-    """Runs the demo on the embedded scenario; returns the figure path."""
+    """Runs both pipelines on the embedded scenario; prints the table, returns the figure."""
+    from gapjax.gapmap import GapConfig, gap_map
+
     scenario = default_scenario()
+    config = PipelineConfig()
+    plans = {
+        name: plan_global(
+            scenario.grid,
+            scenario.start_ij,
+            scenario.goal_ij,
+            PipelineConfig(pipeline=name, robot=config.robot),
+        )  # fmt: skip
+        for name in PIPELINES
+    }
+    print(metrics_table(plans))
     out_dir.mkdir(parents=True, exist_ok=True)
-    print(tabulate(scenario_rows(scenario), headers=["scenario", "value"]))
     figure = out_dir / "demo.png"
-    write_figure(scenario, figure)
+    radius_cells = config.robot.radius_m / float(scenario.grid.resolution)
+    gap_config = GapConfig.from_robot(scenario.grid.shape, 2 * radius_cells)
+    gapmap = gap_map(scenario.grid.occupied, gap_config)
+    write_figure(scenario, plans, gapmap, figure)
     print(f"figure: {figure}")
     return figure

@@ -105,8 +105,14 @@ _SCENARIO_RECTS = {
     # Hybrid planning, scenario 4 (Fig 8): a chain of continuous narrow gaps: three 1-cell
     # walls 7 cells apart (the rooms between them are wider than the 5-cell gap threshold),
     # each pierced by one 3-cell (1 m) gap, the gaps alternating high, low, high.
-    4: [(1, 4, 7, 8), (7, 29, 7, 8), (1, 22, 14, 15), (25, 29, 14, 15),
-        (1, 5, 21, 22), (8, 29, 21, 22)],
+    4: [
+        (1, 4, 7, 8),
+        (7, 29, 7, 8),
+        (1, 22, 14, 15),
+        (25, 29, 14, 15),
+        (1, 5, 21, 22),
+        (8, 29, 21, 22),
+    ],
 }
 _SCENARIO_ENDS = {
     1: ((26, 2), (2, 27), 0.0),
