@@ -152,6 +152,16 @@ class AStarWeights(NamedTuple):
         return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, dtype=dtype)
 
     @classmethod
+    def paper_static(cls, dtype=None) -> AStarWeights:
+        """Eq 1-5 without the dynamic weight of Eq 6: the gap planner's default.
+
+        Measured on 124 paper-like 30 x 30 queries (``sweeps/bench_global.py``): 0.70x the
+        classical search's closed cells at median length ratio 1.000, where Eq 6 made the
+        search close more cells (1.30x normalized, 2.91x literal).
+        """
+        return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 0.0, dtype=dtype)
+
+    @classmethod
     def make(cls, h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, dtype=None):
         """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
         values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic)

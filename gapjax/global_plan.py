@@ -127,7 +127,8 @@ def plan_queries(
         paper's Eq 1-6 and gap-point pruning; needs `gapjax.gapmap` unless ``guide`` given).
       config: search settings; default `default_config` (``expanded`` then counts the cells
         closed by that engine; pass ``AStarConfig(mode=planner)`` for best-first A* counts).
-      weights: default `AStarWeights.classical()` / `AStarWeights.paper()`.
+      weights: default `AStarWeights.classical()` / `AStarWeights.paper_static()` (the
+        paper's Eq 1-5; Eq 6 is left out by default because it measured worse).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
       prune_config: `PruneConfig`; default `PruneConfig()`.
@@ -154,7 +155,8 @@ def plan_queries(
         raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
     config = config or default_config(planner, occ.shape)
     if weights is None:
-        weights = AStarWeights.classical() if planner == "classical" else AStarWeights.paper()
+        gap = planner == "gap"
+        weights = AStarWeights.paper_static() if gap else AStarWeights.classical()
     if planner == "gap" and guide is None:
         guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ

@@ -316,18 +316,18 @@ def paper_like(n_generated):
 def gap_presets(quick=False):
     from gapjax.astar import AStarConfig, AStarWeights
 
-    classical = AStarConfig(mode="gap")
+    gap_mode = AStarConfig(mode="gap")
     presets = {
         "paper_literal": (AStarConfig(mode="gap", eq6="literal"), AStarWeights.paper()),
-        "paper_normalized": (classical, AStarWeights.paper()),
-        "paper_static": (classical, AStarWeights.make(0, 1, 1, 1, 1, 0)),
+        "paper_normalized": (gap_mode, AStarWeights.paper()),
+        "paper_static": (gap_mode, AStarWeights.paper_static()),
         "paper_static_pruned": (
             AStarConfig(mode="gap", direction_pruning=True),
             AStarWeights.make(0, 1, 1, 1, 1, 0),
         ),
-        "paper_static_k2_cap3": (classical, AStarWeights.make(0, 1, 1, 2, 3, 0)),
-        "octile_gap_ratio": (classical, AStarWeights.make(1, 0, 0, 1, 1, 0)),
-        "weighted_octile_x2": (classical, AStarWeights.make(2, 0, 0, 0, 1, 0)),
+        "paper_static_k2_cap3": (gap_mode, AStarWeights.make(0, 1, 1, 2, 3, 0)),
+        "octile_gap_ratio": (gap_mode, AStarWeights.make(1, 0, 0, 1, 1, 0)),
+        "weighted_octile_x2": (gap_mode, AStarWeights.make(2, 0, 0, 0, 1, 0)),
     }
     if quick:
         return {"paper_normalized": presets["paper_normalized"]}
