@@ -40,7 +40,10 @@ class QPConfig:
       interface: "qpsolvers" (``qpsolvers.solve_problem(solver="proxqp", backend="sparse")``;
         two-sided rows ``l <= C x <= u`` become two one-sided blocks) or "proxsuite"
         (``proxqp.sparse.QP`` directly, two-sided rows native; what `WarmQP` uses).
-      preconditioner: let ProxQP compute its (Ruiz) preconditioner at init.
+      preconditioner: let ProxQP compute its (Ruiz) preconditioner at init. Off by default:
+        the trajectory QPs arrive scaled to unit mean diagonal, and on them the
+        preconditioner measured slower (N = 50 corridor QP: 1.62 ms cold with it, 1.20 ms
+        without; warm re-solve 1.08 ms vs 0.80 ms) at the same solution (3e-9).
       check_duality_gap: also stop on the duality gap (<= eps_abs). Without it ProxQP stops
         on primal/dual residuals alone and, with active boxes, was measured to stop ~4e-6 m
         away from the clarabel/piqp solution at eps_abs = 1e-9 (2e-9 with it).
@@ -50,7 +53,7 @@ class QPConfig:
     eps_rel: float = 0.0
     max_iter: int = 1_000
     interface: str = "qpsolvers"
-    preconditioner: bool = True
+    preconditioner: bool = False
     check_duality_gap: bool = True
 
     def __post_init__(self):

@@ -80,7 +80,7 @@ class TrajectoryConfig:
     corridor: bool = True
     qp_form: str = "hermite"
     qp_interface: str = "proxsuite"
-    qp_preconditioner: bool = True
+    qp_preconditioner: bool = False
     max_box_growth: int = 8
     samples_per_segment: int = 64
     curvature_min_speed: float = 0.05

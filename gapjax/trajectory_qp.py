@@ -241,6 +241,19 @@ def _box_rows(basis, offset, box_lo_world, box_hi_world):
     return c, lo[moving] - offset[moving], hi[moving] - offset[moving], bool(fits)
 
 
+def higher_continuity_matrix(durations, continuity: int, n_control_points: int):
+    """Rows of the C3..C``continuity`` joint equalities over one axis' control points (csr).
+
+    The hermite form has C0-C2 by construction; these are the extra rows it needs.
+    """
+    rows = SparseRows()
+    continuity_rows(rows, durations, continuity, first=3)
+    return sp.csr_matrix(
+        (np.concatenate(rows.vals), (np.concatenate(rows.rows), np.concatenate(rows.cols))),
+        shape=(rows.count, n_control_points),
+    )
+
+
 def build_hermite_qp(
     points_world,
     fixed,
@@ -268,12 +281,7 @@ def build_hermite_qp(
     q_axis = (basis.T @ (cost @ offset)) / scale
     parts = {"P": sp.block_diag([p_axis / scale] * 2, format="csc"), "q": q_axis.T.reshape(-1)}
     if config.continuity > 2:
-        rows = SparseRows()
-        continuity_rows(rows, durations, config.continuity, first=3)
-        a_cp = sp.csr_matrix(
-            (np.concatenate(rows.vals), (np.concatenate(rows.rows), np.concatenate(rows.cols))),
-            shape=(rows.count, basis.shape[0]),
-        )
+        a_cp = higher_continuity_matrix(durations, config.continuity, basis.shape[0])
         parts["A"] = sp.block_diag([a_cp @ basis] * 2, format="csc")
         parts["b"] = -(a_cp @ offset).T.reshape(-1)
     feasible, message = True, ""

@@ -21,11 +21,7 @@ from gapjax.trajectory import (
     hermite_unit,
     jerk_cost_matrix,
 )
-from gapjax.trajectory_qp import (
-    SparseRows,
-    build_hermite_qp,
-    continuity_rows,
-)
+from gapjax.trajectory_qp import build_hermite_qp, higher_continuity_matrix
 
 # ----------------------------------------------------------------------------- differentiable QP
 
@@ -94,12 +90,7 @@ def _offset_cotangents(hermite, waypoints, durations, g_cp, w_x, w_eq, w_act, at
     for axis in range(2):
         g_offset[:, axis] -= cost @ (basis @ w_x[axis * n_axis : (axis + 1) * n_axis]) / scale
     if config.continuity > 2:
-        rows = SparseRows()
-        continuity_rows(rows, durations, config.continuity, first=3)
-        a_cp = sp.csr_matrix(
-            (np.concatenate(rows.vals), (np.concatenate(rows.rows), np.concatenate(rows.cols))),
-            shape=(rows.count, basis.shape[0]),
-        )
+        a_cp = higher_continuity_matrix(durations, config.continuity, basis.shape[0])
         half = w_eq.shape[0] // 2
         for axis in range(2):
             g_offset[:, axis] -= a_cp.T @ w_eq[axis * half : (axis + 1) * half]

@@ -154,7 +154,7 @@ def forms(waypoints, durations, boxes):
 
 GAPJAX_VARIANTS = (
     ("hermite", qp.QPConfig(interface="proxsuite")),
-    ("hermite", qp.QPConfig(interface="proxsuite", preconditioner=False)),
+    ("hermite", qp.QPConfig(interface="proxsuite", preconditioner=True)),
     ("hermite", qp.QPConfig(interface="qpsolvers")),
     ("control_points", qp.QPConfig(interface="qpsolvers")),
     ("control_points", qp.QPConfig(interface="proxsuite")),
@@ -169,7 +169,7 @@ def qp_rows(n_seg, kind, problems, ref, repeats):
         result = qp.solve_qp(problem, config)
         ms = median_ms(lambda p=problem, c=config: qp.solve_qp(p, c), repeats)
         name = f"gapjax.qp proxqp {config.interface} {form}"
-        name += "" if config.preconditioner else " no-precond"
+        name += " precond" if config.preconditioner else ""
         note = f"{result.message}, {result.iterations} it"
         rows.append(row(n_seg, kind, name, ms, diff_to(ref, to_cp(result.x)), note))
     for form, (problem, to_cp) in problems.items():
