@@ -128,14 +128,9 @@ def oracle_gap_map(occupied: np.ndarray, config) -> dict:
     return out
 
 
-def _oracle_regions(cells: dict, ends: dict, k_max: int) -> dict:
-    """Per-region statistics by loops over the region labelling."""
-    labels = _bfs_labels(cells["gap_mask"])
-    count = int(labels.max()) + 1 if labels.size else 0
-    members = collections.defaultdict(list)
-    for i, j in zip(*np.nonzero(labels >= 0), strict=True):  # raster order
-        members[labels[i, j]].append((i, j))
-    out = {
+def _empty_regions(labels: np.ndarray, count: int, k_max: int) -> dict:
+    """Region fields of a reference implementation, zero-filled for its loops to fill in."""
+    return {
         "region_label": np.where(labels < k_max, labels, -1),
         "region_center_ij": np.zeros((k_max, 2)),
         "region_width": np.zeros(k_max),
@@ -146,6 +141,16 @@ def _oracle_regions(cells: dict, ends: dict, k_max: int) -> dict:
         "region_count": count,
         "overflow": count > k_max,
     }
+
+
+def _oracle_regions(cells: dict, ends: dict, k_max: int) -> dict:
+    """Per-region statistics by loops over the region labelling."""
+    labels = _bfs_labels(cells["gap_mask"])
+    count = int(labels.max()) + 1 if labels.size else 0
+    members = collections.defaultdict(list)
+    for i, j in zip(*np.nonzero(labels >= 0), strict=True):  # raster order
+        members[labels[i, j]].append((i, j))
+    out = _empty_regions(labels, count, k_max)
     for r in range(min(count, k_max)):
         cell_list = members[r]
         rep = min(cell_list, key=lambda c: cells["gap_width"][c])  # first minimum in raster
@@ -244,17 +249,7 @@ def _scipy_regions(cells: dict, end_maps, k_max: int) -> dict:
     first = order[np.searchsorted(flat_labels[order], index)]  # narrowest, lowest flat index
     k = cells["gap_orientation"].ravel()[first]
     steps = np.asarray(STEPS_IJ, dtype=float)[k][:, ::-1]
-    out = {
-        "region_label": np.where(labels < k_max, labels, -1),
-        "region_center_ij": np.zeros((k_max, 2)),
-        "region_width": np.zeros(k_max),
-        "region_orientation": np.zeros((k_max, 2)),
-        "region_cells": np.zeros(k_max, dtype=np.int64),
-        "region_obstacles": np.full((k_max, 2), -1),
-        "region_valid": np.arange(k_max) < count,
-        "region_count": count,
-        "overflow": count > k_max,
-    }
+    out = _empty_regions(labels, count, k_max)
     if n:
         out["region_center_ij"][:n] = ndimage.center_of_mass(labels >= 0, labels, index)
         out["region_width"][:n] = ndimage.minimum(width, labels, index)
