@@ -15,6 +15,7 @@ import numpy as np
 
 from gapjax.astar import AStarConfig, AStarWeights, GapGuide, plan
 from gapjax.grid import inflate
+from gapjax.params import validate_weights
 from gapjax.prune import PruneConfig, prune_path, simplify_line_of_sight, turning_points
 from gapjax.status import Status, status_name
 
@@ -139,7 +140,7 @@ def plan_queries(
       excluded) and pruned_xy (waypoints as [x, y] cells). Lengths are None without a path.
 
     Raises:
-      ValueError: on a bad planner name, grid or cell.
+      ValueError: on a bad planner name, grid, cell or a non-finite weight.
     """
     if planner not in PLANNERS:
         raise ValueError(f"planner must be one of {PLANNERS}, got {planner!r}")
@@ -157,6 +158,7 @@ def plan_queries(
     if weights is None:
         gap = planner == "gap"
         weights = AStarWeights.paper_static() if gap else AStarWeights.classical()
+    validate_weights(weights)
     if planner == "gap" and guide is None:
         guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ

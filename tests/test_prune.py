@@ -277,3 +277,9 @@ def test_plot_global_plan(tmp_path):
     ax.figure.savefig(tmp_path / "plan.png")
     assert (tmp_path / "plan.png").stat().st_size > 0
     assert len(ax.lines) == 2
+
+
+def test_plan_queries_rejects_nan_weights_by_name():
+    weights = AStarWeights.paper_static()._replace(h_cheb=np.asarray(np.nan))
+    with pytest.raises(ValueError, match=r"AStarWeights\.h_cheb"):
+        plan_queries(np.zeros((6, 6), bool), [[0, 0]], [[5, 5]], "gap", weights=weights)
