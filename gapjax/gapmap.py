@@ -57,12 +57,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.status import Status
+
 READINGS = ("literal", "passage")
 BORDERS = ("open", "obstacle")
 BORDER_LABEL = -2  # obstacle label of the virtual map border (``border="obstacle"``)
 HOOK_MIN_CELLS = 2048  # grids with at least this many cells hook roots while labelling
-STATUS_OK = 0
-STATUS_OVERFLOW = 1  # more gap regions than ``max_regions``: the extra ones get label -1
+STATUS_OK = int(Status.OK)
+STATUS_OVERFLOW = int(Status.REGION_OVERFLOW)  # more regions than ``max_regions``: label -1
 # Unit steps (di, dj) = (row, col) of orientations k = 0..3 (0, 45, 90, 135 degrees).
 STEPS_IJ = ((0, 1), (1, 1), (1, 0), (1, -1))
 STEP_LENGTHS = (1.0, math.sqrt(2.0), 1.0, math.sqrt(2.0))

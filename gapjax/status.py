@@ -22,6 +22,7 @@ class Status(enum.IntEnum):
       COLLISION: a returned path or trajectory crosses an occupied cell.
       NOT_CONVERGED: an iterative solver stopped at its iteration cap.
       CORRIDOR_FAILED: no collision-free corridor of boxes covers the path (trajectory).
+      REGION_OVERFLOW: more gap regions than the static capacity (the extra ones unlabelled).
     """
 
     OK = 0
@@ -32,6 +33,7 @@ class Status(enum.IntEnum):
     COLLISION = 5
     NOT_CONVERGED = 6
     CORRIDOR_FAILED = 7
+    REGION_OVERFLOW = 8
 
 
 def status_name(code) -> str:
