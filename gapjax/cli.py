@@ -123,10 +123,13 @@ def _cell_arg(grid, text: str, world: bool, name: str) -> tuple[int, int]:
     if not world:
         row, col = parse_cell(text)
         return col, row
+    parts = text.split(",")
     try:
-        x, y = (float(v) for v in text.split(",")[:2])
+        x, y = (float(v) for v in parts)
     except ValueError:
         raise CliError(f"--{name}: expected X,Y in metres, got {text!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise CliError(f"--{name}: expected finite X,Y in metres, got {text!r}")
     row, col = (int(v) for v in np.asarray(world_to_cell(grid, np.array([x, y]))))
     return col, row
 
@@ -145,7 +148,7 @@ def _check_free(grid, starts_xy, goals_xy) -> None:
 
 def cmd_plan(args) -> None:
     from gapjax.global_plan import plan_queries
-    from gapjax.pipeline import PipelineConfig, fit_waypoints, trajectory_row
+    from gapjax.pipeline import PipelineConfig, fit_waypoints, row_waypoints_ij, trajectory_row
 
     grid = load_map(args.map)
     starts, goals, optimal = _query_cells(args, grid)
@@ -157,8 +160,7 @@ def cmd_plan(args) -> None:
         if optimal is not None:
             row["optimal"] = float(optimal[k])
         if args.trajectory and row["status"] == "OK":
-            waypoints_ij = np.asarray(row["pruned_xy"], dtype=float).reshape(-1, 2)[:, ::-1]
-            result = fit_waypoints(grid, waypoints_ij, config)
+            result = fit_waypoints(grid, row_waypoints_ij(row), config)
             if result is not None:
                 row.update(trajectory_row(result))
     _print_rows(rows, args.json)

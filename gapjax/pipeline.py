@@ -71,6 +71,11 @@ def trajectory_row(result: TrajectoryResult) -> dict:
     return row
 
 
+def row_waypoints_ij(row: dict) -> np.ndarray:
+    """The pruned waypoints of a `plan_queries` row as (K, 2) float (row, col) cells."""
+    return np.asarray(row["pruned_xy"], dtype=float).reshape(-1, 2)[:, ::-1]
+
+
 def fit_waypoints(grid: Grid, waypoints_ij, config: PipelineConfig) -> TrajectoryResult | None:
     """Quintic trajectory through pruned waypoints (cells), with corridors on ``grid``."""
     waypoints_ij = np.asarray(waypoints_ij, dtype=float)
@@ -90,7 +95,8 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     (row,) = plan_queries(
         grid.occupied, start_xy, goal_xy, planner, guide=guide, inflate_cells=radius_cells
     )
-    waypoints_ij = np.asarray(row.pop("pruned_xy"), dtype=float).reshape(-1, 2)[:, ::-1]
+    waypoints_ij = row_waypoints_ij(row)
+    del row["pruned_xy"]  # kept as waypoints_ij
     trajectory = fit_waypoints(grid, waypoints_ij, config) if row["status"] == "OK" else None
     if trajectory is not None:
         row.update(trajectory_row(trajectory))

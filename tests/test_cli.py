@@ -127,3 +127,14 @@ def test_gaps_json_on_a_door(tmp_path, capsys):
     (door,) = rows
     assert door["center"] == pytest.approx([10.0, 9.0]) and door["width"] == pytest.approx(3.0)
     assert door["cells"] == 3 and abs(door["orientation"][1]) == pytest.approx(1.0)
+
+
+def test_plan_world_coordinates_map_to_cells(data_dir, capsys):
+    # TenByTen: 1 m cells, origin (0, 0) at the bottom-left corner, row 0 at the top
+    argv = ["plan", str(data_dir / "ros/TenByTen.yaml"), "--world", "--json"]
+    assert main([*argv, "--start", "0.5,0.5", "--goal", "5.2,9.9"]) == 0
+    (row,) = _json_rows(capsys)
+    assert row["status"] == "OK"
+    assert row["pruned_xy"][0] == [0, 9] and row["pruned_xy"][-1] == [5, 0]
+    assert main([*argv, "--start", "0.5,0.5,1", "--goal", "5.2,9.9"]) == 2
+    assert "expected X,Y in metres" in capsys.readouterr().err
