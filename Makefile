@@ -22,8 +22,8 @@ test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check gapjax tests sweeps
-	$(VENV)/bin/ruff format --check gapjax tests sweeps
+	$(VENV)/bin/ruff check gapjax tests sweeps notebooks
+	$(VENV)/bin/ruff format --check gapjax tests sweeps notebooks
 
 bench: $(STAMP)
 	$(PY) -m pip install -q -e '.[test,bench]'

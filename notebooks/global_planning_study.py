@@ -1,0 +1,90 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # Global planning on the paper's scenarios
+#
+# The global half of Wang et al. 2025 on the four reconstructed 30 x 30 scenarios
+# (`gapjax.paper_scenario`): gap map -> A* -> pruning -> quintic trajectory, for the
+# conventional pipeline (exact octile A*, line-of-sight pruning) and the gap pipeline
+# (Eq 1-5 heuristic, gap-point pruning). The layouts are reconstructions from the paper's
+# text, so the numbers are this library's, not the paper's Tables 1-4.
+#
+# A jupytext `py:percent` script: open it as a notebook, or run it as plain Python. The test
+# suite runs it with `GAPJAX_NOTEBOOK_OUT` pointing at a temporary folder.
+
+# %%
+import os
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from tabulate import tabulate  # noqa: E402
+
+import gapjax  # noqa: E402
+from gapjax.plot.gaps import plot_gap_map  # noqa: E402
+from gapjax.plot.grid import plot_grid  # noqa: E402
+
+OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))
+OUT.mkdir(parents=True, exist_ok=True)
+ROBOT = gapjax.RobotConfig()  # 0.25 m radius: 0.75 cells at 1/3 m per cell
+
+# %% [markdown]
+# ## Plan every scenario with both pipelines
+
+# %%
+plans = {}
+for number in (1, 2, 3, 4):
+    scenario = gapjax.paper_scenario(number)
+    for pipeline in ("conventional", "gap"):
+        config = gapjax.PipelineConfig(pipeline=pipeline, robot=ROBOT)
+        plans[number, pipeline] = gapjax.plan_global(
+            scenario.grid, scenario.start_ij, scenario.goal_ij, config
+        )
+
+KEYS = ("status", "length", "expanded", "pruned_length", "turning_points", "traj_status",
+        "traj_duration", "traj_max_curvature", "traj_min_clearance")  # fmt: skip
+rows = [[n, p, *(plan.row.get(k) for k in KEYS)] for (n, p), plan in plans.items()]
+print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
+
+# %% [markdown]
+# ## Cells expanded and path lengths, gap relative to conventional
+
+# %%
+for number in (1, 2, 3, 4):
+    conv, gap = plans[number, "conventional"].row, plans[number, "gap"].row
+    print(
+        f"scenario {number}: expanded x{gap['expanded'] / conv['expanded']:.2f}, "
+        f"grid length x{gap['length'] / conv['length']:.3f}, "
+        f"pruned length x{gap['pruned_length'] / conv['pruned_length']:.3f}"
+    )
+
+# %% [markdown]
+# ## Figure: gap regions, waypoints and trajectories
+
+# %%
+fig, axes = plt.subplots(2, 2, figsize=(10, 10))
+for ax, number in zip(axes.ravel(), (1, 2, 3, 4), strict=True):
+    scenario = gapjax.paper_scenario(number)
+    radius_cells = ROBOT.radius_m / float(scenario.grid.resolution)
+    gap_config = gapjax.GapConfig.from_robot(scenario.grid.shape, 2 * radius_cells)
+    plot_grid(ax, scenario.grid.occupied, scenario.start_ij, scenario.goal_ij,
+              title=f"scenario {number}")  # fmt: skip
+    plot_gap_map(ax, scenario.grid.occupied, gapjax.gap_map(scenario.grid.occupied, gap_config),
+                 annotate=False, arrows=False)  # fmt: skip
+    for pipeline, color in (("conventional", "tab:blue"), ("gap", "tab:orange")):
+        waypoints = plans[number, pipeline].waypoints_ij
+        ax.plot(waypoints[:, 1], waypoints[:, 0], "o-", color=color, ms=3, label=pipeline)
+    ax.legend(loc="lower left", fontsize=7)
+fig.tight_layout()
+figure = OUT / "global_planning_study.png"
+fig.savefig(figure, dpi=100)
+print(f"figure: {figure}")
