@@ -26,8 +26,9 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check gapjax tests sweeps notebooks
 
 bench: $(STAMP)
-	$(PY) -m pip install -q -e '.[test,bench]'
 	$(PY) sweeps/bench_gapmap.py
+	$(PY) sweeps/bench_global.py
+	$(PY) sweeps/bench_qp.py
 
 clean:
 	rm -rf $(VENV) demo_out
