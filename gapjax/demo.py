@@ -85,25 +85,16 @@ def write_figure(scenario, plans: dict[str, GlobalPlan], gapmap, path: pathlib.P
 
 def run_demo(out_dir: pathlib.Path) -> pathlib.Path:
     """Runs both pipelines on the embedded scenario; prints the table, returns the figure."""
-    from gapjax.gapmap import GapConfig, gap_map
-
     scenario = default_scenario()
-    config = PipelineConfig()
     plans = {
         name: plan_global(
-            scenario.grid,
-            scenario.start_ij,
-            scenario.goal_ij,
-            PipelineConfig(pipeline=name, robot=config.robot),
+            scenario.grid, scenario.start_ij, scenario.goal_ij, PipelineConfig(pipeline=name)
         )  # fmt: skip
         for name in PIPELINES
     }
     print(metrics_table(plans))
     out_dir.mkdir(parents=True, exist_ok=True)
     figure = out_dir / "demo.png"
-    radius_cells = config.robot.radius_m / float(scenario.grid.resolution)
-    gap_config = GapConfig.from_robot(scenario.grid.shape, 2 * radius_cells)
-    gapmap = gap_map(scenario.grid.occupied, gap_config)
-    write_figure(scenario, plans, gapmap, figure)
+    write_figure(scenario, plans, plans["gap"].gapmap, figure)
     print(f"figure: {figure}")
     return figure

@@ -15,8 +15,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gapjax.astar import GapGuide
 from gapjax.config import RobotConfig
-from gapjax.global_plan import default_guide, plan_queries
+from gapjax.gapmap import GapConfig, GapMap, gap_map
+from gapjax.global_plan import plan_queries
 from gapjax.grid import Grid, cell_to_world
 from gapjax.status import status_name
 from gapjax.trajectory import TrajectoryConfig, TrajectoryResult
@@ -57,11 +59,13 @@ class GlobalPlan(NamedTuple):
         trajectory was fitted, its summary (`trajectory_row`).
       waypoints_ij: (K, 2) float pruned waypoints, (row, col) cells; empty without a path.
       trajectory: the fitted `TrajectoryResult`, or None without a path.
+      gapmap: the `GapMap` that guided the search ("gap" pipeline), else None.
     """
 
     row: dict
     waypoints_ij: np.ndarray
     trajectory: TrajectoryResult | None
+    gapmap: GapMap | None = None
 
 
 def trajectory_row(result: TrajectoryResult) -> dict:
@@ -89,7 +93,11 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     """Gap map -> A* -> pruning -> trajectory for one query (eager; each stage is jitted)."""
     planner = PIPELINES[config.pipeline]
     radius_cells = config.robot.radius_m / float(grid.resolution)
-    guide = default_guide(grid.occupied, 2 * radius_cells) if planner == "gap" else None
+    gapmap = None
+    if planner == "gap":
+        gap_config = GapConfig.from_robot(grid.shape, max(1.0, 2 * radius_cells))
+        gapmap = gap_map(grid.occupied, gap_config)
+    guide = None if gapmap is None else GapGuide.from_gapmap(gapmap)
     start_xy = np.asarray(start_ij)[::-1][None]
     goal_xy = np.asarray(goal_ij)[::-1][None]
     (row,) = plan_queries(
@@ -100,4 +108,4 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     trajectory = fit_waypoints(grid, waypoints_ij, config) if row["status"] == "OK" else None
     if trajectory is not None:
         row.update(trajectory_row(trajectory))
-    return GlobalPlan(row, waypoints_ij, trajectory)
+    return GlobalPlan(row, waypoints_ij, trajectory, gapmap)

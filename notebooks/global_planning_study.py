@@ -74,11 +74,9 @@ for number in (1, 2, 3, 4):
 fig, axes = plt.subplots(2, 2, figsize=(10, 10))
 for ax, number in zip(axes.ravel(), (1, 2, 3, 4), strict=True):
     scenario = gapjax.paper_scenario(number)
-    radius_cells = ROBOT.radius_m / float(scenario.grid.resolution)
-    gap_config = gapjax.GapConfig.from_robot(scenario.grid.shape, 2 * radius_cells)
     plot_grid(ax, scenario.grid.occupied, scenario.start_ij, scenario.goal_ij,
               title=f"scenario {number}")  # fmt: skip
-    plot_gap_map(ax, scenario.grid.occupied, gapjax.gap_map(scenario.grid.occupied, gap_config),
+    plot_gap_map(ax, scenario.grid.occupied, plans[number, "gap"].gapmap,
                  annotate=False, arrows=False)  # fmt: skip
     for pipeline, color in (("conventional", "tab:blue"), ("gap", "tab:orange")):
         waypoints = plans[number, pipeline].waypoints_ij
