@@ -39,11 +39,14 @@ literal reading cannot see when both sides are one wall) and marks far less open
 
 Connected components use min-label propagation over the 8 (or 4) neighbours, hooking of roots
 (a scatter-min, on grids of at least `HOOK_MIN_CELLS` cells) and pointer jumping
-(``label = label[label]``) inside a ``lax.while_loop``; Berlin_1_256 needs 5 rounds (57 without
-hooking). Runs to the nearest obstacle along the 8 directions use min-plus doubling of shifted
-arrays, only as far as ``max_gap`` and the depth test need (uint8 counts on most maps). Gathers
-and scatters go through helpers whose vmap rule flattens the batch (XLA:CPU gathers with batch
-dimensions were ~30x slower).
+(``label = label[label]``) inside a ``lax.while_loop`` that stops once every label is its
+neighbourhood minimum; Berlin_1_256 needs 4 rounds (57 without hooking). Under "passage" the
+obstacles and the gap cells are disjoint and are labelled together in one loop. Runs to the
+nearest obstacle along the 8 directions use min-plus doubling of shifted arrays, only as far as
+``max_gap`` and the depth test need (uint8 counts on most maps). Gathers and scatters go
+through helpers whose vmap rule flattens the batch (XLA:CPU gathers with batch dimensions were
+~30x slower), and cells outside every segment are dropped from scatters rather than summed
+into a spare one.
 """
 
 from __future__ import annotations
@@ -240,20 +243,28 @@ def _take_vmap(axis_size, in_batched, table, index):
 
 @functools.cache
 def _segment_op(kind: str, num_segments: int):
-    """``segment_{sum,min}(data, ids, num_segments)`` with a flattening vmap rule."""
+    """``segment_{sum,min}(data, ids, num_segments)``; ids outside ``[0, num_segments)`` are
+    dropped, with a flattening vmap rule.
+
+    Give cells that belong to no segment an out-of-range id: XLA:CPU skips dropped updates
+    about 3x faster than it piles them onto one spare segment.
+    """
     reduce = jax.ops.segment_sum if kind == "sum" else jax.ops.segment_min
 
     @jax.custom_batching.custom_vmap
     def op(data, ids):
-        return reduce(data, ids, num_segments=num_segments)
+        return reduce(data, ids, num_segments=num_segments, mode="drop")
 
     @op.def_vmap
     def rule(axis_size, in_batched, data, ids):
         data = _batch_axis(data, in_batched[0], axis_size)
         ids = _batch_axis(ids, in_batched[1], axis_size).astype(jnp.int32)
+        total = axis_size * num_segments
         offset = (jnp.arange(axis_size, dtype=jnp.int32) * num_segments)[:, None]
+        inside = (ids >= 0) & (ids < num_segments)
+        flat_ids = jnp.where(inside, ids + offset, total).ravel()
         flat_data = data.reshape((-1, *data.shape[2:]))
-        out = _segment_op(kind, axis_size * num_segments)(flat_data, (ids + offset).ravel())
+        out = _segment_op(kind, total)(flat_data, flat_ids)
         return out.reshape((axis_size, num_segments, *data.shape[2:])), True
 
     return op
@@ -284,39 +295,141 @@ def _neighbor_min(labels: jax.Array, mask: jax.Array, connectivity: int, big: in
     return jnp.where(mask, out, big)
 
 
-def _hook_and_jump(labels, mask, connectivity: int, big: int, hook: bool) -> jax.Array:
-    """One union-find-style round: neighbour minimum, hook roots to it, two pointer jumps.
+def _hook_and_jump(labels, low, mask, big: int, hook: bool) -> jax.Array:
+    """One union-find-style round: hook roots to the neighbour minimum, two pointer jumps.
 
-    Labels are flat cell indices (``big`` off the mask); every step only lowers a label to the
-    index of a cell in the same component, so the loop ends at the component minimum. Hooking
-    (a scatter-min into the roots) cuts the round count on large maps (Berlin_1_256: 57 -> 5)
-    but costs more than it saves on small ones (`HOOK_MIN_CELLS`).
+    ``low`` is the neighbour minimum of ``labels`` (`_class_min`). Labels are flat cell
+    indices (``big`` off the mask); every step only lowers a label to the index of a cell in
+    the same component, so the loop ends at the component minimum. Hooking (a scatter-min into
+    the roots) cuts the round count on large maps (Berlin_1_256: 57 -> 5) but costs more than
+    it saves on small ones (`HOOK_MIN_CELLS`).
     """
-    low = _neighbor_min(labels, mask, connectivity, big)
     table = jnp.append(labels.ravel(), big)
     if hook:
-        hooked = _segment_op("min", big + 1)(low.ravel(), jnp.where(mask, labels, big).ravel())
+        hooked = _segment_op("min", big)(low.ravel(), jnp.where(mask, labels, big).ravel())
+        hooked = jnp.append(hooked, big)
         table = jnp.minimum(table, hooked)
     new = jnp.minimum(low, _take(table, labels))
     new = _take(table, new)
     return _take(jnp.append(new.ravel(), big), new)
 
 
-def _root_labels(mask: jax.Array, connectivity: int) -> jax.Array:
-    """Each masked cell's component minimum flat index; H*W off the mask."""
-    height, width = mask.shape
+def _class_min(labels, masks, connectivity: int, big: int) -> jax.Array:
+    """Neighbour minimum of ``labels`` within each of the disjoint ``masks``; ``big`` off them."""
+    low = jnp.full(labels.shape, big, labels.dtype)
+    for mask in masks:
+        own = _neighbor_min(jnp.where(mask, labels, big), mask, connectivity, big)
+        low = own if len(masks) == 1 else jnp.where(mask, own, low)
+    return low
+
+
+@functools.cache
+def _settle(connectivity: int, big: int, hook: bool):
+    """Rounds of `_hook_and_jump` until every label is its neighbourhood minimum.
+
+    The loop stops when every cell already holds its neighbourhood minimum: labels are then
+    constant on each component, and (being indices of the component's cells that only ever
+    decrease) equal to its minimum index. That test costs one neighbour pass, not a round.
+    Under `jax.vmap` the whole batch shares one loop that runs while any grid is unsettled; a
+    settled grid is a fixed point of a round, so no per-grid select is needed.
+    """
+
+    def one_round(state, masks):
+        labels, low = state
+        new = _hook_and_jump(labels, low, functools.reduce(jnp.logical_or, masks), big, hook)
+        return new, _class_min(new, masks, connectivity, big)
+
+    def unsettled(state):
+        labels, low = state
+        return jnp.any(low != labels)
+
+    @jax.custom_batching.custom_vmap
+    def settle(labels, masks):
+        start = (labels, _class_min(labels, masks, connectivity, big))
+        return jax.lax.while_loop(unsettled, lambda state: one_round(state, masks), start)[0]
+
+    @settle.def_vmap
+    def rule(axis_size, in_batched, labels, masks):
+        labels = _batch_axis(labels, in_batched[0], axis_size)
+        masks = tuple(
+            _batch_axis(m, b, axis_size) for m, b in zip(masks, in_batched[1], strict=True)
+        )
+        batched_round = jax.vmap(one_round)
+        start = (labels, jax.vmap(lambda x, m: _class_min(x, m, connectivity, big))(labels, masks))
+        out = jax.lax.while_loop(unsettled, lambda state: batched_round(state, masks), start)
+        return out[0], True
+
+    return settle
+
+
+def _root_labels(masks: tuple[jax.Array, ...], connectivity: int) -> jax.Array:
+    """Each masked cell's component minimum flat index; H*W off the masks.
+
+    ``masks`` are disjoint classes labelled together: components never cross classes, and
+    the classes share one loop and its pointer jumps (half the gathers of two calls).
+    """
+    height, width = masks[0].shape
     big = height * width
-    hook = big >= HOOK_MIN_CELLS
     dtype = jnp.int16 if big < 2**15 - 1 else jnp.int32  # less memory traffic on small maps
-    init = jnp.where(mask, jnp.arange(big, dtype=dtype).reshape(height, width), big)
+    any_mask = functools.reduce(jnp.logical_or, masks)
+    init = jnp.where(any_mask, jnp.arange(big, dtype=dtype).reshape(height, width), big)
+    return _settle(connectivity, big, big >= HOOK_MIN_CELLS)(init, masks)
 
-    def body(state):
-        labels, _ = state
-        new = _hook_and_jump(labels, mask, connectivity, big, hook)
-        return new, jnp.any(new != labels)
 
-    labels, _ = jax.lax.while_loop(lambda s: s[1], body, (init, jnp.asarray(True)))
-    return labels
+def _cumsum(x: jax.Array, block: int = 32) -> jax.Array:
+    """Inclusive cumulative sum of a 1-D int array: a triangular matmul within blocks of
+    ``block`` entries, then `jnp.cumsum` over the block totals.
+
+    XLA:CPU lowers `jnp.cumsum` to a reduce-window that measured 2.5x slower on batches of
+    900-cell maps. Exact: float32 sums of 0/1 entries within a block are small integers.
+    """
+    n = x.shape[0]
+    rows = -(-n // block)
+    blocks = jnp.pad(x, (0, rows * block - n)).reshape(rows, block).astype(jnp.float32)
+    within = (blocks @ jnp.asarray(np.triu(np.ones((block, block), np.float32)))).astype(x.dtype)
+    before = jnp.cumsum(within[:, -1]) - within[:, -1]
+    return (within + before[:, None]).reshape(-1)[:n]
+
+
+def _check_connectivity(connectivity) -> None:
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+
+
+def _ranked(masks: tuple[jax.Array, ...], roots: jax.Array):
+    """Root labels renumbered 0..n-1 per mask, in raster order of each component's first cell.
+
+    One cumulative sum per mask, then one lookup shared by all masks (a cell's root lies in
+    its own mask).
+    """
+    flat_index = jnp.arange(roots.size, dtype=jnp.int32).reshape(roots.shape)
+    is_root = roots == flat_index
+    table = jnp.full(roots.size + 1, -1, jnp.int32)  # last entry: off every mask
+    counts = []
+    for mask in masks:
+        own_root = (mask & is_root).ravel()
+        rank = _cumsum(own_root.astype(jnp.int32)) - 1
+        table = table.at[:-1].set(jnp.where(mask.ravel(), rank, table[:-1]))
+        counts.append(jnp.sum(own_root, dtype=jnp.int32))
+    labels = _take(table, roots)
+    return tuple(
+        (jnp.where(mask, labels, -1), count) for mask, count in zip(masks, counts, strict=True)
+    )
+
+
+def label_disjoint(masks, connectivity: int = 8) -> tuple[tuple[jax.Array, jax.Array], ...]:
+    """`label_components` of several disjoint boolean grids at the cost of about one.
+
+    Args:
+      masks: sequence of (H, W) bool grids, no cell in two of them (traced; not checked).
+      connectivity: 8 or 4 (static).
+
+    Returns:
+      One ``(labels, count)`` pair per mask, as `label_components` gives it.
+    """
+    _check_connectivity(connectivity)
+    masks = tuple(jnp.asarray(mask, dtype=bool) for mask in masks)
+    return _ranked(masks, _root_labels(masks, connectivity))
 
 
 def label_components(mask: jax.Array, connectivity: int = 8) -> tuple[jax.Array, jax.Array]:
@@ -332,15 +445,7 @@ def label_components(mask: jax.Array, connectivity: int = 8) -> tuple[jax.Array,
       labels: (H, W) int32, 0..n-1 on the mask, -1 elsewhere.
       count: () int32, number n of components.
     """
-    if connectivity not in (4, 8):
-        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
-    mask = jnp.asarray(mask, dtype=bool)
-    roots = _root_labels(mask, connectivity)
-    flat_index = jnp.arange(mask.size, dtype=jnp.int32).reshape(mask.shape)
-    is_root = (mask & (roots == flat_index)).ravel()
-    rank = jnp.cumsum(is_root.astype(jnp.int32)) - 1
-    labels = jnp.where(mask, _take(jnp.append(rank, -1), roots), -1)
-    return labels.astype(jnp.int32), jnp.sum(is_root, dtype=jnp.int32)
+    return label_disjoint((mask,), connectivity)[0]
 
 
 def obstacle_labels(occupied: jax.Array) -> jax.Array:
@@ -441,23 +546,29 @@ class _Regions(NamedTuple):
     count: jax.Array
 
 
-def _region_stats(gap_mask: jax.Array, gap_width: jax.Array, k_max: int, dtype) -> _Regions:
-    """Labels and per-region centroid, minimum width, size and narrowest cell."""
-    labels, count = label_components(gap_mask, 8)
-    seg = jnp.where((labels >= 0) & (labels < k_max), labels, k_max).ravel()
+def _region_stats(components, gap_mask: jax.Array, gap_width: jax.Array, k_max: int, dtype):
+    """Per-region centroid, minimum width, size and narrowest cell (a `_Regions`).
+
+    ``components`` is the ``(labels, count)`` pair of `label_components` of ``gap_mask``.
+    """
+    labels, count = components
+    seg = jnp.where((labels >= 0) & (labels < k_max), labels, k_max).ravel()  # k_max: none
     height, width = gap_mask.shape
     ii, jj = jnp.meshgrid(jnp.arange(height), jnp.arange(width), indexing="ij")
-    moments = jnp.stack([jnp.ones(gap_mask.size), ii.ravel(), jj.ravel()], axis=-1).astype(dtype)
-    sums = _segment_op("sum", k_max + 1)(moments, seg)[:k_max]
+    # the narrowest type no moment sum can overflow (int16 halves the scatter traffic)
+    bound = max(height, width) * gap_mask.size
+    moment_type = jnp.int16 if bound < 2**15 else jnp.int32 if bound < 2**31 else dtype
+    moments = jnp.stack([jnp.ones(gap_mask.size, int), ii.ravel(), jj.ravel()], axis=-1)
+    sums = _segment_op("sum", k_max)(moments.astype(moment_type), seg).astype(dtype)
     cells = sums[:, 0].astype(jnp.int32)
     valid = jnp.arange(k_max) < count
     center = jnp.where(valid[:, None], sums[:, 1:] / jnp.maximum(sums[:, :1], 1), 0)
-    min_width = _segment_op("min", k_max + 1)(gap_width.ravel(), seg)
+    min_width = _segment_op("min", k_max)(gap_width.ravel(), seg)
     flat = jnp.arange(gap_mask.size, dtype=jnp.int32)
-    at_min = gap_width.ravel() == _take(min_width, seg)
-    rep = _segment_op("min", k_max + 1)(jnp.where(at_min, flat, gap_mask.size), seg)[:k_max]
+    at_min = gap_width.ravel() == _take(jnp.append(min_width, jnp.inf), seg)
+    rep = _segment_op("min", k_max)(jnp.where(at_min, flat, gap_mask.size), seg)
     region_label = jnp.where(seg < k_max, seg, -1).reshape(gap_mask.shape).astype(jnp.int32)
-    width_out = jnp.where(valid, min_width[:k_max], 0).astype(dtype)
+    width_out = jnp.where(valid, min_width, 0).astype(dtype)
     return _Regions(region_label, center.astype(dtype), width_out, cells, rep, valid, count)
 
 
@@ -473,7 +584,9 @@ def _region_geometry(regions: _Regions, orientation, runs: _Runs, labels_flat, p
     ext_rep = ij[0] * ext_width + ij[1]
     ends = []
     for sign, side in ((-1, runs.back), (1, runs.fwd)):
-        at_rep = _take(jnp.stack(side).reshape(-1), k * (ext_width * (height + 2 * pad)) + ext_rep)
+        # K lookups per orientation, then pick k: no (4, H, W) stack of the run planes
+        per_k = [_take(plane.ravel(), ext_rep).astype(jnp.int32) for plane in side]
+        at_rep = jnp.select([k == o for o in range(3)], per_k[:3], per_k[3])
         ends.append(_take(labels_flat, _end_cells(at_rep, k, sign, ij, ext_width)))
     valid = regions.valid[:, None]
     obstacles = jnp.where(valid, jnp.stack(ends, axis=-1), -1).astype(jnp.int32)
@@ -493,12 +606,16 @@ def _check_grid(occupied) -> jax.Array:
     return occupied.astype(bool)
 
 
-def _extended(occupied: jax.Array, labels: jax.Array, border: str):
-    """Grid and flat label table the runs are measured on (with a virtual border ring)."""
+def _extended_grid(occupied: jax.Array, border: str) -> jax.Array:
+    """The grid the runs are measured on (with a virtual border ring)."""
+    return occupied if border == "open" else jnp.pad(occupied, 1, constant_values=True)
+
+
+def _extended_labels(labels: jax.Array, border: str) -> jax.Array:
+    """Flat obstacle label table of `_extended_grid` (the ring has `BORDER_LABEL`)."""
     if border == "open":
-        return occupied, labels.ravel()
-    ring = jnp.pad(occupied, 1, constant_values=True)
-    return ring, jnp.pad(labels, 1, constant_values=BORDER_LABEL).ravel()
+        return labels.ravel()
+    return jnp.pad(labels, 1, constant_values=BORDER_LABEL).ravel()
 
 
 def _crop(x: jax.Array, border: str) -> jax.Array:
@@ -518,15 +635,24 @@ def gap_map(occupied: jax.Array, config: GapConfig) -> GapMap:
     """
     occupied = _check_grid(occupied)
     dtype = jnp.result_type(float)
-    labels = obstacle_labels(occupied)
-    grid, labels_flat = _extended(occupied, labels, config.border)
+    grid = _extended_grid(occupied, config.border)
     rounds = _doubling_rounds(config, grid.shape)
     big = 2**rounds  # step counts saturate here: ">= big" means far or no obstacle
     runs = _runs(grid, rounds, big)
-    orientation, gap_width = _gap_cells(runs, grid, labels_flat, config, big, dtype)
-    orientation, gap_width = _crop(orientation, config.border), _crop(gap_width, config.border)
-    gap_mask = orientation >= 0
-    regions = _region_stats(gap_mask, gap_width, config.max_regions, dtype)
+    if config.reading == "literal":  # gap cells need the obstacle labels first
+        labels = obstacle_labels(occupied)
+        labels_flat = _extended_labels(labels, config.border)
+        orientation, gap_width = _gap_cells(runs, grid, labels_flat, config, big, dtype)
+        orientation, gap_width = _crop(orientation, config.border), _crop(gap_width, config.border)
+        gap_mask = orientation >= 0
+        components = label_components(gap_mask, 8)
+    else:  # obstacles and gap cells are disjoint: label both in one loop
+        orientation, gap_width = _gap_cells(runs, grid, None, config, big, dtype)
+        orientation, gap_width = _crop(orientation, config.border), _crop(gap_width, config.border)
+        gap_mask = orientation >= 0
+        (labels, _), components = label_disjoint((occupied, gap_mask), 8)
+        labels_flat = _extended_labels(labels, config.border)
+    regions = _region_stats(components, gap_mask, gap_width, config.max_regions, dtype)
     pad = 0 if config.border == "open" else 1
     unit, obstacles = _region_geometry(regions, orientation, runs, labels_flat, pad, dtype)
     overflow = regions.count > config.max_regions

@@ -21,6 +21,7 @@ from gapjax.gapmap import (
     GapConfig,
     gap_map,
     label_components,
+    label_disjoint,
     obstacle_labels,
     regions_to_records,
 )
@@ -109,10 +110,36 @@ def test_labels_equal_scipy(case, connectivity):
         assert int(n) == count
 
 
+@functools.cache
+def _batched_disjoint(connectivity):
+    return jax.jit(jax.vmap(lambda a, b: label_disjoint((a, b), connectivity)))
+
+
+@SETTINGS
+@given(cases, st.sampled_from([4, 8]))
+def test_disjoint_labels_equal_scipy_per_mask(case, connectivity):
+    """Two disjoint masks labelled in one loop: each as scipy labels it alone, even where
+    components of the two masks touch (a random split of a random grid)."""
+    first = _batch(case[0] % 2, *case[1:])
+    second = ~first & (np.random.default_rng(case[1] + 1).random(first.shape) < 0.7)
+    structure = ndimage.generate_binary_structure(2, 1 if connectivity == 4 else 2)
+    out = _batched_disjoint(connectivity)(jnp.asarray(first), jnp.asarray(second))
+    for masks, (labels, counts) in zip((first, second), out, strict=True):
+        for mask, lab, n in zip(masks, np.asarray(labels), np.asarray(counts), strict=True):
+            expected, count = ndimage.label(mask, structure)
+            np.testing.assert_array_equal(lab, expected - 1)
+            assert int(n) == count
+
+
 def test_labels_on_spiral_and_real_map(data_dir):
     occ = np.asarray(load_map(data_dir / "movingai/mapf/maze-128-128-2.map").occupied)
     expected = ndimage.label(occ, np.ones((3, 3)))[0] - 1
     assert _same_partition(np.asarray(obstacle_labels(occ)), expected)
+    (occ_labels, _), (free_labels, n_free) = label_disjoint((occ, ~occ), 8)  # hooking path
+    np.testing.assert_array_equal(np.asarray(occ_labels), expected)
+    free_expected, free_count = ndimage.label(~occ, np.ones((3, 3)))
+    np.testing.assert_array_equal(np.asarray(free_labels), free_expected - 1)
+    assert int(n_free) == free_count
     spiral = np.zeros((41, 41), bool)  # one long snake: many propagation steps without jumps
     for r in range(0, 21, 2):
         spiral[r, r : 41 - r] = spiral[40 - r, r : 41 - r] = True
