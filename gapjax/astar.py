@@ -20,6 +20,14 @@ expansions, so the search degrades towards Dijkstra) and "normalized" (i divided
 start-goal distance + 1). The priority is recomputed for every open cell each iteration with
 the current w (a heap would keep the w of insertion time).
 
+The gap planner's default (`AStarWeights.routed`) is a measured variant of Eq 1-5: where a
+cell and the goal lie in different "rooms" (components of free space without the gap cells),
+every path must pass gap regions, and `gap_route_bound` gives a lower bound on the remaining
+cost through the relevant gap (the first gap of the cheapest room-to-room route, computed on
+the small gap-region graph). Eq 1-3's h is stretched by that bound's ratio to the octile
+distance; the r / R factor of Eq 4-5 is kept as a coefficient (0 by default: it measured
+longer paths).
+
 Kernels are written for one query; batch them with `jax.vmap` (over queries, maps or
 weights). Everything here is `jit`-able; eager input checks are in `check_query`.
 """
@@ -119,11 +127,13 @@ def _leaf(value, dtype):
 class AStarWeights(NamedTuple):
     """Traced heuristic coefficients (a pytree of scalar float arrays; sweeps compile once).
 
-    The priority is ``f = g + w (1 + gap_ratio * min(r / R, ratio_cap)) h`` with
+    The priority is ``f = g + w (1 + gap_ratio * min(r / R, ratio_cap)) tau h`` with
     ``h = h_grid * octile + h_euclid * Euclidean + h_cheb * Chebyshev`` (Eq 1-5; the grid
     metric is Manhattan when 4-connected), ``r`` the distance to the relevant gap center, ``R``
-    the distance to the goal, and ``w = 1 + dynamic * (w_eq6 - 1)`` (Eq 6). The gap terms are
-    used in ``mode="gap"`` only.
+    the distance to the goal, ``w = 1 + dynamic * (w_eq6 - 1)`` (Eq 6) and the route factor
+    ``tau = 1 + gap_route * (route / octile - 1)`` (``route`` from `gap_route_bound`, a lower
+    bound on the cost to go, so ``tau * octile`` stays admissible for ``gap_route`` in [0, 1]).
+    The gap terms (r / R, Eq 6, tau) are used in ``mode="gap"`` only.
 
     Attributes:
       h_grid: coefficient of the exact grid metric (octile / Manhattan); admissible when <= 1.
@@ -132,6 +142,8 @@ class AStarWeights(NamedTuple):
       gap_ratio: coefficient of r / R (Eq 4-5).
       ratio_cap: upper clip of r / R (bounds the inflation of h).
       dynamic: 1 applies the dynamic weight of Eq 6, 0 disables it (w = 1).
+      gap_route: 1 stretches h by the gap-route lower bound (`gap_route_bound`), 0 disables
+        it (tau = 1).
     """
 
     h_grid: jax.Array
@@ -140,6 +152,7 @@ class AStarWeights(NamedTuple):
     gap_ratio: jax.Array
     ratio_cap: jax.Array
     dynamic: jax.Array
+    gap_route: jax.Array
 
     @classmethod
     def classical(cls, dtype=None) -> AStarWeights:
@@ -153,30 +166,45 @@ class AStarWeights(NamedTuple):
 
     @classmethod
     def paper_static(cls, dtype=None) -> AStarWeights:
-        """Eq 1-5 without the dynamic weight of Eq 6: the gap planner's default.
+        """Eq 1-5 without the dynamic weight of Eq 6 (the gap planner's former default).
 
         Measured on 124 paper-like 30 x 30 queries (``sweeps/bench_global.py``): 0.70x the
         classical search's closed cells at median length ratio 1.000, where Eq 6 made the
-        search close more cells (1.30x normalized, 2.91x literal).
+        search close more cells (1.30x normalized, 2.91x literal); but up to +19% length on
+        the paper scenarios and 1.2x the classical cells on scenario 4.
         """
         return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 0.0, dtype=dtype)
 
     @classmethod
-    def make(cls, h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, dtype=None):
+    def routed(cls, dtype=None) -> AStarWeights:
+        """The gap planner's default: h = 1.3 h1 + 0.6 h2 (Eq 1-3) stretched by the gap route.
+
+        No r / R factor and no Eq 6 (both measured longer paths or more cells). Chosen by a
+        sweep on the paper-like queries of ``sweeps/bench_global.py`` (neighbouring
+        coefficients 1.2-1.5 / 0.3-0.7 measured alike): 0.17-0.26x the classical closed
+        cells on the paper scenarios 1-4 at equal length. Bound: 1.9 x the optimum.
+        """
+        return cls.make(0.0, 1.3, 0.6, 0.0, 1.0, 0.0, 1.0, dtype=dtype)
+
+    @classmethod
+    def make(
+        cls, h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route=0.0, dtype=None
+    ):
         """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
-        values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic)
+        values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route)
         return cls(*(_leaf(v, dtype) for v in values))
 
     def inflation_bound(self) -> float:
         """Eager upper bound k on L / optimal for these weights (without direction pruning).
 
-        ``h <= (h_grid + h_euclid + h_cheb) * octile`` and the gap factor is at most
-        ``1 + gap_ratio * ratio_cap``; with w <= 1 a weighted A* with re-opening returns a
-        path of at most ``max(1, that product)`` times the optimum.
+        ``h <= (h_grid + h_euclid + h_cheb) * octile``, the gap factor is at most
+        ``1 + gap_ratio * ratio_cap`` and ``tau * octile <= max(1, gap_route) * h*`` (the route
+        bound is admissible); with w <= 1 a weighted A* with re-opening returns a path of at
+        most ``max(1, the product)`` times the optimum.
         """
         grid = float(self.h_grid) + float(self.h_euclid) + float(self.h_cheb)
         factor = 1.0 + max(float(self.gap_ratio), 0.0) * max(float(self.ratio_cap), 0.0)
-        return max(1.0, grid * factor)
+        return max(1.0, grid * factor * max(1.0, float(self.gap_route)))
 
 
 class GapGuide(NamedTuple):
@@ -324,6 +352,131 @@ def relevant_gap(shape, goal_ij, guide: GapGuide, dtype) -> _GapField:
     return _GapField(ratio, toward, between)
 
 
+class _Rooms(NamedTuple):
+    """Free space split at the gap cells (the nodes and cells of `gap_route_bound`)."""
+
+    label: jax.Array  # (H, W) int32 room (component of free non-gap cells), H*W where none
+    region: jax.Array  # (H, W) int32 valid gap region, K where none
+    goal_room: jax.Array  # int32 room of the goal (H*W when the goal lies in a gap)
+    goal_region: jax.Array  # int32 gap region of the goal (K when none)
+
+
+def _dilate(mask: jax.Array) -> jax.Array:
+    """A cell and its 8 neighbours."""
+    out = mask
+    for d_row, d_col in DIRECTIONS:
+        out = out | _shift(mask, d_row, d_col, False)
+    return out
+
+
+def _rooms(occupied, goal_ij, guide: GapGuide) -> _Rooms:
+    from gapjax.gapmap import label_components  # upstream stage; imported late (cheap import)
+
+    n_slots = guide.region_valid.shape[0]
+    label = guide.region_label
+    valid = (label >= 0) & guide.region_valid[jnp.clip(label, 0, n_slots - 1)] & ~occupied
+    region = jnp.where(valid, label, n_slots).astype(jnp.int32)
+    free = ~occupied & ~valid
+    room, _ = label_components(free, 8)
+    room = jnp.where(room >= 0, room, occupied.size).astype(jnp.int32)
+    return _Rooms(room, region, room[goal_ij[0], goal_ij[1]], region[goal_ij[0], goal_ij[1]])
+
+
+def _touching(rooms: _Rooms, k, valid) -> tuple[jax.Array, jax.Array]:
+    """Cells of gap region k and of the rooms next to it; whether the goal is among them."""
+    size = rooms.label.size
+    members = rooms.region == k
+    near = jnp.where(_dilate(members), rooms.label, size)
+    flags = jnp.zeros(size + 1, bool).at[near.ravel()].set(True).at[size].set(False)
+    reaches_goal = flags[rooms.goal_room] | (rooms.goal_region == k)
+    return (flags[rooms.label] | members) & valid[k], reaches_goal & valid[k]
+
+
+def _route_costs(rooms: _Rooms, centers, radius, goal, valid, metric) -> jax.Array:
+    """(K,) lower bound on the cost from any cell of each gap region to the goal.
+
+    Graph: gap regions, linked when they touch or share a room; a link costs at least the
+    center distance minus both radii (shortest paths by K Bellman-Ford rounds).
+    """
+    n_slots = centers.shape[0]
+
+    def row(k, carry):
+        links, reaches = carry
+        touch, reaches_goal = _touching(rooms, k, valid)
+        hits = jax.ops.segment_max(
+            _dilate(touch).ravel().astype(jnp.int32), rooms.region.ravel(), n_slots + 1
+        )
+        return links.at[k].set((hits[:n_slots] > 0) & valid), reaches.at[k].set(reaches_goal)
+
+    init = (jnp.zeros((n_slots, n_slots), bool), jnp.zeros((n_slots,), bool))
+    links, reaches = jax.lax.fori_loop(0, n_slots, row, init)
+    link_cost = metric(centers[:, None] - centers[None]) - radius[:, None] - radius[None]
+    link_cost = jnp.where(links, jnp.maximum(link_cost, 0.0), jnp.inf)
+    last = jnp.maximum(metric(centers - goal) - radius, 0.0)
+    cost = jnp.where(reaches, last, jnp.inf)
+
+    def relax(_, cost):
+        return jnp.minimum(cost, jnp.min(link_cost + cost[None], axis=-1))
+
+    return jax.lax.fori_loop(0, n_slots, relax, cost)
+
+
+def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dtype) -> jax.Array:
+    """(H, W) lower bound on the cost to the goal that knows which gaps must be passed.
+
+    Rooms are the 8-connected components of the free cells outside the gap regions; a path
+    leaving a room enters a gap region touching it. So from a cell whose room is not the
+    goal's, the cost is at least ``min_k d(n, region k) + D(k)`` over the regions k touching
+    the room (``d``: grid metric to the region's center minus its radius; ``D``: the same
+    bound from region k on, over the graph of gap regions). The relevant gap of a cell is the
+    minimizing k. Elsewhere (the goal's room, no route) the bound is the grid metric. Always
+    <= the true cost (admissible) for any guide. Cost: O(K H W) with K region slots.
+
+    Args:
+      occupied: (H, W) bool, True = obstacle (traced).
+      goal_ij: (2,) int goal cell (row, col) (traced).
+      guide: `GapGuide` (traced); only region_label, region_center_ij, region_valid are used.
+      config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
+      dtype: float dtype of the result.
+
+    Returns:
+      (H, W) float bound [cells] (>= the grid metric to the goal). Not differentiable.
+    """
+    occupied = jnp.asarray(occupied, bool)
+    goal_ij = jnp.asarray(goal_ij, jnp.int32)
+    guide = GapGuide(*(jnp.asarray(x) for x in guide))
+    shape = occupied.shape
+    cells = jnp.stack(jnp.meshgrid(*(jnp.arange(s, dtype=dtype) for s in shape), indexing="ij"))
+    cells = jnp.moveaxis(cells, 0, -1)
+    goal = goal_ij.astype(dtype)
+    centers = guide.region_center_ij.astype(dtype)
+    n_slots = centers.shape[0]
+
+    def metric(delta):
+        delta = jnp.abs(delta)
+        return grid_metric(delta[..., 0], delta[..., 1], config.connectivity)
+
+    rooms = _rooms(occupied, goal_ij, guide)
+    own = metric(cells - centers[jnp.minimum(rooms.region, n_slots - 1)])
+    inside = rooms.region < n_slots
+    radius = jax.ops.segment_max(
+        jnp.where(inside, own, 0.0).ravel(), rooms.region.ravel(), n_slots + 1
+    )
+    radius = jnp.maximum(radius[:n_slots], 0.0)
+    valid = guide.region_valid
+    cost = _route_costs(rooms, centers, radius, goal, valid, metric)
+
+    def visit(k, best):
+        touch, _ = _touching(rooms, k, valid)
+        via = jnp.maximum(metric(cells - centers[k]) - radius[k], 0.0) + cost[k]
+        return jnp.where(touch, jnp.minimum(best, via), best)
+
+    best = jax.lax.fori_loop(0, n_slots, visit, jnp.full(shape, jnp.inf, dtype))
+    base = metric(cells - goal)
+    same_room = (rooms.label == rooms.goal_room) & (rooms.goal_room < occupied.size)
+    return jnp.where(same_room | ~jnp.isfinite(best), base, jnp.maximum(best, base))
+
+
 def allowed_moves(field: _GapField, config: AStarConfig) -> jax.Array:
     """(D, H, W) bool per *source* cell: False for the moves pointing away from the gap."""
     norm = jnp.linalg.norm(field.toward_gap, axis=-1)
@@ -358,15 +511,26 @@ class _Priority(NamedTuple):
     dynamic: jax.Array  # Eq 6 toggle
 
 
-def _priority(shape, start_ij, goal_ij, config, weights, guide, dtype):
+def _route_factor(occupied, goal_ij, config, weights, guide, dtype) -> jax.Array:
+    """tau = 1 + gap_route * (route / grid metric - 1): the stretch of h by the gap route."""
+    route = gap_route_bound(occupied, goal_ij, guide, config, dtype)
+    d_row, d_col = _metric_planes(occupied.shape, goal_ij, dtype)
+    grid = grid_metric(d_row, d_col, config.connectivity)
+    stretch = jnp.where(grid > 0, route / jnp.where(grid > 0, grid, 1.0), 1.0)
+    return 1.0 + weights.gap_route.astype(dtype) * (stretch - 1.0)
+
+
+def _priority(occupied, start_ij, goal_ij, config, weights, guide, dtype):
     """Heuristic planes and the per-source move masks (None unless pruning)."""
+    shape = occupied.shape
     h = heuristic(shape, goal_ij, config, weights, dtype)
     if config.mode == "classical" or guide is None:
         empty = _Priority(h, jnp.zeros(shape, jnp.int32), jnp.zeros((1,), bool), 1.0, 0.0)
         return (empty if config.mode == "gap" else _Priority(h, None, None, None, None)), None
     field = relevant_gap(shape, goal_ij, guide, dtype)
     cap = weights.ratio_cap.astype(dtype)
-    h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(field.ratio, cap)) * h
+    tau = _route_factor(occupied, goal_ij, config, weights, guide, dtype)
+    h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(field.ratio, cap)) * tau * h
     n_slots = guide.region_valid.shape[0]
     labels = jnp.where(guide.region_label >= 0, guide.region_label, n_slots).astype(jnp.int32)
     if config.eq6 == "literal":
@@ -535,7 +699,7 @@ def plan(
     shape = occupied.shape
     dtype = jnp.result_type(float)
     tol = 16 * float(jnp.finfo(dtype).eps) * (shape[0] + shape[1])
-    prio, allowed = _priority(shape, start_ij, goal_ij, config, weights, guide, dtype)
+    prio, allowed = _priority(occupied, start_ij, goal_ij, config, weights, guide, dtype)
     if config.engine == "tiled":
         from gapjax import astar_tiled  # same stage; imported here to avoid a cycle
 

@@ -7,6 +7,7 @@ dict per query (JSON-ready: non-finite numbers become None).
 
 from __future__ import annotations
 
+import functools
 import time
 
 import jax
@@ -81,6 +82,20 @@ def _query_fn(config: AStarConfig, prune_config: PruneConfig, planner: str):
     return one
 
 
+@functools.cache
+def _batched_planner(config: AStarConfig, prune_config: PruneConfig, planner: str):
+    """The jitted batch of `_query_fn` (one object per settings, so jax's cache is reused)."""
+    one = _query_fn(config, prune_config, planner)
+
+    def batched(occ, occ_inflated, starts, goals, weights, guide):
+        def query(ends):
+            return one(occ, occ_inflated, ends[0], ends[1], weights, guide)
+
+        return jax.lax.map(query, (starts, goals))
+
+    return jax.jit(batched)
+
+
 def _finite(value) -> float | None:
     value = float(value)
     return value if np.isfinite(value) else None
@@ -125,11 +140,13 @@ def plan_queries(
       occupied: (H, W) bool-like grid, nonzero = obstacle.
       starts_xy, goals_xy: (N, 2) int cells x = column, y = row.
       planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
-        paper's Eq 1-6 and gap-point pruning; needs `gapjax.gapmap` unless ``guide`` given).
+        paper's gap-guided search, Eq 1-6 as read in `gapjax.astar`, and gap-point pruning;
+        needs `gapjax.gapmap` unless ``guide`` given).
       config: search settings; default `default_config` (``expanded`` then counts the cells
         closed by that engine; pass ``AStarConfig(mode=planner)`` for best-first A* counts).
-      weights: default `AStarWeights.classical()` / `AStarWeights.paper_static()` (the
-        paper's Eq 1-5; Eq 6 is left out by default because it measured worse).
+      weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
+        h stretched by the gap-route lower bound; the r / R factor of Eq 4-5 and Eq 6 are
+        left out by default because they measured longer paths or more cells).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
       prune_config: `PruneConfig`; default `PruneConfig()`.
@@ -157,22 +174,14 @@ def plan_queries(
     config = config or default_config(planner, occ.shape)
     if weights is None:
         gap = planner == "gap"
-        weights = AStarWeights.paper_static() if gap else AStarWeights.classical()
+        weights = AStarWeights.routed() if gap else AStarWeights.classical()
     validate_weights(weights)
     if planner == "gap" and guide is None:
         guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
-    one = _query_fn(config, prune_config or PruneConfig(), planner)
-
-    def batched(occ, occ_inflated, starts, goals, weights, guide):
-        def query(ends):
-            return one(occ, occ_inflated, ends[0], ends[1], weights, guide)
-
-        return jax.lax.map(query, (starts, goals))
-
-    batched = jax.jit(batched)
+    batched = _batched_planner(config, prune_config or PruneConfig(), planner)
     args = (occ, occ_inflated, jnp.asarray(starts), jnp.asarray(goals), weights, guide)
-    compiled = batched.lower(*args).compile()
+    compiled = batched.lower(*args).compile()  # cached: compiles once per settings and shapes
     t0 = time.perf_counter()
     result, pruned, turns = jax.block_until_ready(compiled(*args))
     per_query = (time.perf_counter() - t0) / len(starts)

@@ -2,7 +2,7 @@
 networkx and pathfinding on shared MovingAI maps, and gap vs classical mode on 30 x 30
 paper-like scenarios.
 
-Usage: python sweeps/bench_global.py [--quick] [--out DIR]
+Usage: python sweeps/bench_global.py [--quick] [--out DIR] [--part all|maps|gap]
 
 Part 1 (MovingAI): for each map, the same scen queries go to every planner. gapjax runs one
 query per jitted call ("single") and all queries in one vmapped call ("batch", time / query);
@@ -13,7 +13,9 @@ and pathfinding run a subset of the queries on big maps. Ratios are gapjax time 
 
 Part 2 (paper-like): the paper's four reconstructed scenarios plus generated narrow-gap walls
 and random fields (30 x 30): cells closed and grid path length of each gap-mode preset
-relative to the exact classical search on the same query.
+relative to the exact classical search on the same query (best-first, band 0), and whether
+the issue-4 target holds (``goal_met``: expanded <= 50% of classical at <= 2% longer paths, on
+each paper scenario and for the median over all queries).
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ FULL_MAPS = (
 QUICK_MAPS = (("mapf/random-32-32-20.map", "mapf/random-32-32-20-random-1.scen", 4),)
 SLOW_PEER_QUERIES = 4  # networkx / pathfinding queries per map (pure Python)
 FULL_ENGINE_MAX_CELLS = (10_000, 70_000)  # full-grid engine: band 0 / band > 0 map sizes
+GOAL_EXPANDED_RATIO = 0.5  # issue 4: gap mode closes <= 50% of the classical cells ...
+GOAL_LENGTH_RATIO = 1.02  # ... at <= 2% longer grid paths
 
 
 # ------------------------------------------------------------------------------ peers
@@ -318,6 +322,7 @@ def gap_presets(quick=False):
 
     gap_mode = AStarConfig(mode="gap")
     presets = {
+        "routed": (gap_mode, AStarWeights.routed()),  # the gap planner's default
         "paper_literal": (AStarConfig(mode="gap", eq6="literal"), AStarWeights.paper()),
         "paper_normalized": (gap_mode, AStarWeights.paper()),
         "paper_static": (gap_mode, AStarWeights.paper_static()),
@@ -328,10 +333,42 @@ def gap_presets(quick=False):
         "paper_static_k2_cap3": (gap_mode, AStarWeights.make(0, 1, 1, 2, 3, 0)),
         "octile_gap_ratio": (gap_mode, AStarWeights.make(1, 0, 0, 1, 1, 0)),
         "weighted_octile_x2": (gap_mode, AStarWeights.make(2, 0, 0, 0, 1, 0)),
+        # Ablations of the default: without the gap route, the paper's h1 + h2 with the route.
+        "routed_no_route": (gap_mode, AStarWeights.make(0, 1.3, 0.6, 0, 1, 0, 0)),
+        "route_paper_h": (gap_mode, AStarWeights.make(0, 1, 1, 0, 1, 0, 1)),
+        "route_paper_h_x0.9": (gap_mode, AStarWeights.make(0, 0.9, 0.9, 0, 1, 0, 1)),
+        # The default at `global_plan.default_config`'s band 2 (fewer iterations, more cells).
+        "routed_band2": (AStarConfig(mode="gap", band=2.0), AStarWeights.routed()),
     }
     if quick:
-        return {"paper_normalized": presets["paper_normalized"]}
+        return {name: presets[name] for name in ("routed", "paper_normalized")}
     return presets
+
+
+def goal_check(exp_ratio, len_ratio, names) -> dict:
+    """The issue-4 target per paper scenario and for the medians over all / generated queries."""
+    paper = [k for k, name in enumerate(names) if name.startswith("paper")]
+    generated = [k for k, name in enumerate(names) if not name.startswith("paper")]
+
+    def met(e, length):
+        return bool(e <= GOAL_EXPANDED_RATIO and length <= GOAL_LENGTH_RATIO + 1e-9)
+
+    per_paper = {names[k]: met(exp_ratio[k], len_ratio[k]) for k in paper}
+    out = {
+        "goal_paper": per_paper,
+        "goal_met_paper": all(per_paper.values()),
+        "goal_met_median": met(np.median(exp_ratio), np.nanmedian(len_ratio)),
+    }
+    if generated:
+        gen_exp, gen_len = exp_ratio[generated], len_ratio[generated]
+        out["expanded_ratio_median_generated"] = float(np.median(gen_exp))
+        out["length_ratio_median_generated"] = float(np.nanmedian(gen_len))
+        out["goal_met_median_generated"] = met(np.median(gen_exp), np.nanmedian(gen_len))
+        for kind in sorted({names[k] for k in generated}):
+            rows = [k for k in generated if names[k] == kind]
+            out[f"expanded_ratio_median_{kind}"] = float(np.median(exp_ratio[rows]))
+    out["goal_met"] = out["goal_met_paper"] and out["goal_met_median"]
+    return out
 
 
 def bench_gap(n_generated, repeats, quick=False):
@@ -358,6 +395,8 @@ def bench_gap(n_generated, repeats, quick=False):
     base_len, base_exp = np.asarray(base.length), np.asarray(base.expanded)
     result = {
         "queries": len(names),
+        "default": "routed",
+        "goal": {"expanded_ratio_max": GOAL_EXPANDED_RATIO, "length_ratio_max": GOAL_LENGTH_RATIO},
         "regions_median": float(np.median(guides.region_valid.sum(1))),
         "classical": {"expanded_median": float(np.median(base_exp)), "s_per_query": base_s},
         "paper_scenarios": {},
@@ -374,6 +413,7 @@ def bench_gap(n_generated, repeats, quick=False):
             "length_ratio_median": float(np.nanmedian(len_ratio)),
             "length_ratio_max": float(np.nanmax(len_ratio)),
             "s_per_query": secs,
+            **goal_check(exp_ratio, len_ratio, names),
         }
         result["paper_scenarios"][name] = [
             {
@@ -389,6 +429,13 @@ def bench_gap(n_generated, repeats, quick=False):
 
 # ------------------------------------------------------------------------------ report
 def print_tables(maps, gap, quick=False):
+    if maps:
+        print_map_table(maps)
+    if gap:
+        print_gap_table(gap, quick)
+
+
+def print_map_table(maps):
     print("\nMovingAI (median s/query; ratio = gapjax / peer, >1 = gapjax slower)")
     head = f"{'map':<22}{'scipy':>10}{'pyastar':>10}{'nx':>10}{'pathf':>10}"
     print(
@@ -406,14 +453,25 @@ def print_tables(maps, gap, quick=False):
                 f"{b['map_s_per_query']:>10.2e}{b['ratio_map_vs_scipy']:>8.2f}"
                 f"{b['expanded_median_slow']:>8.0f}{row['heapq_expanded']:>8.0f}"
             )
+
+
+def print_gap_table(gap, quick=False):
     print(f"\nPaper-like 30x30 ({gap['queries']} queries; ratios vs exact classical)")
-    print(f"{'preset':<22}{'success':>8}{'exp med':>9}{'exp mean':>9}{'len med':>9}{'len max':>9}")
+    print(
+        f"{'preset':<22}{'success':>8}{'exp med':>9}{'exp mean':>9}{'len med':>9}{'len max':>9}"
+        f"  {'paper 1-4 expanded ratio @ length ratio':<48}{'goal':>5}"
+    )
     for name in gap_presets(quick):
         r = gap[name]
+        paper = " ".join(
+            f"{p['expanded'] / p['classical_expanded']:.2f}"
+            f"@{p['length'] / p['classical_length']:.3f}"
+            for p in gap["paper_scenarios"][name]
+        )
         print(
             f"{name:<22}{r['success']:>8.2f}{r['expanded_ratio_median']:>9.3f}"
             f"{r['expanded_ratio_mean']:>9.3f}{r['length_ratio_median']:>9.4f}"
-            f"{r['length_ratio_max']:>9.4f}"
+            f"{r['length_ratio_max']:>9.4f}  {paper:<48}{'yes' if r['goal_met'] else 'no':>5}"
         )
 
 
@@ -424,14 +482,23 @@ def main(argv=None):
     parser.add_argument(
         "--variants", default="full:0,full:2,tiled:6", help="comma-separated engine:band"
     )
+    parser.add_argument(
+        "--part",
+        choices=("all", "maps", "gap"),
+        default="all",
+        help="run both parts (default), only part 1 (MovingAI) or only part 2 (gap mode)",
+    )
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)  # exact lengths (the benchmark's own process)
     variants = [(v.split(":")[0], float(v.split(":")[1])) for v in args.variants.split(",")]
     maps_spec = QUICK_MAPS if args.quick else FULL_MAPS
     repeats = 1 if args.quick else 3
     t0 = time.perf_counter()
-    maps = [bench_map(m, s, n, variants, repeats) for m, s, n in maps_spec]
-    gap = bench_gap(0 if args.quick else 60, repeats, args.quick)
+    maps, gap = [], {}
+    if args.part in ("all", "maps"):
+        maps = [bench_map(m, s, n, variants, repeats) for m, s, n in maps_spec]
+    if args.part in ("all", "gap"):
+        gap = bench_gap(0 if args.quick else 60, repeats, args.quick)
     print_tables(maps, gap, args.quick)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -440,6 +507,7 @@ def main(argv=None):
         "variants": [f"{e}:{b:g}" for e, b in variants],
         "device": jax.devices()[0].device_kind,
         "jax": jax.__version__,
+        "part": args.part,
         "maps": maps,
         "gap": gap,
         "wall_s": time.perf_counter() - t0,

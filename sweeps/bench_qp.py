@@ -71,6 +71,18 @@ def median_ms(fn, repeats: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+def interleaved_median_ms(fns: dict, repeats: int) -> dict:
+    """Median ms of each callable, calling them in turn so that all see the same machine load
+    (the cheap equality-only rows swing by ~2x between back-to-back runs otherwise)."""
+    times = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: 1e3 * statistics.median(t) for name, t in times.items()}
+
+
 def joint_system_numpy(waypoints, durations):
     """Banded (LAPACK) form of the joint system of `tj.min_jerk_banded`, one matrix for both
     axes: ``ab`` (7, 2(N+1)) diagonal-ordered and ``rhs`` (2(N+1), 2)."""
@@ -189,10 +201,17 @@ def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
     start = time.perf_counter()
     ref = np.asarray(jax.block_until_ready(tj.min_jerk_banded(wp_j, dur_j)).control_points)
     compile_s[f"banded_N{n_seg}"] = time.perf_counter() - start
-    rows = [
-        row(n_seg, "eq", "gapjax banded jit", median_ms(
-            lambda: jax.block_until_ready(tj.min_jerk_banded(wp_j, dur_j)), repeats), 0.0)
-    ]  # fmt: skip
+    ab, rhs = joint_system_numpy(waypoints, durations)
+    lapack = lapack_banded(waypoints, durations, ab, rhs)
+    single = interleaved_median_ms(
+        {
+            "jax": lambda: jax.block_until_ready(tj.min_jerk_banded(wp_j, dur_j)),
+            "lapack": lambda: scipy.linalg.solve_banded((3, 3), ab, rhs, check_finite=False),
+            "lapack_cp": lambda: lapack_banded(waypoints, durations, ab, rhs),
+        },
+        max(repeats, 10 * repeats),  # microsecond rows: cheap to repeat, noisy otherwise
+    )
+    rows = [row(n_seg, "eq", "gapjax banded jit", single["jax"], 0.0, "interleaved with LAPACK")]
     wps = jnp.asarray(np.stack([waypoints + 0.01 * k for k in range(batch)]))
     durs = jnp.broadcast_to(dur_j, (batch, n_seg))
     batched = jax.jit(jax.vmap(tj.min_jerk_banded))
@@ -202,14 +221,10 @@ def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
     ms = median_ms(lambda: jax.block_until_ready(batched(wps, durs)), max(3, repeats // 4))
     rows.append(row(n_seg, "eq", f"gapjax banded vmap x{batch} (per traj)", ms / batch, 0.0,
                     f"batch call {ms:.2f} ms"))  # fmt: skip
-    ab, rhs = joint_system_numpy(waypoints, durations)
-    lapack = lapack_banded(waypoints, durations, ab, rhs)
-    rows.append(row(n_seg, "eq", "LAPACK solve_banded", median_ms(
-        lambda: scipy.linalg.solve_banded((3, 3), ab, rhs, check_finite=False), repeats),
-        diff_to(ref, lapack), "solve only"))  # fmt: skip
-    rows.append(row(n_seg, "eq", "LAPACK solve_banded + control points", median_ms(
-        lambda: lapack_banded(waypoints, durations, ab, rhs), repeats),
-        diff_to(ref, lapack), "solve + Hermite->Bernstein (numpy)"))  # fmt: skip
+    rows.append(row(n_seg, "eq", "LAPACK solve_banded", single["lapack"], diff_to(ref, lapack),
+                    "solve only"))  # fmt: skip
+    rows.append(row(n_seg, "eq", "LAPACK solve_banded + control points", single["lapack_cp"],
+                    diff_to(ref, lapack), "solve + Hermite->Bernstein (numpy)"))  # fmt: skip
     rows += qp_rows(n_seg, "eq", forms(waypoints, durations, None), ref, repeats)
     return rows
 
@@ -282,6 +297,38 @@ def add_ratios(rows):
         r["ratio"] = r["median_ms"] / base
 
 
+def goal_checks(rows) -> dict:
+    """The issue's goals, from the rows of this run (None where a size was not run)."""
+
+    def ms(n_seg, problem, method):
+        found = [
+            r for r in rows
+            if r["n_segments"] == n_seg and r["problem"] == problem and r["method"] == method
+        ]  # fmt: skip
+        return found[0]["median_ms"] if found else None
+
+    corridor = ms(50, "corridor", "gapjax.qp proxqp proxsuite hermite")
+    warm = ms(50, "corridor", "gapjax.qp WarmQP re-solve hermite")
+    single = ms(200, "eq", "gapjax banded jit")
+    batched = ms(200, "eq", "gapjax banded vmap x1000 (per traj)")
+    lapack = ms(200, "eq", "LAPACK solve_banded")
+
+    def within(value, limit):
+        return None if value is None or limit is None else bool(value <= limit)
+
+    return {
+        "corridor_N50_le_2ms": within(corridor, 2.0),
+        "warm_resolve_N50_le_1ms": within(warm, 1.0),
+        "banded_single_N200_within_3x_lapack": within(
+            single, None if lapack is None else 3 * lapack
+        ),
+        "banded_batched_N200_within_3x_lapack": within(
+            batched, None if lapack is None else 3 * lapack
+        ),
+        "banded_single_N200_over_lapack": None if None in (single, lapack) else single / lapack,
+    }
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
@@ -303,6 +350,7 @@ def main(argv=None):
     add_ratios(rows)
     print_table(rows)
     print("compile / first call [s]:", {k: round(v, 3) for k, v in compile_s.items()})
+    print("goals:", goal_checks(rows))
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -313,6 +361,7 @@ def main(argv=None):
         "float64": True,
         "compile_s": compile_s,
         "rows": rows,
+        "goals": goal_checks(rows),
     }
     (out / "bench_qp.json").write_text(json.dumps(payload, indent=2))
     return payload

@@ -21,6 +21,7 @@ from gapjax.astar import (
     AStarWeights,
     GapGuide,
     check_query,
+    gap_route_bound,
     plan,
 )
 from gapjax.io import load_map, load_scen
@@ -424,9 +425,34 @@ def test_no_retrace_across_weights():
     config = AStarConfig(mode="gap")
     plan(occ, (0, 0), (9, 9), config, AStarWeights.paper(), guide)
     size = plan._cache_size()
-    for weights in [AStarWeights.make(0.5, 1.0, 0.2, 2.0, 0.5, 0.0), AStarWeights.classical()]:
+    for weights in [
+        AStarWeights.make(0.5, 1.0, 0.2, 2.0, 0.5, 0.0),
+        AStarWeights.make(0.5, 1.0, 0.2, 2.0, 0.5, 0.0, 0.7),
+        AStarWeights.classical(),
+        AStarWeights.routed(),
+    ]:
         plan(occ, (1, 0), (9, 8), config, weights, guide)
     assert plan._cache_size() == size
+
+
+def test_gap_mode_vmap_equals_loop():
+    rng = np.random.default_rng(4)
+    occ = random_grid(rng, (14, 15), 0.25)
+    free = free_cells(occ)
+    pick = rng.integers(0, len(free), (4, 2))
+    starts, goals = free[pick[:, 0]], free[pick[:, 1]]
+    guide = _guide_for(occ, [tuple(free[k]) for k in rng.integers(0, len(free), 3)])
+    config = AStarConfig(mode="gap", path_capacity=120)
+    weights = AStarWeights.routed()
+    batched = jax.vmap(plan, in_axes=(None, 0, 0, None, None, None))(
+        occ, starts, goals, config, weights, guide
+    )
+    for k in range(4):
+        single = plan(occ, starts[k], goals[k], config, weights, guide)
+        for field in single._fields:
+            np.testing.assert_array_equal(
+                np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
+            )
 
 
 def test_weights_have_explicit_dtype():
@@ -448,7 +474,7 @@ def test_gap_mode_length_bound(seed, variant):
     free = free_cells(occ)
     start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
     guide = _guide_for(occ, [c1, c2])
-    weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), rng.integers(0, 2))
+    weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), rng.integers(0, 2), rng.uniform(0, 1.5))
     result = plan(
         occ,
         start,
@@ -477,6 +503,97 @@ def test_gap_mode_with_classical_weights_is_exact():
     classical = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
     for field in ("status", "length", "expanded", "path_len"):
         np.testing.assert_array_equal(getattr(result, field), getattr(classical, field))
+
+
+def _wall_map(seed):
+    """Random clutter plus two walls with one 3-cell door each (rooms the route bound sees)."""
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, (16, 18), 0.12)
+    for col, door in ((5, rng.integers(1, 12)), (11, rng.integers(1, 12))):
+        occ[:, col] = True
+        occ[door : door + 3, col] = False
+    return rng, occ
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), connectivity=st.sampled_from([8, 4]))
+def test_gap_route_bound_is_admissible(seed, connectivity):
+    """octile <= bound <= true cost to go (Dijkstra from the goal), for any guide."""
+    gapmap = pytest.importorskip("gapjax.gapmap")
+    rng, occ = _wall_map(seed)
+    free = free_cells(occ)
+    goal = tuple(free[rng.integers(0, len(free))])
+    config = AStarConfig(mode="gap", connectivity=connectivity)
+    hand = _guide_for(occ, [tuple(free[k]) for k in rng.integers(0, len(free), 3)])
+    found = GapGuide.from_gapmap(
+        gapmap.gap_map(jnp.asarray(occ), gapmap.GapConfig(max_gap_cells=4, min_passable_cells=1))
+    )
+    cost_to_go = dijkstra(occ, goal, connectivity)
+    rr, cc = np.mgrid[: occ.shape[0], : occ.shape[1]]
+    dr, dc = np.abs(rr - goal[0]), np.abs(cc - goal[1])
+    grid = dr + dc if connectivity == 4 else np.maximum(dr, dc) + (SQRT2 - 1) * np.minimum(dr, dc)
+    reach = np.isfinite(cost_to_go)
+    for guide in (hand, found):
+        bound = np.asarray(gap_route_bound(occ, jnp.asarray(goal), guide, config, jnp.float64))
+        assert np.all(bound >= grid - 1e-9)
+        assert np.all(bound[reach] <= cost_to_go[reach] + 1e-9)
+
+
+def test_gap_route_bound_sees_the_wall():
+    """Behind a wall with one door the bound exceeds the octile distance (it is informative)."""
+    gapmap = pytest.importorskip("gapjax.gapmap")
+    occ = np.zeros((20, 20), bool)
+    occ[:, 10] = True
+    occ[2:5, 10] = False
+    guide = GapGuide.from_gapmap(
+        gapmap.gap_map(jnp.asarray(occ), gapmap.GapConfig(max_gap_cells=6, min_passable_cells=1))
+    )
+    bound = gap_route_bound(occ, jnp.asarray((17, 17)), guide, AStarConfig(), jnp.float64)
+    cost = dijkstra(occ, (17, 17))
+    assert float(bound[17, 2]) > 15.0 + 1e-6  # octile from (17, 2) to (17, 17)
+    assert float(bound[17, 2]) <= cost[17, 2] + 1e-9
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_gap_route_with_unit_weights_is_exact(seed):
+    """octile + the admissible route stretch (gap_route = 1, nothing else): exact lengths."""
+    rng, occ = _wall_map(seed)
+    free = free_cells(occ)
+    start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
+    weights = AStarWeights.make(1, 0, 0, 0, 1, 0, 1)
+    guide = _guide_for(occ, [c1, c2])
+    result = plan(occ, start, goal, AStarConfig(mode="gap", path_capacity=300), weights, guide)
+    opt = dijkstra(occ, start)[goal]
+    if np.isfinite(opt):
+        assert int(result.status) == Status.OK
+        assert abs(float(result.length) - opt) < 1e-9
+    else:
+        assert int(result.status) == Status.NO_PATH
+
+
+@pytest.mark.parametrize("number", [1, 2, 3, 4])
+def test_routed_default_beats_classical_on_paper_scenarios(number):
+    """Issue 4's target on the reconstructed paper scenarios (measured: 0.17-0.26x the cells)."""
+    gapmap = pytest.importorskip("gapjax.gapmap")
+    from gapjax import scenarios
+
+    sc = scenarios.paper_scenario(number)
+    occ = jnp.asarray(sc.grid.occupied)
+    gap_config = gapmap.GapConfig.from_robot(occ.shape, 0.5 / scenarios.PAPER_RESOLUTION_M)
+    guide = GapGuide.from_gapmap(gapmap.gap_map(occ, gap_config))
+    base = plan(occ, sc.start_ij, sc.goal_ij, AStarConfig(), AStarWeights.classical())
+    gap = plan(occ, sc.start_ij, sc.goal_ij, AStarConfig(mode="gap"), AStarWeights.routed(), guide)
+    assert int(gap.status) == Status.OK
+    assert int(gap.expanded) <= 0.5 * int(base.expanded)
+    assert float(gap.length) <= 1.02 * float(base.length) + 1e-9
+
+
+def test_inflation_bound_of_presets():
+    assert AStarWeights.classical().inflation_bound() == 1.0
+    assert AStarWeights.paper_static().inflation_bound() == pytest.approx(4.0)
+    assert AStarWeights.routed().inflation_bound() == pytest.approx(1.9)
+    assert AStarWeights.make(1, 0, 0, 0, 1, 0, 2.0).inflation_bound() == pytest.approx(2.0)
 
 
 def test_direction_pruning_keeps_valid_paths():

@@ -28,6 +28,18 @@ def test_bench_global_quick(tmp_path):
         assert {"compile_batch_s", "batch_s_per_query", "ratio_batch_vs_scipy"} <= set(result)
     gap = report["gap"]
     assert gap["classical"]["expanded_median"] > 0
-    for name in ("paper_normalized",):
+    assert gap["default"] == "routed"
+    for name in ("routed", "paper_normalized"):
         assert 0 < gap[name]["expanded_ratio_median"]
         assert gap[name]["length_ratio_median"] >= 1 - 1e-9
+        assert {"goal_met", "goal_met_paper", "goal_met_median", "goal_paper"} <= set(gap[name])
+    # Quick size: the four paper scenarios only; the default meets issue 4's target there.
+    assert gap["routed"]["goal_met_paper"] and gap["routed"]["goal_met"]
+    assert len(gap["paper_scenarios"]["routed"]) == 4
+
+
+def test_bench_global_gap_part_only(tmp_path):
+    _load().main(["--quick", "--out", str(tmp_path), "--part", "gap"])
+    report = json.loads((tmp_path / "bench_global.json").read_text())
+    assert report["part"] == "gap" and report["maps"] == []
+    assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}

@@ -244,6 +244,20 @@ def test_plan_queries_rows():
         plan_queries(occ, [[0, 0]], [[1, 1]], planner="fast")
 
 
+def test_plan_queries_compiles_once_per_settings_and_shape():
+    from gapjax.global_plan import _batched_planner, default_config
+
+    occ = np.zeros((9, 9), bool)
+    occ[2:7, 4] = True
+    first = plan_queries(occ, [[0, 4]], [[8, 4]])
+    batched = _batched_planner(default_config("classical", occ.shape), PruneConfig(), "classical")
+    compiled = batched._cache_size()
+    occ[2:7, 5] = True  # other values, same shapes: no new compile
+    second = plan_queries(occ, [[0, 4]], [[8, 4]])
+    assert batched._cache_size() == compiled
+    assert second[0]["length"] != first[0]["length"]
+
+
 def test_plan_queries_gap_planner():
     pytest.importorskip("gapjax.gapmap")
     occ = np.zeros((24, 24), bool)
