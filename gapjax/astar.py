@@ -317,6 +317,15 @@ def heuristic(shape, goal_ij, config: AStarConfig, weights: AStarWeights, dtype)
     return w[0] * grid + w[1] * euclid + w[2] * cheb
 
 
+def _used_slots(valid: jax.Array) -> jax.Array:
+    """Number of leading region slots to visit: one past the last valid slot (traced).
+
+    Loops over regions stop there instead of running all K slots (`gapjax.gapmap` fills the
+    valid slots first, so on a map with 3 regions and K = 64 the loops run 3 times).
+    """
+    return jnp.max(jnp.where(valid, jnp.arange(1, valid.shape[0] + 1), 0)).astype(jnp.int32)
+
+
 class _GapField(NamedTuple):
     ratio: jax.Array  # (H, W) r / R for the relevant gap (0 without a gap)
     toward_gap: jax.Array  # (H, W, 2) vector from the cell to the relevant gap center
@@ -342,7 +351,7 @@ def relevant_gap(shape, goal_ij, guide: GapGuide, dtype) -> _GapField:
         return jnp.where(better, detour, best), jnp.where(better[..., None], center, best_center)
 
     init = (jnp.full(shape, jnp.inf, dtype), jnp.zeros(shape + (2,), dtype))
-    best, center = jax.lax.fori_loop(0, centers.shape[0], visit, init)
+    best, center = jax.lax.fori_loop(0, _used_slots(guide.region_valid), visit, init)
     has_gap = jnp.isfinite(best)
     toward = jnp.where(has_gap[..., None], center - cells, 0.0)
     r = jnp.linalg.norm(toward, axis=-1)
@@ -409,7 +418,7 @@ def _route_costs(rooms: _Rooms, centers, radius, goal, valid, metric) -> jax.Arr
         return links.at[k].set((hits[:n_slots] > 0) & valid), reaches.at[k].set(reaches_goal)
 
     init = (jnp.zeros((n_slots, n_slots), bool), jnp.zeros((n_slots,), bool))
-    links, reaches = jax.lax.fori_loop(0, n_slots, row, init)
+    links, reaches = jax.lax.fori_loop(0, _used_slots(valid), row, init)
     link_cost = metric(centers[:, None] - centers[None]) - radius[:, None] - radius[None]
     link_cost = jnp.where(links, jnp.maximum(link_cost, 0.0), jnp.inf)
     last = jnp.maximum(metric(centers - goal) - radius, 0.0)
@@ -418,7 +427,7 @@ def _route_costs(rooms: _Rooms, centers, radius, goal, valid, metric) -> jax.Arr
     def relax(_, cost):
         return jnp.minimum(cost, jnp.min(link_cost + cost[None], axis=-1))
 
-    return jax.lax.fori_loop(0, n_slots, relax, cost)
+    return jax.lax.fori_loop(0, _used_slots(valid), relax, cost)
 
 
 def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dtype) -> jax.Array:
@@ -471,7 +480,7 @@ def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dty
         via = jnp.maximum(metric(cells - centers[k]) - radius[k], 0.0) + cost[k]
         return jnp.where(touch, jnp.minimum(best, via), best)
 
-    best = jax.lax.fori_loop(0, n_slots, visit, jnp.full(shape, jnp.inf, dtype))
+    best = jax.lax.fori_loop(0, _used_slots(valid), visit, jnp.full(shape, jnp.inf, dtype))
     base = metric(cells - goal)
     same_room = (rooms.label == rooms.goal_room) & (rooms.goal_room < occupied.size)
     return jnp.where(same_room | ~jnp.isfinite(best), base, jnp.maximum(best, base))
