@@ -43,6 +43,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.gapmap import label_components
 from gapjax.status import Status
 
 SQRT2 = math.sqrt(2.0)
@@ -379,8 +380,6 @@ def _dilate(mask: jax.Array) -> jax.Array:
 
 
 def _rooms(occupied, goal_ij, guide: GapGuide) -> _Rooms:
-    from gapjax.gapmap import label_components  # upstream stage; imported late (cheap import)
-
     n_slots = guide.region_valid.shape[0]
     label = guide.region_label
     valid = (label >= 0) & guide.region_valid[jnp.clip(label, 0, n_slots - 1)] & ~occupied
