@@ -362,13 +362,25 @@ def relevant_gap(shape, goal_ij, guide: GapGuide, dtype) -> _GapField:
     return _GapField(ratio, toward, between)
 
 
-class _Rooms(NamedTuple):
-    """Free space split at the gap cells (the nodes and cells of `gap_route_bound`)."""
+class RoomGraph(NamedTuple):
+    """The goal-independent part of `gap_route_bound` for one grid and guide (`gap_rooms`).
 
-    label: jax.Array  # (H, W) int32 room (component of free non-gap cells), H*W where none
-    region: jax.Array  # (H, W) int32 valid gap region, K where none
-    goal_room: jax.Array  # int32 room of the goal (H*W when the goal lies in a gap)
-    goal_region: jax.Array  # int32 gap region of the goal (K when none)
+    Compute it once per map and pass it to `plan` (``rooms=``) for every query on that map.
+
+    Attributes:
+      room: (H, W) int32 room (8-connected component of the free cells outside the gap
+        regions), H*W where none (obstacles, gap cells).
+      region: (H, W) int32 valid gap region, K where none.
+      touches: (H*W + 1, K) bool, room r lies next to gap region k (last row: no room).
+      links: (K, K) bool, regions k and j touch or share a room.
+      radius: (K,) float, largest grid-metric distance from a region's center to its cells.
+    """
+
+    room: jax.Array
+    region: jax.Array
+    touches: jax.Array
+    links: jax.Array
+    radius: jax.Array
 
 
 def _dilate(mask: jax.Array) -> jax.Array:
@@ -379,48 +391,79 @@ def _dilate(mask: jax.Array) -> jax.Array:
     return out
 
 
-def _rooms(occupied, goal_ij, guide: GapGuide) -> _Rooms:
+def _grid_metric_of(config: AStarConfig):
+    def metric(delta):
+        delta = jnp.abs(delta)
+        return grid_metric(delta[..., 0], delta[..., 1], config.connectivity)
+
+    return metric
+
+
+def _cell_coordinates(shape, dtype) -> jax.Array:
+    cells = jnp.stack(jnp.meshgrid(*(jnp.arange(s, dtype=dtype) for s in shape), indexing="ij"))
+    return jnp.moveaxis(cells, 0, -1)  # (H, W, 2) (row, col)
+
+
+def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGraph:
+    """Rooms, their gap regions and the region graph of one grid (`RoomGraph`).
+
+    Args:
+      occupied: (H, W) bool, True = obstacle (traced): the grid the search runs on.
+      guide: `GapGuide` (traced); region_label, region_center_ij, region_valid are used.
+      config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
+      dtype: float dtype of ``radius``.
+
+    Returns:
+      `RoomGraph`. Cost: O(K H W) with K region slots (a loop over the used slots).
+    """
+    occupied = jnp.asarray(occupied, bool)
+    guide = GapGuide(*(jnp.asarray(x) for x in guide))
     n_slots = guide.region_valid.shape[0]
+    size = occupied.size
     label = guide.region_label
-    valid = (label >= 0) & guide.region_valid[jnp.clip(label, 0, n_slots - 1)] & ~occupied
-    region = jnp.where(valid, label, n_slots).astype(jnp.int32)
-    free = ~occupied & ~valid
-    room, _ = label_components(free, 8)
-    room = jnp.where(room >= 0, room, occupied.size).astype(jnp.int32)
-    return _Rooms(room, region, room[goal_ij[0], goal_ij[1]], region[goal_ij[0], goal_ij[1]])
+    in_gap = (label >= 0) & guide.region_valid[jnp.clip(label, 0, n_slots - 1)] & ~occupied
+    region = jnp.where(in_gap, label, n_slots).astype(jnp.int32)
+    room, _ = label_components(~occupied & ~in_gap, 8)
+    room = jnp.where(room >= 0, room, size).astype(jnp.int32)
+    centers = guide.region_center_ij.astype(dtype)
+    own = _grid_metric_of(config)(
+        _cell_coordinates(occupied.shape, dtype) - centers[jnp.minimum(region, n_slots - 1)]
+    )
+    radius = jax.ops.segment_max(
+        jnp.where(region < n_slots, own, 0.0).ravel(), region.ravel(), n_slots + 1
+    )
+    valid = guide.region_valid
+
+    def visit(k, carry):
+        touches, links = carry
+        members = region == k
+        near = jnp.where(_dilate(members), room, size)
+        rooms_near = jnp.zeros(size + 1, bool).at[near.ravel()].set(True).at[size].set(False)
+        touch = (rooms_near[room] | members) & valid[k]
+        hits = jax.ops.segment_max(
+            _dilate(touch).ravel().astype(jnp.int32), region.ravel(), n_slots + 1
+        )
+        touches = touches.at[:, k].set(rooms_near & valid[k])
+        return touches, links.at[k].set((hits[:n_slots] > 0) & valid)
+
+    init = (jnp.zeros((size + 1, n_slots), bool), jnp.zeros((n_slots, n_slots), bool))
+    touches, links = jax.lax.fori_loop(0, _used_slots(valid), visit, init)
+    return RoomGraph(room, region, touches, links, jnp.maximum(radius[:n_slots], 0.0))
 
 
-def _touching(rooms: _Rooms, k, valid) -> tuple[jax.Array, jax.Array]:
-    """Cells of gap region k and of the rooms next to it; whether the goal is among them."""
-    size = rooms.label.size
-    members = rooms.region == k
-    near = jnp.where(_dilate(members), rooms.label, size)
-    flags = jnp.zeros(size + 1, bool).at[near.ravel()].set(True).at[size].set(False)
-    reaches_goal = flags[rooms.goal_room] | (rooms.goal_region == k)
-    return (flags[rooms.label] | members) & valid[k], reaches_goal & valid[k]
-
-
-def _route_costs(rooms: _Rooms, centers, radius, goal, valid, metric) -> jax.Array:
+def _route_costs(rooms: RoomGraph, centers, goal_ij, valid, metric) -> jax.Array:
     """(K,) lower bound on the cost from any cell of each gap region to the goal.
 
     Graph: gap regions, linked when they touch or share a room; a link costs at least the
     center distance minus both radii (shortest paths by K Bellman-Ford rounds).
     """
-    n_slots = centers.shape[0]
-
-    def row(k, carry):
-        links, reaches = carry
-        touch, reaches_goal = _touching(rooms, k, valid)
-        hits = jax.ops.segment_max(
-            _dilate(touch).ravel().astype(jnp.int32), rooms.region.ravel(), n_slots + 1
-        )
-        return links.at[k].set((hits[:n_slots] > 0) & valid), reaches.at[k].set(reaches_goal)
-
-    init = (jnp.zeros((n_slots, n_slots), bool), jnp.zeros((n_slots,), bool))
-    links, reaches = jax.lax.fori_loop(0, _used_slots(valid), row, init)
+    radius = rooms.radius
+    goal_room = rooms.room[goal_ij[0], goal_ij[1]]
+    goal_region = rooms.region[goal_ij[0], goal_ij[1]]
+    reaches = (rooms.touches[goal_room] | (jnp.arange(valid.shape[0]) == goal_region)) & valid
     link_cost = metric(centers[:, None] - centers[None]) - radius[:, None] - radius[None]
-    link_cost = jnp.where(links, jnp.maximum(link_cost, 0.0), jnp.inf)
-    last = jnp.maximum(metric(centers - goal) - radius, 0.0)
+    link_cost = jnp.where(rooms.links, jnp.maximum(link_cost, 0.0), jnp.inf)
+    last = jnp.maximum(metric(centers - goal_ij.astype(centers.dtype)) - radius, 0.0)
     cost = jnp.where(reaches, last, jnp.inf)
 
     def relax(_, cost):
@@ -429,7 +472,14 @@ def _route_costs(rooms: _Rooms, centers, radius, goal, valid, metric) -> jax.Arr
     return jax.lax.fori_loop(0, _used_slots(valid), relax, cost)
 
 
-def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dtype) -> jax.Array:
+def gap_route_bound(
+    occupied,
+    goal_ij,
+    guide: GapGuide,
+    config: AStarConfig,
+    dtype,
+    rooms: RoomGraph | None = None,
+) -> jax.Array:
     """(H, W) lower bound on the cost to the goal that knows which gaps must be passed.
 
     Rooms are the 8-connected components of the free cells outside the gap regions; a path
@@ -446,6 +496,7 @@ def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dty
       guide: `GapGuide` (traced); only region_label, region_center_ij, region_valid are used.
       config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
       dtype: float dtype of the result.
+      rooms: `gap_rooms` of (occupied, guide), to share between queries; None computes it.
 
     Returns:
       (H, W) float bound [cells] (>= the grid metric to the goal). Not differentiable.
@@ -453,35 +504,23 @@ def gap_route_bound(occupied, goal_ij, guide: GapGuide, config: AStarConfig, dty
     occupied = jnp.asarray(occupied, bool)
     goal_ij = jnp.asarray(goal_ij, jnp.int32)
     guide = GapGuide(*(jnp.asarray(x) for x in guide))
-    shape = occupied.shape
-    cells = jnp.stack(jnp.meshgrid(*(jnp.arange(s, dtype=dtype) for s in shape), indexing="ij"))
-    cells = jnp.moveaxis(cells, 0, -1)
-    goal = goal_ij.astype(dtype)
+    rooms = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
+    metric = _grid_metric_of(config)
+    cells = _cell_coordinates(occupied.shape, dtype)
     centers = guide.region_center_ij.astype(dtype)
-    n_slots = centers.shape[0]
-
-    def metric(delta):
-        delta = jnp.abs(delta)
-        return grid_metric(delta[..., 0], delta[..., 1], config.connectivity)
-
-    rooms = _rooms(occupied, goal_ij, guide)
-    own = metric(cells - centers[jnp.minimum(rooms.region, n_slots - 1)])
-    inside = rooms.region < n_slots
-    radius = jax.ops.segment_max(
-        jnp.where(inside, own, 0.0).ravel(), rooms.region.ravel(), n_slots + 1
-    )
-    radius = jnp.maximum(radius[:n_slots], 0.0)
     valid = guide.region_valid
-    cost = _route_costs(rooms, centers, radius, goal, valid, metric)
+    cost = _route_costs(rooms, centers, goal_ij, valid, metric)
 
     def visit(k, best):
-        touch, _ = _touching(rooms, k, valid)
-        via = jnp.maximum(metric(cells - centers[k]) - radius[k], 0.0) + cost[k]
+        touch = rooms.touches[rooms.room, k] | (rooms.region == k)
+        via = jnp.maximum(metric(cells - centers[k]) - rooms.radius[k], 0.0) + cost[k]
         return jnp.where(touch, jnp.minimum(best, via), best)
 
-    best = jax.lax.fori_loop(0, _used_slots(valid), visit, jnp.full(shape, jnp.inf, dtype))
-    base = metric(cells - goal)
-    same_room = (rooms.label == rooms.goal_room) & (rooms.goal_room < occupied.size)
+    init = jnp.full(occupied.shape, jnp.inf, dtype)
+    best = jax.lax.fori_loop(0, _used_slots(valid), visit, init)
+    base = metric(cells - goal_ij.astype(dtype))
+    goal_room = rooms.room[goal_ij[0], goal_ij[1]]
+    same_room = (rooms.room == goal_room) & (goal_room < occupied.size)
     return jnp.where(same_room | ~jnp.isfinite(best), base, jnp.maximum(best, base))
 
 
@@ -519,16 +558,16 @@ class _Priority(NamedTuple):
     dynamic: jax.Array  # Eq 6 toggle
 
 
-def _route_factor(occupied, goal_ij, config, weights, guide, dtype) -> jax.Array:
+def _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype) -> jax.Array:
     """tau = 1 + gap_route * (route / grid metric - 1): the stretch of h by the gap route."""
-    route = gap_route_bound(occupied, goal_ij, guide, config, dtype)
+    route = gap_route_bound(occupied, goal_ij, guide, config, dtype, rooms)
     d_row, d_col = _metric_planes(occupied.shape, goal_ij, dtype)
     grid = grid_metric(d_row, d_col, config.connectivity)
     stretch = jnp.where(grid > 0, route / jnp.where(grid > 0, grid, 1.0), 1.0)
     return 1.0 + weights.gap_route.astype(dtype) * (stretch - 1.0)
 
 
-def _priority(occupied, start_ij, goal_ij, config, weights, guide, dtype):
+def _priority(occupied, start_ij, goal_ij, config, weights, guide, rooms, dtype):
     """Heuristic planes and the per-source move masks (None unless pruning)."""
     shape = occupied.shape
     h = heuristic(shape, goal_ij, config, weights, dtype)
@@ -537,7 +576,7 @@ def _priority(occupied, start_ij, goal_ij, config, weights, guide, dtype):
         return (empty if config.mode == "gap" else _Priority(h, None, None, None, None)), None
     field = relevant_gap(shape, goal_ij, guide, dtype)
     cap = weights.ratio_cap.astype(dtype)
-    tau = _route_factor(occupied, goal_ij, config, weights, guide, dtype)
+    tau = _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype)
     h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(field.ratio, cap)) * tau * h
     n_slots = guide.region_valid.shape[0]
     labels = jnp.where(guide.region_label >= 0, guide.region_label, n_slots).astype(jnp.int32)
@@ -687,6 +726,7 @@ def plan(
     config: AStarConfig,
     weights: AStarWeights,
     guide: GapGuide | None = None,
+    rooms: RoomGraph | None = None,
 ) -> PlanResult:
     """Plans one query with the wavefront A* (classical, or the paper's gap mode).
 
@@ -697,6 +737,8 @@ def plan(
       config: `AStarConfig` (static).
       weights: `AStarWeights` (traced; a new value does not recompile).
       guide: `GapGuide` for ``mode="gap"`` (traced); None = no gaps (gap terms vanish).
+      rooms: `gap_rooms` of (occupied, guide) (traced): pass it to share that work between
+        the queries on one map; None computes it per query.
 
     Returns:
       `PlanResult`. Not differentiable (a discrete search).
@@ -707,7 +749,7 @@ def plan(
     shape = occupied.shape
     dtype = jnp.result_type(float)
     tol = 16 * float(jnp.finfo(dtype).eps) * (shape[0] + shape[1])
-    prio, allowed = _priority(occupied, start_ij, goal_ij, config, weights, guide, dtype)
+    prio, allowed = _priority(occupied, start_ij, goal_ij, config, weights, guide, rooms, dtype)
     if config.engine == "tiled":
         from gapjax import astar_tiled  # same stage; imported here to avoid a cycle
 

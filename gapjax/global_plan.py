@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gapjax.astar import AStarConfig, AStarWeights, GapGuide, plan
+from gapjax.astar import AStarConfig, AStarWeights, GapGuide, gap_rooms, plan
 from gapjax.grid import inflate
 from gapjax.params import validate_weights
 from gapjax.prune import PruneConfig, prune_path, simplify_line_of_sight, turning_points
@@ -66,8 +66,8 @@ def default_guide(occupied, robot_width_cells: float = 1.0) -> GapGuide:
 def _query_fn(config: AStarConfig, prune_config: PruneConfig, planner: str):
     """One query: search, prune (gap points or plain line of sight), count turning points."""
 
-    def one(occ, occ_inflated, start, goal, weights, guide):
-        result = plan(occ_inflated, start, goal, config, weights, guide)
+    def one(occ, occ_inflated, start, goal, weights, guide, rooms):
+        result = plan(occ_inflated, start, goal, config, weights, guide, rooms)
         if planner == "gap":
             pruned = prune_path(
                 occ_inflated, result.path_ij, result.path_len, guide.gap_mask, prune_config
@@ -88,8 +88,12 @@ def _batched_planner(config: AStarConfig, prune_config: PruneConfig, planner: st
     one = _query_fn(config, prune_config, planner)
 
     def batched(occ, occ_inflated, starts, goals, weights, guide):
+        rooms = None  # the gap route's rooms: once per map, shared by the queries
+        if planner == "gap" and config.mode == "gap":
+            rooms = gap_rooms(occ_inflated, guide, config, jnp.result_type(float))
+
         def query(ends):
-            return one(occ, occ_inflated, ends[0], ends[1], weights, guide)
+            return one(occ, occ_inflated, ends[0], ends[1], weights, guide, rooms)
 
         return jax.lax.map(query, (starts, goals))
 

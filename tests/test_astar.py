@@ -21,6 +21,7 @@ from gapjax.astar import (
     AStarWeights,
     GapGuide,
     check_query,
+    gap_rooms,
     gap_route_bound,
     plan,
 )
@@ -537,6 +538,9 @@ def test_gap_route_bound_is_admissible(seed, connectivity):
         bound = np.asarray(gap_route_bound(occ, jnp.asarray(goal), guide, config, jnp.float64))
         assert np.all(bound >= grid - 1e-9)
         assert np.all(bound[reach] <= cost_to_go[reach] + 1e-9)
+        rooms = gap_rooms(occ, guide, config, jnp.float64)  # shared per map: same bound
+        shared = gap_route_bound(occ, jnp.asarray(goal), guide, config, jnp.float64, rooms)
+        np.testing.assert_array_equal(np.asarray(shared), bound)
 
 
 def test_gap_route_bound_sees_the_wall():
