@@ -8,8 +8,9 @@ an admissible heuristic (the ``classical`` preset: octile distance, weight 1) th
 exact for any ``band``; ``band = 0`` closes only ties and reproduces a best-first A*.
 
 Two engines run that rule: ``engine="full"`` works on the whole grid every iteration (any
-mode); ``engine="tiled"`` (`gapjax.astar_tiled`, classical mode) visits only the few tiles
-holding the smallest open ``f`` and is much faster on large maps, equally exact. Measured
+mode); ``engine="tiled"`` (`gapjax.astar_tiled`) visits only the few tiles holding the
+smallest open ``f`` and is much faster on large maps, equally exact. In gap mode it runs Eq 1-5
+and the gap route but not Eq 6 (its heuristic plane is fixed: w = 1) nor direction pruning. Measured
 (float64, one core, `sweeps/bench_global.py`): band 0 costs one iteration per f-level (28k
 iterations on random512-40-5); band 2-6 cuts that 10-30x at a few % more cells closed.
 
@@ -71,7 +72,8 @@ class AStarConfig:
         heuristic re-opens cells: 944 iterations were measured on a 30 x 30 map).
       path_capacity: length of the fixed path buffer; None = 4 (H + W).
       engine: "full" (every iteration works on the whole grid) or "tiled" (active tiles
-        only, see `gapjax.astar_tiled`; classical mode only).
+        only, see `gapjax.astar_tiled`; in gap mode without Eq 6, w = 1, and without
+        direction pruning).
       tile: tile side [cells] of the tiled engine.
       tile_capacity: tiles visited per iteration by the tiled engine.
       local_steps: closing/relaxation rounds per tile visit of the tiled engine.
@@ -101,8 +103,8 @@ class AStarConfig:
             raise ValueError(f"band must be a finite number >= 0, got {self.band}")
         if self.engine not in ("full", "tiled"):
             raise ValueError(f"engine must be 'full' or 'tiled', got {self.engine!r}")
-        if self.engine == "tiled" and self.mode != "classical":
-            raise ValueError("engine='tiled' supports mode='classical' only")
+        if self.engine == "tiled" and self.direction_pruning:
+            raise ValueError("engine='tiled' does not support direction_pruning")
         for name in ("tile", "tile_capacity", "local_steps"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
@@ -739,6 +741,9 @@ def plan(
       guide: `GapGuide` for ``mode="gap"`` (traced); None = no gaps (gap terms vanish).
       rooms: `gap_rooms` of (occupied, guide) (traced): pass it to share that work between
         the queries on one map; None computes it per query.
+
+    The tiled engine ignores ``weights.dynamic`` (no Eq 6: w = 1); `gapjax.global_plan`
+    rejects a nonzero value with that engine eagerly.
 
     Returns:
       `PlanResult`. Not differentiable (a discrete search).

@@ -1,4 +1,4 @@
-"""Active-tile engine of the wavefront A* (``AStarConfig(engine="tiled")``, classical mode).
+"""Active-tile engine of the wavefront A* (``AStarConfig(engine="tiled")``).
 
 The grid is cut into T x T tiles (padded with a ring of obstacle tiles). A per-tile key holds
 the smallest open ``f`` of the tile. Each outer iteration takes the ``tile_capacity`` tiles
@@ -8,7 +8,9 @@ full-grid engine: close open interior cells with ``f <= min f + band``), scatter
 back, merges halo improvements with a scatter-min (re-opening the cell), and refreshes the
 keys of the visited tiles and their eight neighbours. Work per iteration is
 O(tile_capacity T^2) instead of O(H W). The goal test uses the exact global minimum of the
-keys, so lengths stay exact; cells closed differ from the full-grid engine's order.
+keys, so lengths stay exact; cells closed differ from the full-grid engine's order. The
+heuristic plane is fixed for the whole search (classical h, or the gap mode's Eq 1-5 h with the
+gap route; Eq 6's per-iteration weight needs the full-grid engine).
 """
 
 from __future__ import annotations

@@ -26,14 +26,15 @@ PLANNERS = ("classical", "gap")
 TILED_MIN_CELLS = 128 * 128  # measured: the full-grid engine is faster below this size
 
 
-def default_config(planner: str, shape: tuple[int, int]) -> AStarConfig:
-    """Fastest measured exact settings: for classical, the full-grid engine (band 2) on small
-    maps and the tiled engine (band 6) from 128 x 128 up; the full grid for gap mode."""
-    if planner == "gap":
-        return AStarConfig(mode="gap", band=2.0)
-    if shape[0] * shape[1] >= TILED_MIN_CELLS:
-        return AStarConfig(engine="tiled", band=6.0)
-    return AStarConfig(band=2.0)
+def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> AStarConfig:
+    """Fastest measured settings: the full-grid engine (band 2) on small maps and the tiled
+    engine (band 6) from 128 x 128 up, for both planners (exact for classical). With Eq 6
+    (``eq6``: the weights' ``dynamic`` is nonzero) the gap planner keeps the full grid, the
+    only engine that applies it."""
+    mode = "gap" if planner == "gap" else "classical"
+    if shape[0] * shape[1] >= TILED_MIN_CELLS and not (eq6 and mode == "gap"):
+        return AStarConfig(mode=mode, engine="tiled", band=6.0)
+    return AStarConfig(mode=mode, band=2.0)
 
 
 def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
@@ -175,11 +176,16 @@ def plan_queries(
     goals = _cells_ij("goal", goals_xy, occ.shape)
     if starts.shape != goals.shape:
         raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
-    config = config or default_config(planner, occ.shape)
     if weights is None:
         gap = planner == "gap"
         weights = AStarWeights.routed() if gap else AStarWeights.classical()
     validate_weights(weights)
+    eq6 = planner == "gap" and float(weights.dynamic) != 0.0
+    config = config or default_config(planner, occ.shape, eq6=eq6)
+    if config.engine == "tiled" and config.mode == "gap" and float(weights.dynamic) != 0.0:
+        raise ValueError(
+            "engine='tiled' does not apply Eq 6: use weights with dynamic=0 or engine='full'"
+        )
     if planner == "gap" and guide is None:
         guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ

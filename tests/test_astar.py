@@ -370,6 +370,7 @@ def test_check_query_and_config_errors():
         {"eq6": "x"},
         {"band": -1.0},
         {"path_capacity": 0},
+        {"mode": "gap", "engine": "tiled", "direction_pruning": True},
     ]:
         with pytest.raises(ValueError):
             AStarConfig(**bad)
@@ -492,6 +493,27 @@ def test_gap_mode_length_bound(seed, variant):
     check_path(occ, result, start, goal)
     bound = weights.inflation_bound()
     assert opt - 1e-9 <= float(result.length) <= bound * opt + 1e-9
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), band=st.sampled_from([0.0, 6.0]))
+def test_tiled_gap_mode_length_bound(seed, band):
+    """The tiled engine in gap mode (Eq 1-5 and the route, no Eq 6): within the bound."""
+    rng = np.random.default_rng(seed)
+    _, occ = _wall_map(seed)
+    free = free_cells(occ)
+    start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
+    guide = _guide_for(occ, [c1, c2])
+    weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), 0.0, rng.uniform(0, 1.5))
+    config = AStarConfig(mode="gap", engine="tiled", band=band, tile=4, path_capacity=300)
+    result = plan(occ, start, goal, config, weights, guide)
+    opt = dijkstra(occ, start)[goal]
+    if not np.isfinite(opt):
+        assert int(result.status) == Status.NO_PATH
+        return
+    assert int(result.status) == Status.OK
+    check_path(occ, result, start, goal)
+    assert opt - 1e-9 <= float(result.length) <= weights.inflation_bound() * opt + 1e-9
 
 
 def test_gap_mode_with_classical_weights_is_exact():

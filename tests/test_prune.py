@@ -293,6 +293,25 @@ def test_plot_global_plan(tmp_path):
     assert len(ax.lines) == 2
 
 
+def test_plan_queries_tiled_gap_planner_and_eq6():
+    """Large maps: the gap planner runs the tiled engine; weights with Eq 6 keep the full grid
+    by default and are refused by an explicit tiled config."""
+    from gapjax.global_plan import default_config
+
+    occ = np.zeros((130, 130), bool)
+    occ[:, 64] = True
+    occ[60:64, 64] = False
+    assert default_config("gap", occ.shape).engine == "tiled"
+    assert default_config("gap", occ.shape, eq6=True).engine == "full"
+    rows = plan_queries(occ, [[5, 5]], [[120, 120]], planner="gap")
+    assert rows[0]["status"] == "OK"
+    exact = plan_queries(occ, [[5, 5]], [[120, 120]])[0]["length"]
+    assert exact - 1e-9 <= rows[0]["length"] <= AStarWeights.routed().inflation_bound() * exact
+    tiled = AStarConfig(mode="gap", engine="tiled", band=6.0)
+    with pytest.raises(ValueError, match="Eq 6"):
+        plan_queries(occ, [[5, 5]], [[120, 120]], "gap", config=tiled, weights=AStarWeights.paper())
+
+
 def test_plan_queries_rejects_nan_weights_by_name():
     weights = AStarWeights.paper_static()._replace(h_cheb=np.asarray(np.nan))
     with pytest.raises(ValueError, match=r"AStarWeights\.h_cheb"):
