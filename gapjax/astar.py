@@ -576,10 +576,22 @@ def _priority(occupied, start_ij, goal_ij, config, weights, guide, rooms, dtype)
     if config.mode == "classical" or guide is None:
         empty = _Priority(h, jnp.zeros(shape, jnp.int32), jnp.zeros((1,), bool), 1.0, 0.0)
         return (empty if config.mode == "gap" else _Priority(h, None, None, None, None)), None
-    field = relevant_gap(shape, goal_ij, guide, dtype)
+    # Terms whose weight is 0 are skipped (a `lax.cond` on the traced weight; both branches
+    # run only where the weights themselves are batched): the default `routed` weights have
+    # no r / R term, `paper_static` no route, and each costs O(K H W) per query.
+    field = relevant_gap(shape, goal_ij, guide, dtype) if config.direction_pruning else None
+
+    def gap_ratio_plane():
+        return (relevant_gap(shape, goal_ij, guide, dtype) if field is None else field).ratio
+
+    ratio = jax.lax.cond(weights.gap_ratio != 0, gap_ratio_plane, lambda: jnp.zeros(shape, dtype))
+    tau = jax.lax.cond(
+        weights.gap_route != 0,
+        lambda: _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype),
+        lambda: jnp.ones(shape, dtype),
+    )
     cap = weights.ratio_cap.astype(dtype)
-    tau = _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype)
-    h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(field.ratio, cap)) * tau * h
+    h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(ratio, cap)) * tau * h
     n_slots = guide.region_valid.shape[0]
     labels = jnp.where(guide.region_label >= 0, guide.region_label, n_slots).astype(jnp.int32)
     if config.eq6 == "literal":

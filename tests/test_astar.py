@@ -457,6 +457,32 @@ def test_gap_mode_vmap_equals_loop():
             )
 
 
+def test_gap_terms_vmapped_over_weights_equal_single_plans():
+    """Weights batched with and without the r / R term and the route (the skipped branches
+    of `lax.cond` then both run under a select): each equals its own plan."""
+    rng = np.random.default_rng(5)
+    _, occ = _wall_map(5)
+    free = free_cells(occ)
+    start, goal = tuple(free[3]), tuple(free[-3])
+    guide = _guide_for(occ, [tuple(free[k]) for k in rng.integers(0, len(free), 3)])
+    config = AStarConfig(mode="gap", path_capacity=200)
+    sets = [
+        AStarWeights.routed(),
+        AStarWeights.paper_static(),
+        AStarWeights.make(1, 0, 0, 0.7, 2, 0),
+    ]
+    stacked = jax.tree.map(lambda *leaves: jnp.stack(leaves), *sets)
+    batched = jax.vmap(plan, in_axes=(None, None, None, None, 0, None))(
+        occ, start, goal, config, stacked, guide
+    )
+    for k, weights in enumerate(sets):
+        single = plan(occ, start, goal, config, weights, guide)
+        for field in single._fields:
+            np.testing.assert_array_equal(
+                np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
+            )
+
+
 def test_weights_have_explicit_dtype():
     for weights in [AStarWeights.classical(), AStarWeights.paper(jnp.float32)]:
         for leaf in weights:
