@@ -286,6 +286,53 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
     return row
 
 
+# ------------------------------------------------------------------------------ part 1b
+def bench_planners(map_rel, scen_rel, n):
+    """Both planners of `plan_queries` with their defaults (the CLI's settings) on one map.
+
+    The gap planner's time includes its gap map and its per-map route data, once per call.
+    Lengths and cells closed are relative to the classical planner on the same queries.
+    """
+    from gapjax.global_plan import default_config, plan_queries
+
+    occ, starts, goals, optimal = load_queries(map_rel, scen_rel, n)
+    starts_xy, goals_xy = starts[:, ::-1], goals[:, ::-1]
+    row = {"map": pathlib.Path(map_rel).stem, "queries": n}
+    for planner in ("classical", "gap"):
+        plan_queries(occ, starts_xy, goals_xy, planner)  # compile
+        t0 = time.perf_counter()
+        rows = plan_queries(occ, starts_xy, goals_xy, planner)
+        row[planner] = {
+            "engine": default_config(planner, occ.shape).engine,
+            "s_per_query": (time.perf_counter() - t0) / n,
+            "length": [r["length"] for r in rows],
+            "expanded": [r["expanded"] for r in rows],
+        }
+    classical, gap = row["classical"], row["gap"]
+    row["classical_max_err"] = float(np.max(np.abs(np.asarray(classical["length"]) - optimal)))
+    length_ratio = np.asarray(gap["length"]) / np.maximum(optimal, 1e-12)
+    row["gap_length_ratio_median"] = float(np.median(length_ratio))
+    row["gap_length_ratio_max"] = float(np.max(length_ratio))
+    ratio = np.asarray(gap["expanded"]) / np.maximum(np.asarray(classical["expanded"]), 1)
+    row["gap_expanded_ratio_median"] = float(np.median(ratio))
+    row["gap_time_ratio"] = gap["s_per_query"] / classical["s_per_query"]
+    return row
+
+
+def print_planner_table(rows):
+    print("\nPlanners via plan_queries defaults (s/query incl. the gap map; ratios gap/classical)")
+    print(
+        f"{'map':<22}{'classical':>11}{'gap':>11}{'time':>7}{'cells':>7}{'len med':>9}"
+        f"{'len max':>9}"
+    )
+    for r in rows:
+        print(
+            f"{r['map']:<22}{r['classical']['s_per_query']:>11.2e}{r['gap']['s_per_query']:>11.2e}"
+            f"{r['gap_time_ratio']:>7.2f}{r['gap_expanded_ratio_median']:>7.2f}"
+            f"{r['gap_length_ratio_median']:>9.4f}{r['gap_length_ratio_max']:>9.4f}"
+        )
+
+
 # ------------------------------------------------------------------------------ part 2
 def paper_like(n_generated):
     """(occupied (N, 30, 30), starts (N, 2), goals (N, 2), names) of paper-like queries."""
@@ -495,11 +542,15 @@ def main(argv=None):
     repeats = 1 if args.quick else 3
     t0 = time.perf_counter()
     maps, gap = [], {}
+    planners = []
     if args.part in ("all", "maps"):
         maps = [bench_map(m, s, n, variants, repeats) for m, s, n in maps_spec]
+        planners = [bench_planners(m, s, n) for m, s, n in maps_spec]
     if args.part in ("all", "gap"):
         gap = bench_gap(0 if args.quick else 60, repeats, args.quick)
     print_tables(maps, gap, args.quick)
+    if planners:
+        print_planner_table(planners)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     report = {
@@ -509,6 +560,7 @@ def main(argv=None):
         "jax": jax.__version__,
         "part": args.part,
         "maps": maps,
+        "planners": planners,
         "gap": gap,
         "wall_s": time.perf_counter() - t0,
     }

@@ -19,13 +19,17 @@ def _load():
 def test_bench_global_quick(tmp_path):
     _load().main(["--quick", "--out", str(tmp_path), "--variants", "full:2"])
     report = json.loads((tmp_path / "bench_global.json").read_text())
-    assert {"maps", "gap", "variants", "wall_s"} <= set(report)
+    assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
     for row in report["maps"]:
         for key in ("scipy_s", "pyastar2d_s", "networkx_s", "pathfinding_s", "heapq_expanded"):
             assert row[key] > 0
         result = row["full_b2"]
         assert result["all_ok"] and result["max_err"] < 1e-6
         assert {"compile_batch_s", "batch_s_per_query", "ratio_batch_vs_scipy"} <= set(result)
+    for row in report["planners"]:
+        assert row["classical_max_err"] < 1e-6  # the CLI's classical settings are exact
+        assert 1.0 - 1e-9 <= row["gap_length_ratio_median"] <= row["gap_length_ratio_max"]
+        assert row["gap"]["s_per_query"] > 0 and row["classical"]["s_per_query"] > 0
     gap = report["gap"]
     assert gap["classical"]["expanded_median"] > 0
     assert gap["default"] == "routed"
