@@ -490,6 +490,17 @@ def test_weights_have_explicit_dtype():
 
 
 # ---------------------------------------------------------------- gap mode
+def _assert_within_bound(occ, result, start, goal, weights):
+    """NO_PATH iff unreachable; else a valid path with opt <= length <= bound x opt."""
+    opt = dijkstra(occ, start)[goal]
+    if not np.isfinite(opt):
+        assert int(result.status) == Status.NO_PATH
+        return
+    assert int(result.status) == Status.OK
+    check_path(occ, result, start, goal)
+    assert opt - 1e-9 <= float(result.length) <= weights.inflation_bound() * opt + 1e-9
+
+
 @settings(max_examples=25, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
@@ -511,14 +522,7 @@ def test_gap_mode_length_bound(seed, variant):
         weights,
         guide,
     )
-    opt = dijkstra(occ, start)[goal]
-    if not np.isfinite(opt):
-        assert int(result.status) == Status.NO_PATH
-        return
-    assert int(result.status) == Status.OK
-    check_path(occ, result, start, goal)
-    bound = weights.inflation_bound()
-    assert opt - 1e-9 <= float(result.length) <= bound * opt + 1e-9
+    _assert_within_bound(occ, result, start, goal, weights)
 
 
 @settings(max_examples=20, deadline=None)
@@ -533,13 +537,7 @@ def test_tiled_gap_mode_length_bound(seed, band):
     weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), 0.0, rng.uniform(0, 1.5))
     config = AStarConfig(mode="gap", engine="tiled", band=band, tile=4, path_capacity=300)
     result = plan(occ, start, goal, config, weights, guide)
-    opt = dijkstra(occ, start)[goal]
-    if not np.isfinite(opt):
-        assert int(result.status) == Status.NO_PATH
-        return
-    assert int(result.status) == Status.OK
-    check_path(occ, result, start, goal)
-    assert opt - 1e-9 <= float(result.length) <= weights.inflation_bound() * opt + 1e-9
+    _assert_within_bound(occ, result, start, goal, weights)
 
 
 def test_gap_mode_with_classical_weights_is_exact():
