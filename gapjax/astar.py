@@ -9,10 +9,11 @@ exact for any ``band``; ``band = 0`` closes only ties and reproduces a best-firs
 
 Two engines run that rule: ``engine="full"`` works on the whole grid every iteration (any
 mode); ``engine="tiled"`` (`gapjax.astar_tiled`) visits only the few tiles holding the
-smallest open ``f`` and is much faster on large maps, equally exact. In gap mode it runs Eq 1-5
-and the gap route but not Eq 6 (its heuristic plane is fixed: w = 1) nor direction pruning. Measured
-(float64, one core, `sweeps/bench_global.py`): band 0 costs one iteration per f-level (28k
-iterations on random512-40-5); band 2-6 cuts that 10-30x at a few % more cells closed.
+smallest open ``f`` and is much faster on large maps, equally exact. In gap mode it runs
+Eq 1-5 and the gap route, but neither Eq 6 (its heuristic plane is fixed: w = 1) nor direction
+pruning. Measured (float64, one core, `sweeps/bench_global.py`): band 0 costs one iteration
+per f-level (28k iterations on random512-40-5); band 2-6 cuts that 10-30x at a few % more
+cells closed.
 
 The ``gap`` mode implements the paper's guided heuristic (Eq 1-6) and the search-direction
 pruning of Sec 2.1.2 from a `GapGuide` (the gap map of `gapjax.gapmap`). Eq 6 has two

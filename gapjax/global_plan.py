@@ -180,9 +180,9 @@ def plan_queries(
         gap = planner == "gap"
         weights = AStarWeights.routed() if gap else AStarWeights.classical()
     validate_weights(weights)
-    eq6 = planner == "gap" and float(weights.dynamic) != 0.0
-    config = config or default_config(planner, occ.shape, eq6=eq6)
-    if config.engine == "tiled" and config.mode == "gap" and float(weights.dynamic) != 0.0:
+    uses_eq6 = float(weights.dynamic) != 0.0
+    config = config or default_config(planner, occ.shape, eq6=uses_eq6)
+    if config.engine == "tiled" and config.mode == "gap" and uses_eq6:
         raise ValueError(
             "engine='tiled' does not apply Eq 6: use weights with dynamic=0 or engine='full'"
         )

@@ -11,6 +11,10 @@ compilation is timed separately. scipy.sparse.csgraph.dijkstra gets the grid gra
 and pathfinding run a subset of the queries on big maps. Ratios are gapjax time / peer time
 (> 1: gapjax slower), measured in the same run.
 
+Part 1b (planners): both planners through `gapjax.global_plan.plan_queries` with its
+defaults (the settings of ``gapjax plan``) on the same queries: time per query, cells closed
+and lengths of the gap planner relative to the classical one.
+
 Part 2 (paper-like): the paper's four reconstructed scenarios plus generated narrow-gap walls
 and random fields (30 x 30): cells closed and grid path length of each gap-mode preset
 relative to the exact classical search on the same query (best-first, band 0), and whether
@@ -291,7 +295,7 @@ def bench_planners(map_rel, scen_rel, n):
     """Both planners of `plan_queries` with their defaults (the CLI's settings) on one map.
 
     The gap planner's time includes its gap map and its per-map route data, once per call.
-    Lengths and cells closed are relative to the classical planner on the same queries.
+    Lengths are relative to the `.scen` optimum, cells closed to the classical planner's.
     """
     from gapjax.global_plan import default_config, plan_queries
 

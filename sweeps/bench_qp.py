@@ -209,7 +209,7 @@ def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
             "lapack": lambda: scipy.linalg.solve_banded((3, 3), ab, rhs, check_finite=False),
             "lapack_cp": lambda: lapack_banded(waypoints, durations, ab, rhs),
         },
-        max(repeats, 10 * repeats),  # microsecond rows: cheap to repeat, noisy otherwise
+        10 * repeats,  # microsecond rows: cheap to repeat, noisy otherwise
     )
     rows = [row(n_seg, "eq", "gapjax banded jit", single["jax"], 0.0, "interleaved with LAPACK")]
     wps = jnp.asarray(np.stack([waypoints + 0.01 * k for k in range(batch)]))
