@@ -1,16 +1,12 @@
 """Smoke test of sweeps/bench_gapmap.py at its --quick size."""
 
-import importlib.util
 import json
-import pathlib
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
+from bench_scripts import load_bench
 
 
 def test_bench_gapmap_quick_writes_json(tmp_path):
-    spec = importlib.util.spec_from_file_location("bench_gapmap", ROOT / "sweeps/bench_gapmap.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench("bench_gapmap")
     result = bench.main(["--quick", "--out", str(tmp_path)])
     saved = json.loads((tmp_path / "bench_gapmap.json").read_text())
     assert saved == json.loads(json.dumps(result))

@@ -2,22 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import pathlib
 
-BENCH = pathlib.Path(__file__).resolve().parents[1] / "sweeps" / "bench_global.py"
-
-
-def _load():
-    spec = importlib.util.spec_from_file_location("bench_global", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from bench_scripts import load_bench
 
 
 def test_bench_global_quick(tmp_path):
-    _load().main(["--quick", "--out", str(tmp_path), "--variants", "full:2"])
+    load_bench("bench_global").main(["--quick", "--out", str(tmp_path), "--variants", "full:2"])
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
     for row in report["maps"]:
@@ -43,7 +34,7 @@ def test_bench_global_quick(tmp_path):
 
 
 def test_bench_global_gap_part_only(tmp_path):
-    _load().main(["--quick", "--out", str(tmp_path), "--part", "gap"])
+    load_bench("bench_global").main(["--quick", "--out", str(tmp_path), "--part", "gap"])
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert report["part"] == "gap" and report["maps"] == []
     assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}

@@ -1,26 +1,16 @@
 """Smoke test of sweeps/bench_qp.py at its --quick size."""
 
-import importlib.util
 import json
-import pathlib
 
 import numpy as np
 import pytest
-
-BENCH = pathlib.Path(__file__).parents[1] / "sweeps" / "bench_qp.py"
-
-
-def load_bench():
-    spec = importlib.util.spec_from_file_location("bench_qp", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from bench_scripts import load_bench
 
 
 def test_bench_qp_quick(tmp_path):
     for peer in ("osqp", "clarabel", "piqp"):  # the [bench] extras
         pytest.importorskip(peer)
-    load_bench().main(["--quick", "--out", str(tmp_path)])
+    load_bench("bench_qp").main(["--quick", "--out", str(tmp_path)])
     payload = json.loads((tmp_path / "bench_qp.json").read_text())
     assert {"sizes", "batch", "repeats", "compile_s", "rows"} <= set(payload)
     rows = payload["rows"]

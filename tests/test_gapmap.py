@@ -2,14 +2,13 @@
 
 import dataclasses
 import functools
-import importlib.util
 import json
-import pathlib
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from bench_scripts import load_bench
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
@@ -27,18 +26,10 @@ from gapjax.gapmap import (
 )
 from gapjax.io import load_map
 
-ROOT = pathlib.Path(__file__).resolve().parents[1]
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def _load_bench():
-    spec = importlib.util.spec_from_file_location("bench_gapmap", ROOT / "sweeps/bench_gapmap.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-BENCH = _load_bench()
+BENCH = load_bench("bench_gapmap")
 
 
 def _cfg(max_gap=6.0, min_passable=1.5, **kw):
