@@ -13,7 +13,9 @@ smallest open ``f`` and is much faster on large maps, equally exact. In gap mode
 Eq 1-5 and the gap route, but neither Eq 6 (its heuristic plane is fixed: w = 1) nor direction
 pruning. Measured (float64, one core, `sweeps/bench_global.py`): band 0 costs one iteration
 per f-level (28k iterations on random512-40-5); band 2-6 cuts that 10-30x at a few % more
-cells closed.
+cells closed. A third engine, ``engine="relax"`` (`gapjax.astar_relax`, classical mode
+only), drops the priority selection: every iteration relaxes every cell in exact integer
+costs and A*'s goal test stops it; it is the fastest measured for classical queries.
 
 The ``gap`` mode implements the paper's guided heuristic (Eq 1-6) and the search-direction
 pruning of Sec 2.1.2 from a `GapGuide` (the gap map of `gapjax.gapmap`). Eq 6 has two
@@ -72,9 +74,11 @@ class AStarConfig:
       max_iterations: outer-iteration budget; None = 4 H W (an inadmissible gap-mode
         heuristic re-opens cells: 944 iterations were measured on a 30 x 30 map).
       path_capacity: length of the fixed path buffer; None = 4 (H + W).
-      engine: "full" (every iteration works on the whole grid) or "tiled" (active tiles
+      engine: "full" (every iteration works on the whole grid), "tiled" (active tiles
         only, see `gapjax.astar_tiled`; in gap mode without Eq 6, w = 1, and without
-        direction pruning).
+        direction pruning) or "relax" (classical mode only: every iteration relaxes every
+        cell in exact integer costs, no priority selection, see `gapjax.astar_relax`; the
+        fastest on small maps under `jax.vmap`; ``band`` is unused).
       tile: tile side [cells] of the tiled engine.
       tile_capacity: tiles visited per iteration by the tiled engine.
       local_steps: closing/relaxation rounds per tile visit of the tiled engine.
@@ -102,8 +106,10 @@ class AStarConfig:
             raise ValueError(f"eq6 must be 'literal' or 'normalized', got {self.eq6!r}")
         if not (math.isfinite(self.band) and self.band >= 0):
             raise ValueError(f"band must be a finite number >= 0, got {self.band}")
-        if self.engine not in ("full", "tiled"):
-            raise ValueError(f"engine must be 'full' or 'tiled', got {self.engine!r}")
+        if self.engine not in ("full", "tiled", "relax"):
+            raise ValueError(f"engine must be 'full', 'tiled' or 'relax', got {self.engine!r}")
+        if self.engine == "relax" and self.mode != "classical":
+            raise ValueError("engine='relax' runs mode='classical' only")
         if self.engine == "tiled" and self.direction_pruning:
             raise ValueError("engine='tiled' does not support direction_pruning")
         for name in ("tile", "tile_capacity", "local_steps"):
@@ -314,7 +320,11 @@ def grid_metric(d_row, d_col, connectivity: int):
 def heuristic(shape, goal_ij, config: AStarConfig, weights: AStarWeights, dtype) -> jax.Array:
     """(H, W) base heuristic h (Eq 1-3 plus the exact grid metric), before gap terms."""
     d_row, d_col = _metric_planes(shape, goal_ij, dtype)
-    euclid = jnp.hypot(d_row, d_col)
+    # hypot is the costly term and has weight 0 in the classical preset: skip it then (a
+    # `lax.cond`; both branches run only where the weights themselves are batched).
+    euclid = jax.lax.cond(
+        weights.h_euclid != 0, lambda: jnp.hypot(d_row, d_col), lambda: jnp.zeros(shape, dtype)
+    )
     cheb = jnp.maximum(d_row, d_col)
     grid = grid_metric(d_row, d_col, config.connectivity)
     w = [x.astype(dtype) for x in (weights.h_grid, weights.h_euclid, weights.h_cheb)]
@@ -675,6 +685,15 @@ def _initial(occupied, start_ij, goal_ij, n_slots, dtype) -> _Search:
     )
 
 
+class _Summary(NamedTuple):
+    """The fields of a finished search that `plan` reports (any engine)."""
+
+    expanded: jax.Array
+    iterations: jax.Array
+    done: jax.Array
+    found: jax.Array
+
+
 class _Walk(NamedTuple):
     cell: jax.Array
     steps: jax.Array
@@ -772,6 +791,14 @@ def plan(
         from gapjax import astar_tiled  # same stage; imported here to avoid a cycle
 
         parent, state = astar_tiled.search(occupied, start_ij, goal_ij, prio.h_eff, config, tol)
+    elif config.engine == "relax":
+        from gapjax import astar_relax  # same stage; imported here to avoid a cycle
+
+        relaxed, parent, expanded = astar_relax.search(
+            occupied, start_ij, goal_ij, prio.h_eff, config, weights
+        )
+        found = relaxed.settled & (relaxed.g[goal_ij[0], goal_ij[1]] < astar_relax.UNREACHED)
+        state = _Summary(expanded, relaxed.iterations, relaxed.settled, found)
     else:
         state = _full_grid_search(occupied, start_ij, goal_ij, config, prio, allowed, tol)
         parent = state.parent

@@ -23,18 +23,19 @@ from gapjax.status import Status, status_name
 PLANNERS = ("classical", "gap")
 
 
-TILED_MIN_CELLS = 128 * 128  # measured: the full-grid engine is faster below this size
+TILED_MIN_CELLS = 128 * 128  # measured: the gap planner's full-grid engine is faster below
 
 
 def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> AStarConfig:
-    """Fastest measured settings: the full-grid engine (band 2) on small maps and the tiled
-    engine (band 6) from 128 x 128 up, for both planners (exact for classical). With Eq 6
-    (``eq6``: the weights' ``dynamic`` is nonzero) the gap planner keeps the full grid, the
-    only engine that applies it."""
-    mode = "gap" if planner == "gap" else "classical"
-    if shape[0] * shape[1] >= TILED_MIN_CELLS and not (eq6 and mode == "gap"):
-        return AStarConfig(mode=mode, engine="tiled", band=6.0)
-    return AStarConfig(mode=mode, band=2.0)
+    """Fastest measured settings (`sweeps/bench_global.py`). Classical: the relaxation
+    engine at every map size (exact). Gap: the full-grid engine (band 2) on small maps and
+    the tiled engine (band 6) from 128 x 128 up; with Eq 6 (``eq6``: the weights' ``dynamic``
+    is nonzero) the full grid at every size, the only engine that applies it."""
+    if planner != "gap":
+        return AStarConfig(engine="relax")
+    if shape[0] * shape[1] >= TILED_MIN_CELLS and not eq6:
+        return AStarConfig(mode="gap", engine="tiled", band=6.0)
+    return AStarConfig(mode="gap", band=2.0)
 
 
 def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
@@ -148,7 +149,8 @@ def plan_queries(
         paper's gap-guided search, Eq 1-6 as read in `gapjax.astar`, and gap-point pruning;
         needs `gapjax.gapmap` unless ``guide`` given).
       config: search settings; default `default_config` (``expanded`` then counts the cells
-        closed by that engine; pass ``AStarConfig(mode=planner)`` for best-first A* counts).
+        closed by that engine, for the classical planner's relaxation engine the cells every
+        best-first A* closes; pass ``AStarConfig(mode=planner)`` for a best-first A*'s count).
       weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
         h stretched by the gap-route lower bound; the r / R factor of Eq 4-5 and Eq 6 are
         left out by default because they measured longer paths or more cells).

@@ -9,7 +9,13 @@ query per jitted call ("single") and all queries in one vmapped call ("batch", t
 compilation is timed separately. scipy.sparse.csgraph.dijkstra gets the grid graph prebuilt
 (not timed) and is exact; pyastar2d cuts corners (not exact, length reported); networkx A*
 and pathfinding run a subset of the queries on big maps. Ratios are gapjax time / peer time
-(> 1: gapjax slower), measured in the same run.
+(> 1: gapjax slower), measured in the same run. Engines: "full" and "tiled" (best-first
+wavefronts, band b) and "relax" (every cell relaxed per iteration, exact integer costs).
+
+Speed goal (issue 4, JSON ``speed_goal`` per map): the relax engine's `lax.map` batch and
+scipy's loop over the same queries are timed in turn over several rounds (medians), since
+this machine's speed drifts between the phases of a run; the goal is a ratio <= 1 up to
+64 x 64 and <= 2 on 256 x 256 and 512 x 512.
 
 Part 1b (planners): both planners through `gapjax.global_plan.plan_queries` with its
 defaults (the settings of ``gapjax plan``) on the same queries: time per query, cells closed
@@ -164,9 +170,8 @@ def gapjax_single(occ, config, weights):
     return run
 
 
-def gapjax_batch(occ, starts, goals, config, weights, repeats, how="vmap"):
-    """(compile s, median s per query, PlanResult) for one call over all queries, batched
-    with ``jax.vmap`` or run in sequence with ``jax.lax.map`` (``how="map"``)."""
+def _compiled_batch(occ, starts, goals, config, weights, how):
+    """(compile s, a no-argument call returning the PlanResult of all queries)."""
     from gapjax.astar import plan
 
     def sequence(occ, starts, goals, config, weights):
@@ -181,12 +186,56 @@ def gapjax_batch(occ, starts, goals, config, weights, repeats, how="vmap"):
     t0 = time.perf_counter()
     compiled = fn.lower(*args, config, weights).compile()
     compile_s = time.perf_counter() - t0
+    return compile_s, lambda: jax.block_until_ready(compiled(*args, weights))
+
+
+def gapjax_batch(occ, starts, goals, config, weights, repeats, how="vmap"):
+    """(compile s, median s per query, PlanResult) for one call over all queries, batched
+    with ``jax.vmap`` or run in sequence with ``jax.lax.map`` (``how="map"``)."""
+    compile_s, call = _compiled_batch(occ, starts, goals, config, weights, how)
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        out = jax.block_until_ready(compiled(*args, weights))
+        out = call()
         times.append(time.perf_counter() - t0)
     return compile_s, statistics.median(times) / len(starts), out
+
+
+def speed_goal_ratio(shape) -> float | None:
+    """Issue 4's throughput goal (gapjax / scipy time): <= 1 up to 64 x 64, <= 2 on 256 x 256
+    and 512 x 512; other sizes have none."""
+    if shape[0] * shape[1] <= 64 * 64:
+        return 1.0
+    return 2.0 if tuple(shape) in ((256, 256), (512, 512)) else None
+
+
+def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds):
+    """Classical throughput against scipy, timed in turn: each round runs scipy's loop over
+    all queries, then gapjax's `lax.map` batch; medians over the rounds. (This machine's
+    speed drifts between the phases of a run by up to 1.7x; alternating cancels that.)"""
+    queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
+    _, call = _compiled_batch(occ, starts, goals, config, weights, "map")
+    call()
+    scipy_times, gapjax_times = [], []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for start, goal in queries:
+            run_scipy(graph, occ, start, goal)
+        scipy_times.append((time.perf_counter() - t0) / len(queries))
+        t0 = time.perf_counter()
+        call()
+        gapjax_times.append((time.perf_counter() - t0) / len(queries))
+    scipy_s, gapjax_s = statistics.median(scipy_times), statistics.median(gapjax_times)
+    goal = speed_goal_ratio(occ.shape)
+    return {
+        "engine": f"{config.engine}_b{config.band:g}",
+        "rounds": rounds,
+        "scipy_s": scipy_s,
+        "gapjax_s": gapjax_s,
+        "ratio": gapjax_s / scipy_s,
+        "goal_ratio": goal,
+        "goal_met": None if goal is None else bool(gapjax_s / scipy_s <= goal),
+    }
 
 
 def heapq_expanded(occ, start, goal):
@@ -287,6 +336,10 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
             "map_s_per_query": map_s,
             "ratio_map_vs_scipy": map_s / scipy_s,
         }
+    goal_config = AStarConfig(engine="relax", path_capacity=4 * sum(occ.shape))
+    row["speed_goal"] = interleaved_vs_scipy(
+        occ, graph, starts, goals, goal_config, AStarWeights.classical(), 2 * repeats + 1
+    )
     return row
 
 
@@ -482,6 +535,7 @@ def bench_gap(n_generated, repeats, quick=False):
 def print_tables(maps, gap, quick=False):
     if maps:
         print_map_table(maps)
+        print_speed_goal_table(maps)
     if gap:
         print_gap_table(gap, quick)
 
@@ -494,7 +548,7 @@ def print_map_table(maps):
         f"{'lax.map':>10}{'m/scipy':>8}{'exp':>8}{'heapq':>8}"
     )
     for row in maps:
-        for key in [k for k in row if k.startswith(("full_", "tiled_"))]:
+        for key in [k for k in row if k.startswith(("full_", "tiled_", "relax_"))]:
             b = row[key]
             print(
                 f"{row['map']:<22}{row['scipy_s']:>10.2e}{row['pyastar2d_s']:>10.2e}"
@@ -504,6 +558,19 @@ def print_map_table(maps):
                 f"{b['map_s_per_query']:>10.2e}{b['ratio_map_vs_scipy']:>8.2f}"
                 f"{b['expanded_median_slow']:>8.0f}{row['heapq_expanded']:>8.0f}"
             )
+
+
+def print_speed_goal_table(maps):
+    print("\nClassical throughput vs scipy, interleaved (s/query; goal: ratio <= goal)")
+    print(f"{'map':<22}{'engine':>10}{'scipy':>10}{'gapjax':>10}{'ratio':>8}{'goal':>6}{'met':>5}")
+    for row in maps:
+        g = row["speed_goal"]
+        goal = "-" if g["goal_ratio"] is None else f"{g['goal_ratio']:g}"
+        met = "-" if g["goal_met"] is None else ("yes" if g["goal_met"] else "no")
+        print(
+            f"{row['map']:<22}{g['engine']:>10}{g['scipy_s']:>10.2e}{g['gapjax_s']:>10.2e}"
+            f"{g['ratio']:>8.2f}{goal:>6}{met:>5}"
+        )
 
 
 def print_gap_table(gap, quick=False):
@@ -531,7 +598,9 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument(
-        "--variants", default="full:0,full:2,tiled:6", help="comma-separated engine:band"
+        "--variants",
+        default="full:0,full:2,tiled:6,relax:0",
+        help="comma-separated engine:band",
     )
     parser.add_argument(
         "--part",

@@ -286,7 +286,8 @@ FAST_SCENS = [
 
 @pytest.mark.parametrize(
     "map_rel,scen_rel,engine",
-    [(m, s, "full") for m, s in FAST_SCENS] + [(m, s, "tiled") for m, s in FAST_SCENS[2:]],
+    [(m, s, e) for m, s in FAST_SCENS for e in ("full", "relax")]
+    + [(m, s, "tiled") for m, s in FAST_SCENS[2:]],
 )
 def test_movingai_subset_exact(data_dir, map_rel, scen_rel, engine):
     occ, starts, goals, optimal = _scen_queries(data_dir, map_rel, scen_rel, range(0, 300, 20))
@@ -304,11 +305,12 @@ def _all_scens(data_dir):
 
 
 @pytest.mark.slow
-def test_movingai_all_rows_exact(data_dir):
+@pytest.mark.parametrize("engine", ["tiled", "relax"])
+def test_movingai_all_rows_exact(data_dir, engine):
     """Every row of every shared MovingAI scen file (long: minutes to hours on 512 maps)."""
     for map_path, scen_path in _all_scens(data_dir):
         occ, starts, goals, optimal = _scen_queries(data_dir, map_path, scen_path, None)
-        config = AStarConfig(band=6.0, engine="tiled", path_capacity=occ.size)  # mazes
+        config = AStarConfig(band=6.0, engine=engine, path_capacity=occ.size)  # mazes
         for lo in range(0, len(optimal), 64):
             status, length = _sequential_lengths(
                 occ, starts[lo : lo + 64], goals[lo : lo + 64], config
@@ -318,30 +320,33 @@ def test_movingai_all_rows_exact(data_dir):
 
 
 # ---------------------------------------------------------------- edge cases and statuses
-def test_start_equals_goal():
+@pytest.mark.parametrize("engine", ["full", "relax"])
+def test_start_equals_goal(engine):
     occ = np.zeros((5, 6), bool)
-    result = plan(occ, (2, 3), (2, 3), AStarConfig(), AStarWeights.classical())
+    result = plan(occ, (2, 3), (2, 3), AStarConfig(engine=engine), AStarWeights.classical())
     assert int(result.status) == Status.OK and float(result.length) == 0.0
     assert int(result.path_len) == 1 and int(result.expanded) == 1
     assert np.all(np.asarray(result.path_ij) == [2, 3])
 
 
-def test_unreachable_and_blocked_ends():
+@pytest.mark.parametrize("engine", ["full", "relax"])
+def test_unreachable_and_blocked_ends(engine):
     occ = np.zeros((6, 6), bool)
     occ[:, 3] = True
     for start, goal in [((1, 1), (1, 5)), ((1, 3), (1, 1)), ((1, 1), (4, 3))]:
-        result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
+        result = plan(occ, start, goal, AStarConfig(engine=engine), AStarWeights.classical())
         assert int(result.status) == Status.NO_PATH
         assert np.isinf(float(result.length)) and not np.isnan(float(result.length))
         assert int(result.path_len) == 0
 
 
-def test_budget_exhausted_and_overflow():
+@pytest.mark.parametrize("engine", ["full", "relax"])
+def test_budget_exhausted_and_overflow(engine):
     occ = np.zeros((12, 12), bool)
-    tight = AStarConfig(max_iterations=3)
+    tight = AStarConfig(max_iterations=3, engine=engine)
     result = plan(occ, (0, 0), (11, 11), tight, AStarWeights.classical())
     assert int(result.status) == Status.BUDGET_EXHAUSTED and int(result.iterations) == 3
-    small = AStarConfig(path_capacity=5)
+    small = AStarConfig(path_capacity=5, engine=engine)
     result = plan(occ, (0, 0), (0, 11), small, AStarWeights.classical())
     assert int(result.status) == Status.PATH_OVERFLOW
     assert float(result.length) == 11.0 and int(result.path_len) == 5
@@ -377,7 +382,7 @@ def test_check_query_and_config_errors():
 
 
 # ---------------------------------------------------------------- batching and tracing
-@pytest.mark.parametrize("engine", ["full", "tiled"])
+@pytest.mark.parametrize("engine", ["full", "tiled", "relax"])
 def test_vmap_equals_loop_and_jit_equals_eager(engine):
     rng = np.random.default_rng(3)
     occ = random_grid(rng, (16, 16), 0.25)

@@ -8,7 +8,8 @@ from bench_scripts import load_bench
 
 
 def test_bench_global_quick(tmp_path):
-    load_bench("bench_global").main(["--quick", "--out", str(tmp_path), "--variants", "full:2"])
+    bench = load_bench("bench_global")
+    bench.main(["--quick", "--out", str(tmp_path), "--variants", "full:2,relax:0"])
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
     for row in report["maps"]:
@@ -17,6 +18,11 @@ def test_bench_global_quick(tmp_path):
         result = row["full_b2"]
         assert result["all_ok"] and result["max_err"] < 1e-6
         assert {"compile_batch_s", "batch_s_per_query", "ratio_batch_vs_scipy"} <= set(result)
+        assert row["relax_b0"]["all_ok"] and row["relax_b0"]["max_err"] < 1e-6
+        goal = row["speed_goal"]
+        assert goal["engine"] == "relax_b0" and goal["goal_ratio"] == 1.0  # 32 x 32
+        assert abs(goal["ratio"] - goal["gapjax_s"] / goal["scipy_s"]) < 1e-12
+        assert goal["goal_met"] == (goal["ratio"] <= 1.0)
     for row in report["planners"]:
         assert row["classical_max_err"] < 1e-6  # the CLI's classical settings are exact
         assert 1.0 - 1e-9 <= row["gap_length_ratio_median"] <= row["gap_length_ratio_max"]
@@ -31,6 +37,13 @@ def test_bench_global_quick(tmp_path):
     # Quick size: the four paper scenarios only; the default meets issue 4's target there.
     assert gap["routed"]["goal_met_paper"] and gap["routed"]["goal_met"]
     assert len(gap["paper_scenarios"]["routed"]) == 4
+
+
+def test_speed_goal_ratio_by_size():
+    ratio = load_bench("bench_global").speed_goal_ratio
+    assert ratio((32, 32)) == ratio((64, 64)) == 1.0
+    assert ratio((256, 256)) == ratio((512, 512)) == 2.0
+    assert ratio((81, 65)) is None and ratio((128, 128)) is None
 
 
 def test_bench_global_gap_part_only(tmp_path):

@@ -1,0 +1,171 @@
+"""The relaxation engine (gapjax.astar_relax) against heapq / scipy references."""
+
+from __future__ import annotations
+
+import math
+
+import jax
+import numpy as np
+import pytest
+import scipy.sparse.csgraph
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_astar import (
+    _scen_queries,
+    _scipy_graph,
+    check_path,
+    dijkstra,
+    free_cells,
+    heapq_astar,
+    random_grid,
+)
+
+from gapjax.astar import AStarConfig, AStarWeights, plan
+from gapjax.astar_relax import CARDINAL_KEY, DIAGONAL_KEY
+from gapjax.io import load_map, load_scen
+from gapjax.status import Status
+
+RELAX = AStarConfig(engine="relax")
+
+
+def _exact_sign(x: int, y: int) -> int:
+    """Sign of x + y sqrt(2) for integers, without floating point."""
+    if x >= 0 and y >= 0:
+        return int(x > 0 or y > 0)
+    if x <= 0 and y <= 0:
+        return -1
+    left, right = x * x, 2 * y * y  # opposite signs: compare magnitudes
+    return (1 if left > right else -1) * (1 if x > 0 else -1)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    a=st.integers(0, 20_000),
+    b=st.integers(0, 13_859),
+    c=st.integers(0, 20_000),
+    d=st.integers(0, 13_859),
+)
+def test_keys_order_like_lengths(a, b, c, d):
+    """(a cardinal, b diagonal) moves against (c, d): keys compare as exact lengths."""
+    key = (a - c) * CARDINAL_KEY + (b - d) * DIAGONAL_KEY
+    assert np.sign(key) == _exact_sign(a - c, b - d)
+
+
+def test_keys_order_pell_near_ties():
+    """The hardest pairs: x / y near sqrt 2 (Pell numbers), up to |y| = 5741."""
+    for x, y in [(3, 2), (17, 12), (99, 70), (577, 408), (3363, 2378), (8119, 5741)]:
+        for sx, sy in [(x, -y), (-x, y)]:
+            assert np.sign(sx * CARDINAL_KEY + sy * DIAGONAL_KEY) == _exact_sign(sx, sy)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    size=st.integers(3, 11),
+    density=st.floats(0.0, 0.45),
+    variant=st.sampled_from([(8, False), (8, True), (4, False)]),
+)
+def test_relax_length_equals_dijkstra(seed, size, density, variant):
+    connectivity, corner_cutting = variant
+    rng = np.random.default_rng(seed)
+    occ = np.ones((11, 12), bool)  # one padded shape: one compile per config
+    occ[:size, : size + 1] = random_grid(rng, (size, size + 1), density)
+    free = free_cells(occ)
+    if len(free) == 0:
+        return
+    start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+    config = AStarConfig(
+        engine="relax", connectivity=connectivity, corner_cutting=corner_cutting, path_capacity=132
+    )
+    result = plan(occ, start, goal, config, AStarWeights.classical())
+    dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
+    if np.isfinite(dist):
+        assert int(result.status) == Status.OK
+        assert abs(float(result.length) - dist) < 1e-9
+        check_path(occ, result, start, goal, connectivity, corner_cutting)
+    else:
+        assert int(result.status) == Status.NO_PATH
+        assert np.isinf(float(result.length)) and int(result.path_len) == 0
+
+
+def test_relax_expanded_is_what_every_astar_closes(data_dir):
+    """``expanded`` = the start, the goal and every cell with g* + h < C* (scipy distances);
+    a textbook heapq A* closes those and some ties g* + h = C* on top (both reported)."""
+    occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)
+    scen = load_scen(data_dir / "movingai/mapf/den312d-random-1.scen")
+    graph = _scipy_graph(occ)
+    width = occ.shape[1]
+    rr, cc = np.mgrid[: occ.shape[0], : occ.shape[1]]
+    for k in range(0, 1000, 200):
+        start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
+        g_star = scipy.sparse.csgraph.dijkstra(graph, indices=start[0] * width + start[1])
+        g_star = g_star.reshape(occ.shape)
+        dr, dc = np.abs(rr - goal[0]), np.abs(cc - goal[1])
+        f = g_star + np.maximum(dr, dc) + (math.sqrt(2) - 1) * np.minimum(dr, dc)
+        c_star = g_star[goal]
+        must = f < c_star - 1e-9
+        must[start] = True
+        result = plan(occ, start, goal, RELAX, AStarWeights.classical())
+        assert abs(float(result.length) - c_star) < 1e-9
+        assert int(result.expanded) == int(np.sum(must)) + 1
+        _, heapq_closed = heapq_astar(occ, start, goal)
+        assert int(result.expanded) <= heapq_closed <= int(np.sum(f <= c_star + 1e-9))
+
+
+def test_relax_scen_subset_sequential_exact(data_dir):
+    """The `jax.lax.map` path (unbatched kernel, one query after another)."""
+    occ, starts, goals, optimal = _scen_queries(
+        data_dir,
+        "movingai/mapf/maze-32-32-2.map",
+        "movingai/mapf/maze-32-32-2-random-1.scen",
+        range(0, 333, 12),
+    )
+    config = AStarConfig(engine="relax", path_capacity=occ.size)
+
+    @jax.jit
+    def sequence(starts, goals):
+        def query(ends):
+            out = plan(occ, ends[0], ends[1], config, AStarWeights.classical())
+            return out.status, out.length
+
+        return jax.lax.map(query, (starts, goals))
+
+    status, length = sequence(starts, goals)
+    assert np.all(np.asarray(status) == Status.OK)
+    np.testing.assert_allclose(np.asarray(length), optimal, atol=1e-6, rtol=0)
+
+
+def test_relax_vmap_over_maps_equals_loop():
+    """Batched occupancies (the per-map move costs are batched too) and a shared goal."""
+    rng = np.random.default_rng(11)
+    occs = np.stack([random_grid(rng, (9, 10), 0.25) for _ in range(5)])
+    occs[:, 0, 0] = occs[:, 8, 9] = False
+    weights = AStarWeights.classical()
+    batched = jax.vmap(plan, in_axes=(0, None, None, None, None))(
+        occs, (0, 0), (8, 9), RELAX, weights
+    )
+    for k in range(len(occs)):
+        single = plan(occs[k], (0, 0), (8, 9), RELAX, weights)
+        for field in single._fields:
+            np.testing.assert_array_equal(
+                np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
+            )
+
+
+def test_relax_no_retrace_across_weights_and_general_weights():
+    """Weights are traced; non-preset weights get a rounded-down heuristic (still exact
+    when admissible, e.g. a scaled octile)."""
+    occ = np.zeros((10, 10), bool)
+    occ[2:8, 5] = True
+    plan(occ, (0, 0), (9, 9), RELAX, AStarWeights.classical())
+    size = plan._cache_size()
+    exact = dijkstra(occ, (4, 0))[(4, 9)]
+    for weights in [AStarWeights.make(0.5, 0.0, 0.0, 0.0, 1.0, 0.0), AStarWeights.classical()]:
+        result = plan(occ, (4, 0), (4, 9), RELAX, weights)
+        assert abs(float(result.length) - exact) < 1e-9
+    assert plan._cache_size() == size
+
+
+def test_relax_rejects_gap_mode():
+    with pytest.raises(ValueError, match="relax"):
+        AStarConfig(engine="relax", mode="gap")
