@@ -57,6 +57,10 @@ print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
 
 # %% [markdown]
 # ## Cells expanded and path lengths, gap relative to conventional
+#
+# The conventional `expanded` is the minimum any best-first octile A* closes (the classical
+# planner's relaxation engine counts it exactly); the gap pipeline's is what its own search
+# (full grid, band 2) closed.
 
 # %%
 for number in (1, 2, 3, 4):

@@ -211,20 +211,24 @@ def speed_goal_ratio(shape) -> float | None:
 
 def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds):
     """Classical throughput against scipy, timed in turn: each round runs scipy's loop over
-    all queries, then gapjax's `lax.map` batch; medians over the rounds. (This machine's
-    speed drifts between the phases of a run by up to 1.7x; alternating cancels that.)"""
+    all queries twice, then gapjax's `lax.map` batch twice, and times the second run of
+    each; medians over the rounds. (This machine's speed drifts between the phases of a
+    run by up to 1.7x; alternating cancels that.)"""
     queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
     _, call = _compiled_batch(occ, starts, goals, config, weights, "map")
     call()
-    scipy_times, gapjax_times = [], []
-    for _ in range(rounds):
-        t0 = time.perf_counter()
+
+    def scipy_loop():
         for start, goal in queries:
             run_scipy(graph, occ, start, goal)
-        scipy_times.append((time.perf_counter() - t0) / len(queries))
-        t0 = time.perf_counter()
-        call()
-        gapjax_times.append((time.perf_counter() - t0) / len(queries))
+
+    scipy_times, gapjax_times = [], []
+    for _ in range(rounds):
+        for run, times in ((scipy_loop, scipy_times), (call, gapjax_times)):
+            run()  # warm-up: the other's turn evicts caches (scipy measured 1.1-1.5x slower)
+            t0 = time.perf_counter()
+            run()
+            times.append((time.perf_counter() - t0) / len(queries))
     scipy_s, gapjax_s = statistics.median(scipy_times), statistics.median(gapjax_times)
     goal = speed_goal_ratio(occ.shape)
     return {
@@ -338,7 +342,7 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
         }
     goal_config = AStarConfig(engine="relax", path_capacity=4 * sum(occ.shape))
     row["speed_goal"] = interleaved_vs_scipy(
-        occ, graph, starts, goals, goal_config, AStarWeights.classical(), 2 * repeats + 1
+        occ, graph, starts, goals, goal_config, AStarWeights.classical(), 3 * repeats
     )
     return row
 
