@@ -10,8 +10,8 @@ then exact, and so is every cell with ``g + h`` below it.
 Costs are exact integers ("keys"): a cardinal move costs 13860 and a diagonal move 19601.
 19601 / 13860 is a convergent of sqrt 2, so two paths with (cardinal, diagonal) counts
 (a, b) and (a', b') compare by key exactly as by length whenever |b - b'| < 13860: no float
-drift on any grid this library plans on, in int32 arithmetic. Keys stay below 2**29, so a
-sum of two never overflows.
+drift, in int32 arithmetic. Keys stay below 2**29 (UNREACHED), so a sum of two never
+overflows; that caps a path at about 27,000 moves, and a longer one ends BUDGET_EXHAUSTED.
 
 There are no open/closed sets, no parents and no priority selection in the loop: the carry
 is the cost plane alone, and the goal test runs every ``CHECK_EVERY`` iterations (each test
@@ -92,17 +92,27 @@ def _shift(a: jax.Array, d_row: int, d_col: int, axes=(-2, -1)) -> jax.Array:
     return jnp.pad(a, pad, constant_values=UNREACHED)[tuple(index)]
 
 
-def best_moves(g: jax.Array, steps: jax.Array, config: astar.AStarConfig) -> jax.Array:
-    """(H, W) int8 index of the move from each cell's best predecessor (first of equals), -1
-    where no neighbour reaches the cell's cost (the start, unreached cells)."""
+def best_moves(g: jax.Array, steps: jax.Array, config: astar.AStarConfig):
+    """The pass after the search.
+
+    Returns:
+      (parent (H, W) int8 index of the move from each cell's best predecessor (first of
+      equals), -1 where no neighbour reaches the cell's cost (the start, unreached cells);
+      beyond bool: some cell is left unreached only because its cost key would reach
+      UNREACHED, a path of about 27,000 moves.)
+    """
     best = jnp.full(g.shape, UNREACHED, jnp.int32)
     move = jnp.full(g.shape, -1, jnp.int8)
+    beyond = jnp.zeros(g.shape, bool)
     for d, (d_row, d_col) in enumerate(astar._moves(config)):
-        cand = _shift(g, d_row, d_col) + steps[d]
+        source = _shift(g, d_row, d_col)
+        cand = source + steps[d]
         better = cand < best
         best = jnp.where(better, cand, best)
         move = jnp.where(better, jnp.int8(d), move)
-    return jnp.where((best <= g) & (g < UNREACHED), move, jnp.int8(-1))
+        beyond |= (source < UNREACHED) & (steps[d] < UNREACHED) & (cand >= UNREACHED)
+    parent = jnp.where((best <= g) & (g < UNREACHED), move, jnp.int8(-1))
+    return parent, jnp.any(beyond & (g >= UNREACHED))
 
 
 class _Planes(NamedTuple):
@@ -160,8 +170,11 @@ def _search_batch(g0, steps, h, goal_flat, budget) -> _Loop:
     goal_flat = jnp.broadcast_to(goal_flat, (batch,))
 
     def settled_now(g, changed):
+        # A changed cell keeps the goal open even where g + h is out of key range: then the
+        # loop runs until nothing changes and `best_moves` reports the range exhausted.
         goal_cost = g.reshape(height * width, batch)[goal_flat, jnp.arange(batch)]
-        return goal_cost <= _grid_min(jnp.where(changed, g + h, UNREACHED))
+        f = jnp.minimum(g + h, UNREACHED - 1)
+        return goal_cost <= _grid_min(jnp.where(changed, f, UNREACHED))
 
     g0 = jnp.moveaxis(g0, 0, -1)
     zeros = jnp.zeros((batch,), jnp.int32)
@@ -234,7 +247,9 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
 
     Returns:
       (`RelaxSearch`, parent (H, W) int8 move into each cell (-1 none), expanded int32: the
-      cells a best-first A* must close, see the module docstring).
+      cells a best-first A* must close, see the module docstring). A goal whose path would
+      be about 27,000 moves or longer (keys reach UNREACHED) is not settled: `plan` reports
+      BUDGET_EXHAUSTED, never a false NO_PATH.
     """
     shape = occupied.shape
     steps = step_keys(occupied, config)
@@ -246,9 +261,11 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
     budget = config.iterations_for(shape)
     g, settled, iterations = _kernel(config, budget)(g0, steps, h_keys, goal_flat)
     g_goal = g[goal_ij[0], goal_ij[1]]
+    parent, beyond = best_moves(g, steps, config)
+    settled = settled & ((g_goal < UNREACHED) | ~beyond)  # else: out of key range, not NO_PATH
     found = settled & (g_goal < UNREACHED)
     cells = jnp.arange(shape[0] * shape[1], dtype=jnp.int32).reshape(shape)
     is_start = cells == start_ij[0] * shape[1] + start_ij[1]
     closed = ((g + h_keys < g_goal) | is_start) & (g < UNREACHED) & (cells != goal_flat)
     expanded = jnp.sum(closed, dtype=jnp.int32) + found.astype(jnp.int32)
-    return RelaxSearch(g, settled, iterations), best_moves(g, steps, config), expanded
+    return RelaxSearch(g, settled, iterations), parent, expanded

@@ -8,7 +8,9 @@ dict per query (JSON-ready: non-finite numbers become None).
 from __future__ import annotations
 
 import functools
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import jax
 import jax.numpy as jnp
@@ -102,6 +104,27 @@ def _batched_planner(config: AStarConfig, prune_config: PruneConfig, planner: st
     return jax.jit(batched)
 
 
+def _interleaved_parts(n_queries: int, parts: int) -> list[np.ndarray]:
+    """``parts`` (<= ``n_queries``) interleaved index sets of equal length, a short one padded
+    by repeating its own indices, so that every part runs through one compiled function."""
+    size = -(-n_queries // parts)
+    return [np.resize(np.arange(k, n_queries, parts), size) for k in range(parts)]
+
+
+def _run_in_threads(compiled, args, starts, goals, threads: int):
+    """Runs ``compiled`` on interleaved shares of the queries side by side on ``threads``
+    Python threads (XLA:CPU runs one call of a small map on one core) and puts the results
+    back in query order. Returns (results, wall seconds)."""
+    parts = _interleaved_parts(len(starts), threads)
+    shares = [(*args[:2], starts[idx], goals[idx], *args[4:]) for idx in parts]
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(len(shares)) as pool:
+        outs = list(pool.map(lambda share: jax.block_until_ready(compiled(*share)), shares))
+    wall = time.perf_counter() - t0
+    _, first = np.unique(np.concatenate(parts), return_index=True)  # one row per query
+    return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs), wall
+
+
 def _finite(value) -> float | None:
     value = float(value)
     return value if np.isfinite(value) else None
@@ -135,12 +158,14 @@ def plan_queries(
     guide: GapGuide | None = None,
     inflate_cells: float = 0.0,
     prune_config: PruneConfig | None = None,
+    threads: int | None = None,
 ) -> list[dict]:
     """Plans N queries on one map as one compiled call (eager; validates its input).
 
-    The queries run one after another inside the call (`jax.lax.map`): measured in
+    The queries run one after another inside a compiled call (`jax.lax.map`): measured in
     `sweeps/bench_global.py`, a `vmap` batch of while-loop searches is slower per query
-    than a sequence (every query waits for the slowest, and batched scatters copy).
+    than a sequence (every query waits for the slowest, and batched scatters copy). Two
+    such calls, each on half of the queries, run side by side on two threads.
 
     Args:
       occupied: (H, W) bool-like grid, nonzero = obstacle.
@@ -157,6 +182,9 @@ def plan_queries(
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
       prune_config: `PruneConfig`; default `PruneConfig()`.
+      threads: the queries are split into this many interleaved shares that run side by
+        side on Python threads, one compiled call each; default min(2, CPU count). Results
+        do not depend on it.
 
     Returns:
       One dict per query: status, length, expanded, iterations, pruned_length,
@@ -190,11 +218,16 @@ def plan_queries(
         )
     if planner == "gap" and guide is None:
         guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
+    threads = min(2, os.cpu_count() or 1) if threads is None else threads
+    if not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be a positive int, got {threads!r}")
+    threads = min(threads, len(starts))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
     batched = _batched_planner(config, prune_config or PruneConfig(), planner)
-    args = (occ, occ_inflated, jnp.asarray(starts), jnp.asarray(goals), weights, guide)
-    compiled = batched.lower(*args).compile()  # cached: compiles once per settings and shapes
-    t0 = time.perf_counter()
-    result, pruned, turns = jax.block_until_ready(compiled(*args))
-    per_query = (time.perf_counter() - t0) / len(starts)
+    share = _interleaved_parts(len(starts), threads)[0]
+    args = (occ, occ_inflated, starts, goals, weights, guide)
+    shape_args = (occ, occ_inflated, jnp.asarray(starts[share]), jnp.asarray(goals[share]))
+    compiled = batched.lower(*shape_args, weights, guide).compile()  # cached per shapes
+    (result, pruned, turns), wall = _run_in_threads(compiled, args, starts, goals, threads)
+    per_query = wall / len(starts)
     return [_row(result, pruned, turns, k, per_query) for k in range(len(starts))]

@@ -14,8 +14,8 @@ wavefronts, band b) and "relax" (every cell relaxed per iteration, exact integer
 
 Speed goal (issue 4, JSON ``speed_goal`` per map): the relax engine's `lax.map` batch and
 scipy's loop over the same queries are timed in turn over several rounds (medians), since
-this machine's speed drifts between the phases of a run; the goal is a ratio <= 1 up to
-64 x 64 and <= 2 on 256 x 256 and 512 x 512.
+this machine's speed drifts between the phases of a run, on one thread and on two; the goal
+is a ratio <= 1 up to 64 x 64 and <= 2 on 256 x 256 and 512 x 512.
 
 Part 1b (planners): both planners through `gapjax.global_plan.plan_queries` with its
 defaults (the settings of ``gapjax plan``) on the same queries: time per query, cells closed
@@ -213,33 +213,45 @@ def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds):
     """Classical throughput against scipy, timed in turn: each round runs scipy's loop over
     all queries twice, then gapjax's `lax.map` batch twice, and times the second run of
     each; medians over the rounds. (This machine's speed drifts between the phases of a
-    run by up to 1.7x; alternating cancels that.)"""
-    queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
-    _, call = _compiled_batch(occ, starts, goals, config, weights, "map")
-    call()
+    run by up to 1.7x; alternating cancels that.) Each is also run on two threads, each
+    thread on every other query (for gapjax two compiled calls side by side, as
+    `gapjax.global_plan.plan_queries` does); the two-thread ratio is against the faster scipy.
+    """
+    from concurrent.futures import ThreadPoolExecutor
 
-    def scipy_loop():
-        for start, goal in queries:
+    queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
+    halves = [slice(0, None, 2), slice(1, None, 2)]
+    _, call = _compiled_batch(occ, starts, goals, config, weights, "map")
+    shares = [_compiled_batch(occ, starts[h], goals[h], config, weights, "map")[1] for h in halves]
+    pool = ThreadPoolExecutor(2)
+
+    def scipy_loop(part=queries):
+        for start, goal in part:
             run_scipy(graph, occ, start, goal)
 
-    scipy_times, gapjax_times = [], []
+    runs = {
+        "scipy_s": scipy_loop,
+        "gapjax_s": call,
+        "scipy_2threads_s": lambda: list(pool.map(scipy_loop, [queries[h] for h in halves])),
+        "gapjax_2threads_s": lambda: list(pool.map(lambda f: f(), shares)),
+    }
+    times = {key: [] for key in runs}
     for _ in range(rounds):
-        for run, times in ((scipy_loop, scipy_times), (call, gapjax_times)):
+        for key, run in runs.items():
             run()  # warm-up: the other's turn evicts caches (scipy measured 1.1-1.5x slower)
             t0 = time.perf_counter()
             run()
-            times.append((time.perf_counter() - t0) / len(queries))
-    scipy_s, gapjax_s = statistics.median(scipy_times), statistics.median(gapjax_times)
+            times[key].append((time.perf_counter() - t0) / len(queries))
+    pool.shutdown()
+    out = {"engine": f"{config.engine}_b{config.band:g}", "rounds": rounds}
+    out.update({key: statistics.median(t) for key, t in times.items()})
+    out["ratio"] = out["gapjax_s"] / out["scipy_s"]
+    out["ratio_2threads"] = out["gapjax_2threads_s"] / min(out["scipy_s"], out["scipy_2threads_s"])
     goal = speed_goal_ratio(occ.shape)
-    return {
-        "engine": f"{config.engine}_b{config.band:g}",
-        "rounds": rounds,
-        "scipy_s": scipy_s,
-        "gapjax_s": gapjax_s,
-        "ratio": gapjax_s / scipy_s,
-        "goal_ratio": goal,
-        "goal_met": None if goal is None else bool(gapjax_s / scipy_s <= goal),
-    }
+    out["goal_ratio"] = goal
+    out["goal_met"] = None if goal is None else bool(out["ratio"] <= goal)
+    out["goal_met_2threads"] = None if goal is None else bool(out["ratio_2threads"] <= goal)
+    return out
 
 
 def heapq_expanded(occ, start, goal):
@@ -566,14 +578,22 @@ def print_map_table(maps):
 
 def print_speed_goal_table(maps):
     print("\nClassical throughput vs scipy, interleaved (s/query; goal: ratio <= goal)")
-    print(f"{'map':<22}{'engine':>10}{'scipy':>10}{'gapjax':>10}{'ratio':>8}{'goal':>6}{'met':>5}")
+    print(
+        f"{'map':<22}{'engine':>10}{'scipy':>10}{'gapjax':>10}{'ratio':>8}"
+        f"{'scipy 2t':>10}{'gapjax 2t':>10}{'ratio 2t':>9}{'goal':>6}{'met':>5}{'met 2t':>7}"
+    )
+
+    def yes(flag):
+        return "-" if flag is None else ("yes" if flag else "no")
+
     for row in maps:
         g = row["speed_goal"]
         goal = "-" if g["goal_ratio"] is None else f"{g['goal_ratio']:g}"
-        met = "-" if g["goal_met"] is None else ("yes" if g["goal_met"] else "no")
         print(
             f"{row['map']:<22}{g['engine']:>10}{g['scipy_s']:>10.2e}{g['gapjax_s']:>10.2e}"
-            f"{g['ratio']:>8.2f}{goal:>6}{met:>5}"
+            f"{g['ratio']:>8.2f}{g['scipy_2threads_s']:>10.2e}{g['gapjax_2threads_s']:>10.2e}"
+            f"{g['ratio_2threads']:>9.2f}{goal:>6}{yes(g['goal_met']):>5}"
+            f"{yes(g['goal_met_2threads']):>7}"
         )
 
 

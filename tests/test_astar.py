@@ -135,15 +135,19 @@ def check_path(occ, result, start, goal, connectivity=8, corner_cutting=False):
 
 
 # ---------------------------------------------------------------- exactness
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=50, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),
     size=st.integers(3, 11),
     density=st.floats(0.0, 0.45),
-    variant=st.sampled_from([(8, False, 0.0), (8, True, 1.5), (4, False, 1.5), (4, True, 0.0)]),
+    variant=st.sampled_from(
+        [(8, False, 0.0, "full"), (8, True, 1.5, "full"), (4, False, 1.5, "full")]
+        + [(4, True, 0.0, "full"), (8, False, 0.0, "relax"), (8, True, 0.0, "relax")]
+        + [(4, False, 0.0, "relax")]
+    ),
 )
 def test_length_equals_dijkstra(seed, size, density, variant):
-    connectivity, corner_cutting, band = variant
+    connectivity, corner_cutting, band, engine = variant
     rng = np.random.default_rng(seed)
     occ = np.ones((11, 12), bool)  # one padded shape: one compile per config
     occ[:size, : size + 1] = random_grid(rng, (size, size + 1), density)
@@ -152,7 +156,11 @@ def test_length_equals_dijkstra(seed, size, density, variant):
         return
     start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
     config = AStarConfig(
-        connectivity=connectivity, corner_cutting=corner_cutting, band=band, path_capacity=132
+        connectivity=connectivity,
+        corner_cutting=corner_cutting,
+        band=band,
+        engine=engine,
+        path_capacity=132,
     )
     result = plan(occ, start, goal, config, AStarWeights.classical())
     dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]

@@ -1,4 +1,5 @@
-"""The relaxation engine (gapjax.astar_relax) against heapq / scipy references."""
+"""The relaxation engine (gapjax.astar_relax) against heapq / scipy references (its random-grid
+equality with Dijkstra is in `test_astar.test_length_equals_dijkstra`)."""
 
 from __future__ import annotations
 
@@ -13,13 +14,13 @@ from hypothesis import strategies as st
 from test_astar import (
     _scen_queries,
     _scipy_graph,
-    check_path,
+    _sequential_lengths,
     dijkstra,
-    free_cells,
     heapq_astar,
     random_grid,
 )
 
+from gapjax import astar_relax
 from gapjax.astar import AStarConfig, AStarWeights, plan
 from gapjax.astar_relax import CARDINAL_KEY, DIAGONAL_KEY
 from gapjax.io import load_map, load_scen
@@ -58,36 +59,6 @@ def test_keys_order_pell_near_ties():
             assert np.sign(sx * CARDINAL_KEY + sy * DIAGONAL_KEY) == _exact_sign(sx, sy)
 
 
-@settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    size=st.integers(3, 11),
-    density=st.floats(0.0, 0.45),
-    variant=st.sampled_from([(8, False), (8, True), (4, False)]),
-)
-def test_relax_length_equals_dijkstra(seed, size, density, variant):
-    connectivity, corner_cutting = variant
-    rng = np.random.default_rng(seed)
-    occ = np.ones((11, 12), bool)  # one padded shape: one compile per config
-    occ[:size, : size + 1] = random_grid(rng, (size, size + 1), density)
-    free = free_cells(occ)
-    if len(free) == 0:
-        return
-    start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
-    config = AStarConfig(
-        engine="relax", connectivity=connectivity, corner_cutting=corner_cutting, path_capacity=132
-    )
-    result = plan(occ, start, goal, config, AStarWeights.classical())
-    dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
-    if np.isfinite(dist):
-        assert int(result.status) == Status.OK
-        assert abs(float(result.length) - dist) < 1e-9
-        check_path(occ, result, start, goal, connectivity, corner_cutting)
-    else:
-        assert int(result.status) == Status.NO_PATH
-        assert np.isinf(float(result.length)) and int(result.path_len) == 0
-
-
 def test_relax_expanded_is_what_every_astar_closes(data_dir):
     """``expanded`` = the start, the goal and every cell with g* + h < C* (scipy distances);
     a textbook heapq A* closes those and some ties g* + h = C* on top (both reported)."""
@@ -113,24 +84,11 @@ def test_relax_expanded_is_what_every_astar_closes(data_dir):
 
 
 def test_relax_scen_subset_sequential_exact(data_dir):
-    """The `jax.lax.map` path (unbatched kernel, one query after another)."""
-    occ, starts, goals, optimal = _scen_queries(
-        data_dir,
-        "movingai/mapf/maze-32-32-2.map",
-        "movingai/mapf/maze-32-32-2-random-1.scen",
-        range(0, 333, 12),
-    )
+    """The `jax.lax.map` path (unbatched kernel, one query after another) on a maze."""
+    maze = ("movingai/mapf/maze-32-32-2.map", "movingai/mapf/maze-32-32-2-random-1.scen")
+    occ, starts, goals, optimal = _scen_queries(data_dir, *maze, range(0, 333, 12))
     config = AStarConfig(engine="relax", path_capacity=occ.size)
-
-    @jax.jit
-    def sequence(starts, goals):
-        def query(ends):
-            out = plan(occ, ends[0], ends[1], config, AStarWeights.classical())
-            return out.status, out.length
-
-        return jax.lax.map(query, (starts, goals))
-
-    status, length = sequence(starts, goals)
+    status, length = _sequential_lengths(occ, starts, goals, config)
     assert np.all(np.asarray(status) == Status.OK)
     np.testing.assert_allclose(np.asarray(length), optimal, atol=1e-6, rtol=0)
 
@@ -169,3 +127,19 @@ def test_relax_no_retrace_across_weights_and_general_weights():
 def test_relax_rejects_gap_mode():
     with pytest.raises(ValueError, match="relax"):
         AStarConfig(engine="relax", mode="gap")
+
+
+def test_relax_path_beyond_key_range_is_budget_exhausted(monkeypatch):
+    """A path whose key would reach UNREACHED (shrunk here to 2**18, about 18 moves) ends
+    BUDGET_EXHAUSTED, not a false NO_PATH; shorter paths stay exact."""
+    monkeypatch.setattr(astar_relax, "UNREACHED", 2**18)
+    astar_relax._kernel.cache_clear()
+    try:
+        occ = np.zeros((1, 40), bool)
+        config = AStarConfig(engine="relax", path_capacity=41)  # traced by this test only
+        near = plan(occ, (0, 0), (0, 10), config, AStarWeights.classical())
+        far = plan(occ, (0, 0), (0, 30), config, AStarWeights.classical())
+    finally:
+        astar_relax._kernel.cache_clear()
+    assert int(near.status) == Status.OK and float(near.length) == 10.0
+    assert int(far.status) == Status.BUDGET_EXHAUSTED and np.isinf(float(far.length))

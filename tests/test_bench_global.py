@@ -23,6 +23,8 @@ def test_bench_global_quick(tmp_path):
         assert goal["engine"] == "relax_b0" and goal["goal_ratio"] == 1.0  # 32 x 32
         assert abs(goal["ratio"] - goal["gapjax_s"] / goal["scipy_s"]) < 1e-12
         assert goal["goal_met"] == (goal["ratio"] <= 1.0)
+        best_scipy = min(goal["scipy_s"], goal["scipy_2threads_s"])
+        assert abs(goal["ratio_2threads"] - goal["gapjax_2threads_s"] / best_scipy) < 1e-12
     for row in report["planners"]:
         assert row["classical_max_err"] < 1e-6  # the CLI's classical settings are exact
         assert 1.0 - 1e-9 <= row["gap_length_ratio_median"] <= row["gap_length_ratio_max"]

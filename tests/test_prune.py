@@ -258,6 +258,24 @@ def test_plan_queries_compiles_once_per_settings_and_shape():
     assert second[0]["length"] != first[0]["length"]
 
 
+@pytest.mark.parametrize("planner", ["classical", "gap"])
+def test_plan_queries_threads_do_not_change_rows(planner):
+    """Shares of 5 queries on 1, 2 and 3 threads (padded shares): the same rows in order."""
+    rng = np.random.default_rng(5)
+    occ = rng.random((14, 15)) < 0.2
+    free = np.argwhere(~occ)[:, ::-1]  # x, y
+    pick = rng.integers(0, len(free), (5, 2))
+    starts, goals = free[pick[:, 0]], free[pick[:, 1]]
+    rows = [plan_queries(occ, starts, goals, planner, threads=t) for t in (1, 2, 3)]
+    for other in rows[1:]:
+        for a, b in zip(rows[0], other, strict=True):
+            assert {k: v for k, v in a.items() if k != "time_s"} == {
+                k: v for k, v in b.items() if k != "time_s"
+            }
+    with pytest.raises(ValueError, match="threads"):
+        plan_queries(occ, starts, goals, threads=0)
+
+
 def test_plan_queries_gap_planner():
     pytest.importorskip("gapjax.gapmap")
     occ = np.zeros((24, 24), bool)
