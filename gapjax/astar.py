@@ -78,7 +78,7 @@ class AStarConfig:
         only, see `gapjax.astar_tiled`; in gap mode without Eq 6, w = 1, and without
         direction pruning) or "relax" (classical mode only: every iteration relaxes every
         cell in exact integer costs, no priority selection, see `gapjax.astar_relax`; the
-        fastest on small maps under `jax.vmap`; ``band`` is unused).
+        fastest measured for classical queries, run with `jax.lax.map`; ``band`` unused).
       tile: tile side [cells] of the tiled engine.
       tile_capacity: tiles visited per iteration by the tiled engine.
       local_steps: closing/relaxation rounds per tile visit of the tiled engine.
@@ -797,8 +797,7 @@ def plan(
         relaxed, parent, expanded = astar_relax.search(
             occupied, start_ij, goal_ij, prio.h_eff, config, weights
         )
-        found = relaxed.settled & (relaxed.g[goal_ij[0], goal_ij[1]] < astar_relax.UNREACHED)
-        state = _Summary(expanded, relaxed.iterations, relaxed.settled, found)
+        state = _Summary(expanded, relaxed.iterations, relaxed.settled, relaxed.found)
     else:
         state = _full_grid_search(occupied, start_ij, goal_ij, config, prio, allowed, tol)
         parent = state.parent

@@ -23,12 +23,12 @@ cells with ``g + h`` equal to it, depending on its tie-breaking). The classical 
 octile heuristic is computed in exact keys, so those ties are exact too.
 
 Work is O(H W) per iteration and the iterations are about the optimal path's number of
-moves, against O(cells log cells) for Dijkstra. Measured (`sweeps/bench_global.py`): the
-fastest engine of this library for classical queries on the shared MovingAI maps, run one
-after another with `jax.lax.map`. Under `jax.vmap` a batch shares one loop over a
-(H, W, B) stack (grid axes first: shifts move whole vectors) until every query is settled;
-a settled query's result no longer changes (a custom batching rule, no per-query select),
-but it waits for the slowest query of the batch.
+moves, against O(cells log cells) for Dijkstra. Measured (`sweeps/bench_global.py`), with
+queries run one after another by `jax.lax.map`: the fastest engine of this library for
+classical queries on the benchmark maps, tied with the tiled engine on random512. Under
+`jax.vmap` a batch shares one loop over a (H, W, B) stack (grid axes first: shifts move
+whole vectors) until every query is settled; a settled query's result no longer changes (a
+custom batching rule, no per-query select), but it waits for the slowest query of the batch.
 """
 
 from __future__ import annotations
@@ -53,12 +53,14 @@ class RelaxSearch(NamedTuple):
     Attributes:
       g: (H, W) int32 cost keys; exact on the cells with ``g + h <= g(goal)`` once settled.
       settled: bool, the goal test passed (found, or proven unreachable).
+      found: bool, settled with a path to the goal.
       iterations: int32 relaxation iterations until settled (the goal test runs every
         ``CHECK_EVERY`` iterations), or the budget.
     """
 
     g: jax.Array
     settled: jax.Array
+    found: jax.Array
     iterations: jax.Array
 
 
@@ -268,4 +270,4 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
     is_start = cells == start_ij[0] * shape[1] + start_ij[1]
     closed = ((g + h_keys < g_goal) | is_start) & (g < UNREACHED) & (cells != goal_flat)
     expanded = jnp.sum(closed, dtype=jnp.int32) + found.astype(jnp.int32)
-    return RelaxSearch(g, settled, iterations), parent, expanded
+    return RelaxSearch(g, settled, found, iterations), parent, expanded

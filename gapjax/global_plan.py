@@ -111,15 +111,14 @@ def _interleaved_parts(n_queries: int, parts: int) -> list[np.ndarray]:
     return [np.resize(np.arange(k, n_queries, parts), size) for k in range(parts)]
 
 
-def _run_in_threads(compiled, args, starts, goals, threads: int):
-    """Runs ``compiled`` on interleaved shares of the queries side by side on ``threads``
-    Python threads (XLA:CPU runs one call of a small map on one core) and puts the results
-    back in query order. Returns (results, wall seconds)."""
-    parts = _interleaved_parts(len(starts), threads)
-    shares = [(*args[:2], starts[idx], goals[idx], *args[4:]) for idx in parts]
+def _run_in_threads(run_share, n_queries: int, threads: int):
+    """Calls ``run_share(indices)`` on interleaved shares of the queries side by side on
+    ``threads`` Python threads (XLA:CPU runs one call of a small map on one core) and puts
+    the results back in query order. Returns (results, wall seconds)."""
+    parts = _interleaved_parts(n_queries, threads)
     t0 = time.perf_counter()
-    with ThreadPoolExecutor(len(shares)) as pool:
-        outs = list(pool.map(lambda share: jax.block_until_ready(compiled(*share)), shares))
+    with ThreadPoolExecutor(len(parts)) as pool:
+        outs = list(pool.map(run_share, parts))
     wall = time.perf_counter() - t0
     _, first = np.unique(np.concatenate(parts), return_index=True)  # one row per query
     return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs), wall
@@ -160,7 +159,7 @@ def plan_queries(
     prune_config: PruneConfig | None = None,
     threads: int | None = None,
 ) -> list[dict]:
-    """Plans N queries on one map as one compiled call (eager; validates its input).
+    """Plans N queries on one map with one compiled function (eager; validates its input).
 
     The queries run one after another inside a compiled call (`jax.lax.map`): measured in
     `sweeps/bench_global.py`, a `vmap` batch of while-loop searches is slower per query
@@ -225,9 +224,13 @@ def plan_queries(
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
     batched = _batched_planner(config, prune_config or PruneConfig(), planner)
     share = _interleaved_parts(len(starts), threads)[0]
-    args = (occ, occ_inflated, starts, goals, weights, guide)
-    shape_args = (occ, occ_inflated, jnp.asarray(starts[share]), jnp.asarray(goals[share]))
-    compiled = batched.lower(*shape_args, weights, guide).compile()  # cached per shapes
-    (result, pruned, turns), wall = _run_in_threads(compiled, args, starts, goals, threads)
+    shares = (jnp.asarray(starts[share]), jnp.asarray(goals[share]))
+    compiled = batched.lower(occ, occ_inflated, *shares, weights, guide).compile()
+
+    def run_share(index):
+        out = compiled(occ, occ_inflated, starts[index], goals[index], weights, guide)
+        return jax.block_until_ready(out)
+
+    (result, pruned, turns), wall = _run_in_threads(run_share, len(starts), threads)
     per_query = wall / len(starts)
     return [_row(result, pruned, turns, k, per_query) for k in range(len(starts))]
