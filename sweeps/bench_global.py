@@ -238,7 +238,7 @@ def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds):
     times = {key: [] for key in runs}
     for _ in range(rounds):
         for key, run in runs.items():
-            run()  # warm-up: the other's turn evicts caches (scipy measured 1.1-1.5x slower)
+            run()  # warm-up: right after the other's turn scipy ran slower (ad hoc check)
             t0 = time.perf_counter()
             run()
             times[key].append((time.perf_counter() - t0) / len(queries))
