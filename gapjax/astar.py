@@ -53,6 +53,7 @@ from gapjax.status import Status
 SQRT2 = math.sqrt(2.0)
 # Moves (d_row, d_col): the four cardinal moves first, then the four diagonals.
 DIRECTIONS = ((-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1))
+ENGINES = ("full", "tiled", "relax", "relax_tiled")
 # cos(112.5 deg): a move points "away from the gap" when its angle to the gap exceeds this.
 _AWAY_COS = -math.cos(math.radians(67.5))
 
@@ -69,19 +70,24 @@ class AStarConfig:
         "normalized" divides i by the octile start-goal distance + 1 (see `dynamic_weight`).
       direction_pruning: drop the moves pointing away from a gap lying between a cell and the
         goal (Sec 2.1.2); only in "gap" mode. Can make a reachable goal unreachable.
-      band: f-width of the set of cells closed per iteration; 0 closes only ties (A*
-        semantics, most iterations), larger values close more cells per iteration.
+      band: f-width [cells] of the set of cells closed per iteration; 0 closes only ties
+        (A* semantics, most iterations), larger values close more cells per iteration.
+        The "relax_tiled" engine visits the tiles whose key is within ``band`` of the
+        smallest.
       max_iterations: outer-iteration budget; None = 4 H W (an inadmissible gap-mode
         heuristic re-opens cells: 944 iterations were measured on a 30 x 30 map).
       path_capacity: length of the fixed path buffer; None = 4 (H + W).
       engine: "full" (every iteration works on the whole grid), "tiled" (active tiles
         only, see `gapjax.astar_tiled`; in gap mode without Eq 6, w = 1, and without
-        direction pruning) or "relax" (classical mode only: every iteration relaxes every
-        cell in exact integer costs, no priority selection, see `gapjax.astar_relax`; the
-        fastest measured for classical queries, run with `jax.lax.map`; ``band`` unused).
-      tile: tile side [cells] of the tiled engine.
-      tile_capacity: tiles visited per iteration by the tiled engine.
-      local_steps: closing/relaxation rounds per tile visit of the tiled engine.
+        direction pruning), "relax" (classical mode only: every iteration relaxes every
+        cell in exact integer costs, no priority selection, see `gapjax.astar_relax`;
+        fastest measured on 32 x 32 maps; ``band`` unused) or "relax_tiled" (classical
+        mode only: the same relaxation on active tiles, see `gapjax.astar_relax_tiled`;
+        fastest measured from 64 x 64 up).
+      tile: tile side [cells] of the tiled engines.
+      tile_capacity: tiles visited per iteration by the tiled engines.
+      local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
+        or relaxation rounds that stop early once no visited tile changes).
     """
 
     connectivity: int = 8
@@ -106,10 +112,10 @@ class AStarConfig:
             raise ValueError(f"eq6 must be 'literal' or 'normalized', got {self.eq6!r}")
         if not (math.isfinite(self.band) and self.band >= 0):
             raise ValueError(f"band must be a finite number >= 0, got {self.band}")
-        if self.engine not in ("full", "tiled", "relax"):
-            raise ValueError(f"engine must be 'full', 'tiled' or 'relax', got {self.engine!r}")
-        if self.engine == "relax" and self.mode != "classical":
-            raise ValueError("engine='relax' runs mode='classical' only")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.engine.startswith("relax") and self.mode != "classical":
+            raise ValueError(f"engine={self.engine!r} runs mode='classical' only")
         if self.engine == "tiled" and self.direction_pruning:
             raise ValueError("engine='tiled' does not support direction_pruning")
         for name in ("tile", "tile_capacity", "local_steps"):
@@ -795,6 +801,13 @@ def plan(
         from gapjax import astar_relax  # same stage; imported here to avoid a cycle
 
         relaxed, parent, expanded = astar_relax.search(
+            occupied, start_ij, goal_ij, prio.h_eff, config, weights
+        )
+        state = _Summary(expanded, relaxed.iterations, relaxed.settled, relaxed.found)
+    elif config.engine == "relax_tiled":
+        from gapjax import astar_relax_tiled  # same stage; imported here to avoid a cycle
+
+        relaxed, parent, expanded = astar_relax_tiled.search(
             occupied, start_ij, goal_ij, prio.h_eff, config, weights
         )
         state = _Summary(expanded, relaxed.iterations, relaxed.settled, relaxed.found)

@@ -230,7 +230,7 @@ def octile_keys(shape, goal_ij, config: astar.AStarConfig) -> jax.Array:
     return CARDINAL_KEY * high + (DIAGONAL_KEY - CARDINAL_KEY) * low
 
 
-def _heuristic(shape, goal_ij, h, config, weights) -> jax.Array:
+def query_heuristic_keys(shape, goal_ij, h, config, weights) -> jax.Array:
     """Keys of ``h``: exact for the classical preset (grid metric, weight 1), else rounded
     down from the float plane (admissible where h is)."""
     exact = (weights.h_grid == 1) & (weights.h_euclid == 0) & (weights.h_cheb == 0)
@@ -255,13 +255,30 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
     """
     shape = occupied.shape
     steps = step_keys(occupied, config)
-    h_keys = _heuristic(shape, goal_ij, h, config, weights)
+    h_keys = query_heuristic_keys(shape, goal_ij, h, config, weights)
     ends_free = ~occupied[start_ij[0], start_ij[1]] & ~occupied[goal_ij[0], goal_ij[1]]
     g0 = jnp.full(shape, UNREACHED, jnp.int32)
     g0 = g0.at[start_ij[0], start_ij[1]].set(jnp.where(ends_free, 0, UNREACHED))
     goal_flat = (goal_ij[0] * shape[1] + goal_ij[1]).astype(jnp.int32)
     budget = config.iterations_for(shape)
     g, settled, iterations = _kernel(config, budget)(g0, steps, h_keys, goal_flat)
+    return finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config)
+
+
+def finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config):
+    """The pass after a relaxation search (shared with `gapjax.astar_relax_tiled`).
+
+    Args:
+      g: (H, W) int32 cost keys, exact on the cells with ``g + h_keys`` below the goal's.
+      settled: bool, the search's goal test passed; iterations: int32, as `RelaxSearch`.
+      steps: (D, H, W) `step_keys`; h_keys: (H, W) int32 heuristic keys.
+      start_ij, goal_ij: (2,) int32 cells; config: `AStarConfig` (static).
+
+    Returns:
+      (`RelaxSearch`, parent (H, W) int8, expanded int32) as `search` returns them.
+    """
+    shape = g.shape
+    goal_flat = (goal_ij[0] * shape[1] + goal_ij[1]).astype(jnp.int32)
     g_goal = g[goal_ij[0], goal_ij[1]]
     parent, beyond = best_moves(g, steps, config)
     settled = settled & ((g_goal < UNREACHED) | ~beyond)  # else: out of key range, not NO_PATH

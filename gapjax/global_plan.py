@@ -26,16 +26,34 @@ PLANNERS = ("classical", "gap")
 
 
 TILED_MIN_CELLS = 128 * 128  # measured: the gap planner's full-grid engine is faster below
+# Measured (`sweeps/bench_global.py`): the classical full-grid relaxation is fastest up to
+# 64 x 64 cells, active tiles of 8 cells above and of 16 cells from 512 x 512 up.
+RELAX_TILED_MIN_CELLS = 64 * 64 + 1
+RELAX_TILE16_MIN_CELLS = 512 * 512
+
+
+def relax_tiling(shape: tuple[int, int]) -> AStarConfig:
+    """The active-tile relaxation measured fastest on maps of ``shape``: tiles of 8 cells
+    (8 rounds per visit, tiles within 16 cells of the smallest key), of 16 cells (16 rounds,
+    32 cells) from 512 x 512 up; 16 tiles per iteration."""
+    side = 16 if shape[0] * shape[1] >= RELAX_TILE16_MIN_CELLS else 8
+    return AStarConfig(
+        engine="relax_tiled", tile=side, tile_capacity=16, local_steps=side, band=2.0 * side
+    )
 
 
 def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> AStarConfig:
     """Fastest measured settings (`sweeps/bench_global.py`). Classical: the relaxation
-    engine at every map size (exact). Gap: the full-grid engine (band 2) on small maps and
-    the tiled engine (band 6) from 128 x 128 up; with Eq 6 (``eq6``: the weights' ``dynamic``
-    is nonzero) the full grid at every size, the only engine that applies it."""
+    engine in exact integer costs, on the whole grid up to 64 x 64 cells and on active tiles
+    above. Gap: the full-grid engine (band 2) on small maps and the tiled engine (band 6)
+    from 128 x 128 up; with Eq 6 (``eq6``: the weights' ``dynamic`` is nonzero) the full grid
+    at every size, the only engine that applies it."""
+    cells = shape[0] * shape[1]
     if planner != "gap":
-        return AStarConfig(engine="relax")
-    if shape[0] * shape[1] >= TILED_MIN_CELLS and not eq6:
+        if cells < RELAX_TILED_MIN_CELLS:
+            return AStarConfig(engine="relax")
+        return relax_tiling(shape)
+    if cells >= TILED_MIN_CELLS and not eq6:
         return AStarConfig(mode="gap", engine="tiled", band=6.0)
     return AStarConfig(mode="gap", band=2.0)
 
@@ -173,7 +191,7 @@ def plan_queries(
         paper's gap-guided search, Eq 1-6 as read in `gapjax.astar`, and gap-point pruning;
         needs `gapjax.gapmap` unless ``guide`` given).
       config: search settings; default `default_config` (``expanded`` then counts the cells
-        closed by that engine, for the classical planner's relaxation engine the cells every
+        closed by that engine, for the classical planner's relaxation engines the cells every
         best-first A* closes; pass ``AStarConfig(mode=planner)`` for a best-first A*'s count).
       weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
         h stretched by the gap-route lower bound; the r / R factor of Eq 4-5 and Eq 6 are

@@ -10,9 +10,12 @@ compilation is timed separately. scipy.sparse.csgraph.dijkstra gets the grid gra
 (not timed) and is exact; pyastar2d cuts corners (not exact, length reported); networkx A*
 and pathfinding run a subset of the queries on big maps. Ratios are gapjax time / peer time
 (> 1: gapjax slower), measured in the same run. Engines: "full" and "tiled" (best-first
-wavefronts, band b) and "relax" (every cell relaxed per iteration, exact integer costs).
+wavefronts, band b), "relax" (every cell relaxed per iteration, exact integer costs) and
+"relax_tiled" (the same relaxation on active tiles of t cells, ``relax_tiled:band:t``).
 
-Speed goal (issue 4, JSON ``speed_goal`` per map): the relax engine's `lax.map` batch and
+Speed goal (issue 4, JSON ``speed_goal`` per map): the classical planner's default engine
+(`gapjax.global_plan.default_config`: "relax" up to 64 x 64, "relax_tiled" above) as a
+`lax.map` batch and
 scipy's loop over the same queries are timed in turn over several rounds (medians), since
 this machine's speed drifts between the phases of a run, on one thread and on two; the goal
 is a ratio <= 1 up to 64 x 64 and <= 2 on 256 x 256 and 512 x 512.
@@ -31,6 +34,7 @@ each paper scenario and for the median over all queries).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import pathlib
@@ -243,7 +247,7 @@ def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds):
             run()
             times[key].append((time.perf_counter() - t0) / len(queries))
     pool.shutdown()
-    out = {"engine": f"{config.engine}_b{config.band:g}", "rounds": rounds}
+    out = {"engine": variant_key(config), "rounds": rounds}
     out.update({key: statistics.median(t) for key, t in times.items()})
     out["ratio"] = out["gapjax_s"] / out["scipy_s"]
     out["ratio_2threads"] = out["gapjax_2threads_s"] / min(out["scipy_s"], out["scipy_2threads_s"])
@@ -299,8 +303,33 @@ def load_queries(map_rel, scen_rel, n):
     return occ, scen.start_xy[rows, ::-1], scen.goal_xy[rows, ::-1], scen.optimal[rows]
 
 
+def variant_config(engine: str, band: float, tile: int | None, shape):
+    """The search settings of one ``engine:band[:tile]`` variant (tiles: ``tile`` rounds per
+    visit, 16 tiles per iteration)."""
+    from gapjax.astar import AStarConfig
+
+    tiles = {} if tile is None else {"tile": tile, "local_steps": tile, "tile_capacity": 16}
+    return AStarConfig(engine=engine, band=band, path_capacity=4 * sum(shape), **tiles)
+
+
+def variant_key(config) -> str:
+    """JSON key of a variant: engine, band and (for the tiled relaxation) tile side."""
+    tile = f"_t{config.tile}" if config.engine == "relax_tiled" else ""
+    return f"{config.engine}_b{config.band:g}{tile}"
+
+
+def parse_variants(text: str):
+    """``engine:band[:tile],...`` -> [(engine, band, tile or None)]."""
+    out = []
+    for item in text.split(","):
+        engine, band, *tile = item.split(":")
+        out.append((engine, float(band), int(tile[0]) if tile else None))
+    return out
+
+
 def bench_map(map_rel, scen_rel, n, variants, repeats):
-    from gapjax.astar import AStarConfig, AStarWeights
+    from gapjax.astar import AStarWeights
+    from gapjax.global_plan import default_config
 
     occ, starts, goals, optimal = load_queries(map_rel, scen_rel, n)
     queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
@@ -319,10 +348,10 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
     row["scipy_max_err"] = float(np.max(np.abs(np.asarray(scipy_len) - optimal)))
     row["pyastar2d_len_ratio"] = float(np.median(np.asarray(pya_len) / optimal))
     row["heapq_expanded"] = float(np.median([heapq_expanded(occ, s, g) for s, g in slow]))
-    for engine, band in variants:
+    for engine, band, tile in variants:
         if engine == "full" and occ.size > FULL_ENGINE_MAX_CELLS[band > 0]:
             continue
-        config = AStarConfig(engine=engine, band=band, path_capacity=4 * sum(occ.shape))
+        config = variant_config(engine, band, tile, occ.shape)
         weights = AStarWeights.classical()
         single = gapjax_single(occ, config, weights)
         t0 = time.perf_counter()
@@ -334,8 +363,7 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
             occ, starts, goals, config, weights, repeats, "map"
         )
         assert np.array_equal(np.asarray(out.length), np.asarray(out_map.length))
-        key = f"{engine}_b{band:g}"
-        row[key] = {
+        row[variant_key(config)] = {
             "compile_single_s": compile_single,
             "compile_batch_s": compile_s,
             "single_s": single_s,
@@ -352,7 +380,9 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
             "map_s_per_query": map_s,
             "ratio_map_vs_scipy": map_s / scipy_s,
         }
-    goal_config = AStarConfig(engine="relax", path_capacity=4 * sum(occ.shape))
+    goal_config = dataclasses.replace(
+        default_config("classical", occ.shape), path_capacity=4 * sum(occ.shape)
+    )
     row["speed_goal"] = interleaved_vs_scipy(
         occ, graph, starts, goals, goal_config, AStarWeights.classical(), 3 * repeats
     )
@@ -623,8 +653,8 @@ def main(argv=None):
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument(
         "--variants",
-        default="full:0,full:2,tiled:6,relax:0",
-        help="comma-separated engine:band",
+        default="full:0,full:2,tiled:6,relax:0,relax_tiled:16:8,relax_tiled:32:16",
+        help="comma-separated engine:band[:tile]",
     )
     parser.add_argument(
         "--part",
@@ -634,7 +664,7 @@ def main(argv=None):
     )
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)  # exact lengths (the benchmark's own process)
-    variants = [(v.split(":")[0], float(v.split(":")[1])) for v in args.variants.split(",")]
+    variants = parse_variants(args.variants)
     maps_spec = QUICK_MAPS if args.quick else FULL_MAPS
     repeats = 1 if args.quick else 3
     t0 = time.perf_counter()
@@ -652,7 +682,7 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     report = {
         "quick": args.quick,
-        "variants": [f"{e}:{b:g}" for e, b in variants],
+        "variants": args.variants.split(","),
         "device": jax.devices()[0].device_kind,
         "jax": jax.__version__,
         "part": args.part,

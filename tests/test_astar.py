@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import heapq
 import math
@@ -25,6 +26,7 @@ from gapjax.astar import (
     gap_route_bound,
     plan,
 )
+from gapjax.global_plan import relax_tiling
 from gapjax.io import load_map, load_scen
 from gapjax.status import Status
 
@@ -143,7 +145,8 @@ def check_path(occ, result, start, goal, connectivity=8, corner_cutting=False):
     variant=st.sampled_from(
         [(8, False, 0.0, "full"), (8, True, 1.5, "full"), (4, False, 1.5, "full")]
         + [(4, True, 0.0, "full"), (8, False, 0.0, "relax"), (8, True, 0.0, "relax")]
-        + [(4, False, 0.0, "relax")]
+        + [(4, False, 0.0, "relax"), (8, False, 0.0, "relax_tiled"), (8, True, 1.5, "relax_tiled")]
+        + [(4, False, 0.0, "relax_tiled"), (4, True, 1.5, "relax_tiled")]
     ),
 )
 def test_length_equals_dijkstra(seed, size, density, variant):
@@ -161,6 +164,9 @@ def test_length_equals_dijkstra(seed, size, density, variant):
         band=band,
         engine=engine,
         path_capacity=132,
+        tile=3,  # the tiled relaxation: starts and goals on tile edges, halos, re-visits
+        tile_capacity=2,
+        local_steps=2,
     )
     result = plan(occ, start, goal, config, AStarWeights.classical())
     dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
@@ -294,7 +300,7 @@ FAST_SCENS = [
 
 @pytest.mark.parametrize(
     "map_rel,scen_rel,engine",
-    [(m, s, e) for m, s in FAST_SCENS for e in ("full", "relax")]
+    [(m, s, e) for m, s in FAST_SCENS for e in ("full", "relax", "relax_tiled")]
     + [(m, s, "tiled") for m, s in FAST_SCENS[2:]],
 )
 def test_movingai_subset_exact(data_dir, map_rel, scen_rel, engine):
@@ -313,12 +319,15 @@ def _all_scens(data_dir):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("engine", ["tiled", "relax"])
+@pytest.mark.parametrize("engine", ["tiled", "relax", "relax_tiled"])
 def test_movingai_all_rows_exact(data_dir, engine):
-    """Every row of every shared MovingAI scen file (long: minutes to hours on 512 maps)."""
+    """Every row of every shared MovingAI scen file (long: minutes to hours on 512 maps);
+    the tiled relaxation with the classical planner's tiling for the map's size."""
     for map_path, scen_path in _all_scens(data_dir):
         occ, starts, goals, optimal = _scen_queries(data_dir, map_path, scen_path, None)
         config = AStarConfig(band=6.0, engine=engine, path_capacity=occ.size)  # mazes
+        if engine == "relax_tiled":
+            config = dataclasses.replace(relax_tiling(occ.shape), path_capacity=occ.size)
         for lo in range(0, len(optimal), 64):
             status, length = _sequential_lengths(
                 occ, starts[lo : lo + 64], goals[lo : lo + 64], config
@@ -328,7 +337,7 @@ def test_movingai_all_rows_exact(data_dir, engine):
 
 
 # ---------------------------------------------------------------- edge cases and statuses
-@pytest.mark.parametrize("engine", ["full", "relax"])
+@pytest.mark.parametrize("engine", ["full", "relax", "relax_tiled"])
 def test_start_equals_goal(engine):
     occ = np.zeros((5, 6), bool)
     result = plan(occ, (2, 3), (2, 3), AStarConfig(engine=engine), AStarWeights.classical())
@@ -337,7 +346,7 @@ def test_start_equals_goal(engine):
     assert np.all(np.asarray(result.path_ij) == [2, 3])
 
 
-@pytest.mark.parametrize("engine", ["full", "relax"])
+@pytest.mark.parametrize("engine", ["full", "relax", "relax_tiled"])
 def test_unreachable_and_blocked_ends(engine):
     occ = np.zeros((6, 6), bool)
     occ[:, 3] = True
@@ -348,10 +357,10 @@ def test_unreachable_and_blocked_ends(engine):
         assert int(result.path_len) == 0
 
 
-@pytest.mark.parametrize("engine", ["full", "relax"])
+@pytest.mark.parametrize("engine", ["full", "relax", "relax_tiled"])
 def test_budget_exhausted_and_overflow(engine):
     occ = np.zeros((12, 12), bool)
-    tight = AStarConfig(max_iterations=3, engine=engine)
+    tight = AStarConfig(max_iterations=3, engine=engine, local_steps=1)  # tiles: 1 round/visit
     result = plan(occ, (0, 0), (11, 11), tight, AStarWeights.classical())
     assert int(result.status) == Status.BUDGET_EXHAUSTED and int(result.iterations) == 3
     small = AStarConfig(path_capacity=5, engine=engine)
@@ -390,7 +399,7 @@ def test_check_query_and_config_errors():
 
 
 # ---------------------------------------------------------------- batching and tracing
-@pytest.mark.parametrize("engine", ["full", "tiled", "relax"])
+@pytest.mark.parametrize("engine", ["full", "tiled", "relax", "relax_tiled"])
 def test_vmap_equals_loop_and_jit_equals_eager(engine):
     rng = np.random.default_rng(3)
     occ = random_grid(rng, (16, 16), 0.25)

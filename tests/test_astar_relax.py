@@ -1,5 +1,6 @@
-"""The relaxation engine (gapjax.astar_relax) against heapq / scipy references (its random-grid
-equality with Dijkstra is in `test_astar.test_length_equals_dijkstra`)."""
+"""The relaxation engines (gapjax.astar_relax, whole grid, and gapjax.astar_relax_tiled, active
+tiles) against heapq / scipy references (their random-grid equality with Dijkstra is in
+`test_astar.test_length_equals_dijkstra`)."""
 
 from __future__ import annotations
 
@@ -20,13 +21,16 @@ from test_astar import (
     random_grid,
 )
 
-from gapjax import astar_relax
+from gapjax import astar_relax, astar_relax_tiled
 from gapjax.astar import AStarConfig, AStarWeights, plan
 from gapjax.astar_relax import CARDINAL_KEY, DIAGONAL_KEY
 from gapjax.io import load_map, load_scen
 from gapjax.status import Status
 
 RELAX = AStarConfig(engine="relax")
+# Small tiles, so that the test grids span several of them.
+RELAX_TILED = AStarConfig(engine="relax_tiled", tile=4, tile_capacity=3, local_steps=3, band=2.0)
+ENGINES = pytest.mark.parametrize("config", [RELAX, RELAX_TILED], ids=["relax", "relax_tiled"])
 
 
 def _exact_sign(x: int, y: int) -> int:
@@ -59,7 +63,8 @@ def test_keys_order_pell_near_ties():
             assert np.sign(sx * CARDINAL_KEY + sy * DIAGONAL_KEY) == _exact_sign(sx, sy)
 
 
-def test_relax_expanded_is_what_every_astar_closes(data_dir):
+@ENGINES
+def test_relax_expanded_is_what_every_astar_closes(data_dir, config):
     """``expanded`` = the start, the goal and every cell with g* + h < C* (scipy distances);
     a textbook heapq A* closes those and some ties g* + h = C* on top (both reported)."""
     occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)
@@ -76,7 +81,7 @@ def test_relax_expanded_is_what_every_astar_closes(data_dir):
         c_star = g_star[goal]
         must = f < c_star - 1e-9
         must[start] = True
-        result = plan(occ, start, goal, RELAX, AStarWeights.classical())
+        result = plan(occ, start, goal, config, AStarWeights.classical())
         assert abs(float(result.length) - c_star) < 1e-9
         assert int(result.expanded) == int(np.sum(must)) + 1
         _, heapq_closed = heapq_astar(occ, start, goal)
@@ -93,40 +98,43 @@ def test_relax_scen_subset_sequential_exact(data_dir):
     np.testing.assert_allclose(np.asarray(length), optimal, atol=1e-6, rtol=0)
 
 
-def test_relax_vmap_over_maps_equals_loop():
+@ENGINES
+def test_relax_vmap_over_maps_equals_loop(config):
     """Batched occupancies (the per-map move costs are batched too) and a shared goal."""
     rng = np.random.default_rng(11)
     occs = np.stack([random_grid(rng, (9, 10), 0.25) for _ in range(5)])
     occs[:, 0, 0] = occs[:, 8, 9] = False
     weights = AStarWeights.classical()
     batched = jax.vmap(plan, in_axes=(0, None, None, None, None))(
-        occs, (0, 0), (8, 9), RELAX, weights
+        occs, (0, 0), (8, 9), config, weights
     )
     for k in range(len(occs)):
-        single = plan(occs[k], (0, 0), (8, 9), RELAX, weights)
+        single = plan(occs[k], (0, 0), (8, 9), config, weights)
         for field in single._fields:
             np.testing.assert_array_equal(
                 np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
             )
 
 
-def test_relax_no_retrace_across_weights_and_general_weights():
+@ENGINES
+def test_relax_no_retrace_across_weights_and_general_weights(config):
     """Weights are traced; non-preset weights get a rounded-down heuristic (still exact
     when admissible, e.g. a scaled octile)."""
     occ = np.zeros((10, 10), bool)
     occ[2:8, 5] = True
-    plan(occ, (0, 0), (9, 9), RELAX, AStarWeights.classical())
+    plan(occ, (0, 0), (9, 9), config, AStarWeights.classical())
     size = plan._cache_size()
     exact = dijkstra(occ, (4, 0))[(4, 9)]
     for weights in [AStarWeights.make(0.5, 0.0, 0.0, 0.0, 1.0, 0.0), AStarWeights.classical()]:
-        result = plan(occ, (4, 0), (4, 9), RELAX, weights)
+        result = plan(occ, (4, 0), (4, 9), config, weights)
         assert abs(float(result.length) - exact) < 1e-9
     assert plan._cache_size() == size
 
 
-def test_relax_rejects_gap_mode():
+@pytest.mark.parametrize("engine", ["relax", "relax_tiled"])
+def test_relax_rejects_gap_mode(engine):
     with pytest.raises(ValueError, match="relax"):
-        AStarConfig(engine="relax", mode="gap")
+        AStarConfig(engine=engine, mode="gap")
 
 
 def test_relax_path_beyond_key_range_is_budget_exhausted(monkeypatch):
@@ -143,3 +151,57 @@ def test_relax_path_beyond_key_range_is_budget_exhausted(monkeypatch):
         astar_relax._kernel.cache_clear()
     assert int(near.status) == Status.OK and float(near.length) == 10.0
     assert int(far.status) == Status.BUDGET_EXHAUSTED and np.isinf(float(far.length))
+
+
+def test_relax_tiled_path_beyond_key_range_is_budget_exhausted(monkeypatch):
+    """The same guard for the tiled engine (its loop and the shared final pass)."""
+    monkeypatch.setattr(astar_relax, "UNREACHED", 2**18)
+    monkeypatch.setattr(astar_relax_tiled, "UNREACHED", 2**18)
+    occ = np.zeros((1, 40), bool)
+    config = AStarConfig(engine="relax_tiled", tile=4, path_capacity=42)  # traced here only
+    near = plan(occ, (0, 0), (0, 10), config, AStarWeights.classical())
+    far = plan(occ, (0, 0), (0, 30), config, AStarWeights.classical())
+    assert int(near.status) == Status.OK and float(near.length) == 10.0
+    assert int(far.status) == Status.BUDGET_EXHAUSTED and np.isinf(float(far.length))
+
+
+@pytest.mark.parametrize("connectivity", [4, 8])
+def test_relax_tiled_start_on_a_tile_edge_wakes_the_neighbour_tiles(connectivity):
+    """The start never "changes", so the tiles beside it must start pending: here the only
+    way out of the start's tile is the edge the start lies on."""
+    occ = np.ones((8, 8), bool)
+    occ[3, 3:] = False  # a corridor along row 3, from the start's tile into the next one
+    occ[:, 5] = False  # and a column in the next tile, down to the goal
+    config = AStarConfig(engine="relax_tiled", connectivity=connectivity, tile=4)
+    result = plan(occ, (3, 3), (7, 5), config, AStarWeights.classical())
+    assert int(result.status) == Status.OK
+    assert abs(float(result.length) - dijkstra(occ, (3, 3), connectivity)[(7, 5)]) < 1e-9
+
+
+TILINGS = [
+    AStarConfig(engine="relax_tiled", tile=2, tile_capacity=1, local_steps=1, band=0.0),
+    AStarConfig(engine="relax_tiled", tile=3, tile_capacity=2, local_steps=4, band=1.0),
+    AStarConfig(engine="relax_tiled", tile=5, tile_capacity=8, local_steps=2, band=30.0),
+    AStarConfig(engine="relax_tiled", tile=16, tile_capacity=16, local_steps=16, band=32.0),
+]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    density=st.floats(0.0, 0.45),
+    tiling=st.sampled_from(TILINGS),
+)
+def test_relax_tiled_equals_whole_grid_relaxation(seed, density, tiling):
+    """Any tiling gives the whole-grid engine's result: status, length, ``expanded`` (the
+    cells with g + h below the goal's cost are exact in both) and paths of as many moves."""
+    rng = np.random.default_rng(seed)
+    occ = random_grid(rng, (13, 11), density)
+    free = np.argwhere(~occ)
+    if len(free) == 0:
+        return
+    start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+    whole = plan(occ, start, goal, RELAX, AStarWeights.classical())
+    tiled = plan(occ, start, goal, tiling, AStarWeights.classical())
+    for field in ("status", "length", "expanded", "path_len"):
+        np.testing.assert_array_equal(np.asarray(getattr(tiled, field)), getattr(whole, field))

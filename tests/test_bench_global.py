@@ -9,7 +9,8 @@ from bench_scripts import load_bench
 
 def test_bench_global_quick(tmp_path):
     bench = load_bench("bench_global")
-    bench.main(["--quick", "--out", str(tmp_path), "--variants", "full:2,relax:0"])
+    variants = "full:2,relax:0,relax_tiled:4:8"
+    bench.main(["--quick", "--out", str(tmp_path), "--variants", variants])
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
     for row in report["maps"]:
@@ -18,9 +19,10 @@ def test_bench_global_quick(tmp_path):
         result = row["full_b2"]
         assert result["all_ok"] and result["max_err"] < 1e-6
         assert {"compile_batch_s", "batch_s_per_query", "ratio_batch_vs_scipy"} <= set(result)
-        assert row["relax_b0"]["all_ok"] and row["relax_b0"]["max_err"] < 1e-6
+        for key in ("relax_b0", "relax_tiled_b4_t8"):
+            assert row[key]["all_ok"] and row[key]["max_err"] < 1e-6
         goal = row["speed_goal"]
-        assert goal["engine"] == "relax_b0" and goal["goal_ratio"] == 1.0  # 32 x 32
+        assert goal["engine"] == "relax_b0" and goal["goal_ratio"] == 1.0  # 32 x 32: default
         assert abs(goal["ratio"] - goal["gapjax_s"] / goal["scipy_s"]) < 1e-12
         assert goal["goal_met"] == (goal["ratio"] <= 1.0)
         best_scipy = min(goal["scipy_s"], goal["scipy_2threads_s"])
@@ -39,6 +41,16 @@ def test_bench_global_quick(tmp_path):
     # Quick size: the four paper scenarios only; the default meets issue 4's target there.
     assert gap["routed"]["goal_met_paper"] and gap["routed"]["goal_met"]
     assert len(gap["paper_scenarios"]["routed"]) == 4
+
+
+def test_variants_parse_and_name():
+    bench = load_bench("bench_global")
+    variants = bench.parse_variants("full:2,relax_tiled:32:16")
+    assert variants == [("full", 2.0, None), ("relax_tiled", 32.0, 16)]
+    config = bench.variant_config(*variants[1], (64, 64))
+    assert (config.tile, config.local_steps, config.tile_capacity) == (16, 16, 16)
+    assert bench.variant_key(config) == "relax_tiled_b32_t16"
+    assert bench.variant_key(bench.variant_config(*variants[0], (64, 64))) == "full_b2"
 
 
 def test_speed_goal_ratio_by_size():

@@ -320,7 +320,9 @@ def test_plan_queries_tiled_gap_planner_and_eq6():
     occ[:, 64] = True
     occ[60:64, 64] = False
     assert default_config("gap", occ.shape).engine == "tiled"
-    assert default_config("classical", occ.shape).engine == "relax"
+    assert default_config("classical", occ.shape).engine == "relax_tiled"
+    assert default_config("classical", (64, 64)).engine == "relax"
+    assert default_config("classical", (512, 512)).tile == 16
     assert default_config("gap", occ.shape, eq6=True).engine == "full"
     rows = plan_queries(occ, [[5, 5]], [[120, 120]], planner="gap")
     assert rows[0]["status"] == "OK"
