@@ -13,9 +13,11 @@ smallest open ``f`` and is much faster on large maps, equally exact. In gap mode
 Eq 1-5 and the gap route, but neither Eq 6 (its heuristic plane is fixed: w = 1) nor direction
 pruning. Measured (float64, one core, `sweeps/bench_global.py`): band 0 costs one iteration
 per f-level (28k iterations on random512-40-5); band 2-6 cuts that 10-30x at a few % more
-cells closed. A third engine, ``engine="relax"`` (`gapjax.astar_relax`, classical mode
-only), drops the priority selection: every iteration relaxes every cell in exact integer
-costs and A*'s goal test stops it; it is the fastest measured for classical queries.
+cells closed. Two more engines, classical mode
+only, drop the priority selection and relax cells in exact integer costs until A*'s goal test
+stops them: ``engine="relax"`` (`gapjax.astar_relax`, the whole grid per iteration) and
+``engine="relax_tiled"`` (`gapjax.astar_relax_tiled`, active tiles); they are the fastest
+measured for classical queries, the first up to 64 x 64 cells, the second above.
 
 The ``gap`` mode implements the paper's guided heuristic (Eq 1-6) and the search-direction
 pruning of Sec 2.1.2 from a `GapGuide` (the gap map of `gapjax.gapmap`). Eq 6 has two

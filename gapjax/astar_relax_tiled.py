@@ -185,16 +185,17 @@ class _Loop(NamedTuple):
     settled: jax.Array  # bool: the goal test passed (or nothing is pending)
 
 
-def _visit(loop: _Loop, tile_id, live, blocked, h, layout: _Layout, config) -> _Loop:
+def _visit(loop: _Loop, tile_id, live, h_free, layout: _Layout, config) -> _Loop:
     """Steps 2 and 3 of the module docstring for the tiles ``tile_id`` (dummy where not
-    ``live``)."""
+    ``live``); ``h_free`` is the padded heuristic plane with UNREACHED on obstacles."""
     g_win = _windows(loop.g, tile_id, layout)
-    blocked_win = _windows(blocked, tile_id, layout)
+    h_win = _windows(h_free, tile_id, layout)
+    blocked_win = jnp.where(h_win < UNREACHED, 0, UNREACHED)
     side = tuple(_shift(blocked_win, d_row, d_col) for d_row, d_col in astar.DIRECTIONS[:4])
     g_last, g_before = _local_rounds(g_win, _Terrain(blocked_win, side), config)
     inner = (slice(1, -1), slice(1, -1))
     g_last, g_before, g_win = g_last[inner], g_before[inner], g_win[inner]
-    f = jnp.minimum(g_last + _windows(h, tile_id, layout)[inner], UNREACHED - 1)
+    f = jnp.minimum(g_last + h_win[inner], UNREACHED - 1)  # changed cells are free
     pending = jnp.where(g_last < g_before, f, UNREACHED)  # not relaxed from yet
     changed = jnp.where(g_last < g_win, f, UNREACHED)  # neighbours must pull these
     row, col = _origin(tile_id, layout)
@@ -210,7 +211,7 @@ def _visit(loop: _Loop, tile_id, live, blocked, h, layout: _Layout, config) -> _
     return loop._replace(g=g, key=key)
 
 
-def _step(loop: _Loop, goal_p, blocked, h, layout: _Layout, config) -> _Loop:
+def _step(loop: _Loop, goal_p, h_free, layout: _Layout, config) -> _Loop:
     """One outer iteration (module docstring)."""
     smallest = jnp.min(loop.key)
     g_goal = loop.g[goal_p[0], goal_p[1]]
@@ -221,7 +222,7 @@ def _step(loop: _Loop, goal_p, blocked, h, layout: _Layout, config) -> _Loop:
     (picked,) = jnp.nonzero(loop.key < bound, size=capacity, fill_value=layout.dummy)
     live = (picked != layout.dummy) & ~settled
     tile_id = jnp.where(live, picked, layout.dummy).astype(jnp.int32)
-    loop = _visit(loop, tile_id, live, blocked, h, layout, config)
+    loop = _visit(loop, tile_id, live, h_free, layout, config)
     return loop._replace(iterations=loop.iterations + (~settled).astype(jnp.int32), settled=settled)
 
 
@@ -236,8 +237,8 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
     layout = _layout(shape, config.tile)
     steps = step_keys(occupied, config)
     h_keys = query_heuristic_keys(shape, goal_ij, h, config, weights)
-    blocked = _pad(jnp.where(occupied, UNREACHED, 0).astype(jnp.int32), layout, UNREACHED)
-    h_pad = _pad(h_keys, layout, 0)
+    h_free = jnp.where(occupied, UNREACHED, jnp.minimum(h_keys, UNREACHED - 1))
+    h_free = _pad(h_free.astype(jnp.int32), layout, UNREACHED)  # one plane: h and obstacles
     ends_free = ~occupied[start_ij[0], start_ij[1]] & ~occupied[goal_ij[0], goal_ij[1]]
     start_p, goal_p = start_ij + 1, goal_ij + 1
     g = jnp.full((layout.height, layout.width), UNREACHED, jnp.int32)
@@ -255,7 +256,7 @@ def search(occupied, start_ij, goal_ij, h, config: astar.AStarConfig, weights):
         return ~loop.settled & (loop.iterations < budget)
 
     def body(loop):
-        return _step(loop, goal_p, blocked, h_pad, layout, config)
+        return _step(loop, goal_p, h_free, layout, config)
 
     init = _Loop(g, key, jnp.int32(0), jnp.asarray(False))
     final = jax.lax.while_loop(running, body, init)
