@@ -216,7 +216,7 @@ def _step(loop: _Loop, goal_p, h_free, layout: _Layout, config) -> _Loop:
     smallest = jnp.min(loop.key)
     g_goal = loop.g[goal_p[0], goal_p[1]]
     settled = (g_goal <= smallest) | (smallest >= UNREACHED)
-    band = round(config.band * CARDINAL_KEY)
+    band = min(round(config.band * CARDINAL_KEY), UNREACHED)  # no int32 overflow below
     bound = jnp.minimum(jnp.minimum(g_goal, UNREACHED), smallest + 1 + band)
     capacity = min(config.tile_capacity, layout.dummy)
     (picked,) = jnp.nonzero(loop.key < bound, size=capacity, fill_value=layout.dummy)

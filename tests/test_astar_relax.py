@@ -183,6 +183,7 @@ TILINGS = [
     AStarConfig(engine="relax_tiled", tile=3, tile_capacity=2, local_steps=4, band=1.0),
     AStarConfig(engine="relax_tiled", tile=5, tile_capacity=8, local_steps=2, band=30.0),
     AStarConfig(engine="relax_tiled", tile=16, tile_capacity=16, local_steps=16, band=32.0),
+    AStarConfig(engine="relax_tiled", tile=4, tile_capacity=4, local_steps=3, band=1e12),
 ]
 
 
