@@ -85,7 +85,7 @@ def heuristic_keys(h: jax.Array) -> jax.Array:
     return keys.astype(jnp.int32)
 
 
-def _shift(a: jax.Array, d_row: int, d_col: int, axes=(-2, -1)) -> jax.Array:
+def shift_keys(a: jax.Array, d_row: int, d_col: int, axes=(-2, -1)) -> jax.Array:
     """``out[i, j] = a[i - d_row, j - d_col]`` on the two grid ``axes``, UNREACHED outside."""
     pad = [(0, 0)] * a.ndim
     index = [slice(None)] * a.ndim
@@ -108,7 +108,7 @@ def best_moves(g: jax.Array, steps: jax.Array, config: astar.AStarConfig):
     move = jnp.full(g.shape, -1, jnp.int8)
     beyond = jnp.zeros(g.shape, bool)
     for d, (d_row, d_col) in enumerate(astar._moves(config)):
-        source = _shift(g, d_row, d_col)
+        source = shift_keys(g, d_row, d_col)
         cand = source + steps[d]
         better = cand < best
         best = jnp.where(better, cand, best)
@@ -136,11 +136,11 @@ def _planes(steps: jax.Array) -> _Planes:
 def _relax(g: jax.Array, planes: _Planes) -> jax.Array:
     """One Jacobi step on (H, W, B) keys (grid axes first: whole-vector shifts)."""
     axes = (0, 1)
-    near = [_shift(g, d_row, d_col, axes) for d_row, d_col in astar.DIRECTIONS[:4]]
+    near = [shift_keys(g, d_row, d_col, axes) for d_row, d_col in astar.DIRECTIONS[:4]]
     nearest = jnp.minimum(jnp.minimum(near[0], near[1]), jnp.minimum(near[2], near[3]))
     best = jnp.minimum(g, nearest + planes.cardinal)
     for k, (d_row, d_col) in enumerate(astar.DIRECTIONS[4 : 4 + planes.diagonal.shape[0]]):
-        best = jnp.minimum(best, _shift(g, d_row, d_col, axes) + planes.diagonal[k])
+        best = jnp.minimum(best, shift_keys(g, d_row, d_col, axes) + planes.diagonal[k])
     return best
 
 

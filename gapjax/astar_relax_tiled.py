@@ -41,6 +41,7 @@ from gapjax.astar_relax import (
     UNREACHED,
     finish,
     query_heuristic_keys,
+    shift_keys,
     step_keys,
 )
 
@@ -100,8 +101,7 @@ def _windows(plane: jax.Array, tile_id: jax.Array, layout: _Layout) -> jax.Array
 
 def _shift(a: jax.Array, d_row: int, d_col: int) -> jax.Array:
     """``out[i, j] = a[i - d_row, j - d_col]`` on the two leading axes, UNREACHED outside."""
-    padded = jnp.pad(a, ((1, 1), (1, 1), (0, 0)), constant_values=UNREACHED)
-    return padded[1 - d_row : 1 - d_row + a.shape[0], 1 - d_col : 1 - d_col + a.shape[1]]
+    return shift_keys(a, d_row, d_col, axes=(0, 1))
 
 
 class _Terrain(NamedTuple):
