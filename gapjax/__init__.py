@@ -1,26 +1,37 @@
 """gapjax: batched, differentiable gap-feature path planning (Wang et al. 2025) in JAX.
 
-Stages, in pipeline order (each module imports only earlier ones): `grid`/`io`/`scenarios`
--> `gapmap` -> `astar` -> `prune` -> `trajectory`/`trajectory_qp` -> `pipeline`.
+One subpackage per pipeline stage, each importing only the ones before it::
+
+    core -> maps -> gaps -> search -> path -> trajectory -> local -> episode -> app
+
+(`plot` draws figures and only `app` imports it; `testing` holds the reference
+implementations the tests and benchmarks compare against). The names below are the stable
+short ones users import.
 """
 
-from gapjax.astar import AStarConfig, AStarWeights, GapGuide, PlanResult, plan
-from gapjax.config import DWAConfig, RobotConfig
-from gapjax.gapmap import GapConfig, GapMap, gap_map, label_components, obstacle_labels
-from gapjax.global_plan import plan_queries
-from gapjax.grid import (
+from gapjax.app import plan_queries
+from gapjax.core import Status, label_components, status_name, validate_weights
+from gapjax.episode import GlobalPath, GlobalPlan, PipelineConfig, plan_global, plan_paths
+from gapjax.gaps import GapConfig, GapMap, gap_map, obstacle_labels
+from gapjax.local import DWAConfig, DWAWeights, RobotConfig
+from gapjax.maps import (
     Grid,
+    MapFormatError,
+    Scenario,
+    ScenTable,
     cell_to_world,
+    default_scenario,
     distance_field,
     inflate,
+    load_map,
+    load_mpd,
+    load_scen,
     make_grid,
+    paper_scenario,
     world_to_cell,
     world_to_cell_float,
 )
-from gapjax.io import MapFormatError, ScenTable, load_map, load_mpd, load_scen
-from gapjax.params import DWAWeights, validate_weights
-from gapjax.pipeline import GlobalPlan, PipelineConfig, plan_global
-from gapjax.prune import (
+from gapjax.path import (
     PruneConfig,
     PrunedPath,
     line_of_sight,
@@ -28,18 +39,18 @@ from gapjax.prune import (
     simplify_line_of_sight,
     turning_points,
 )
-from gapjax.scenarios import Scenario, default_scenario, paper_scenario
-from gapjax.status import Status, status_name
+from gapjax.search import AStarConfig, AStarWeights, GapGuide, PlanResult, plan
 from gapjax.trajectory import (
     Trajectory,
     TrajectoryConfig,
     TrajectoryResult,
     curvature,
     evaluate,
+    fit_trajectory,
     heading,
     min_jerk_banded,
+    trajectory_summary,
 )
-from gapjax.trajectory_qp import fit_trajectory, trajectory_summary
 
 __all__ = [
     "AStarConfig",
@@ -49,6 +60,7 @@ __all__ = [
     "GapConfig",
     "GapGuide",
     "GapMap",
+    "GlobalPath",
     "GlobalPlan",
     "Grid",
     "MapFormatError",
@@ -83,6 +95,7 @@ __all__ = [
     "paper_scenario",
     "plan",
     "plan_global",
+    "plan_paths",
     "plan_queries",
     "prune_path",
     "simplify_line_of_sight",

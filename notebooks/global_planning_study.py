@@ -30,6 +30,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from tabulate import tabulate  # noqa: E402
 
 import gapjax  # noqa: E402
+from gapjax.app import global_plan_row  # noqa: E402
 from gapjax.plot.gaps import plot_gap_map  # noqa: E402
 from gapjax.plot.grid import plot_grid  # noqa: E402
 
@@ -50,9 +51,19 @@ for number in (1, 2, 3, 4):
             scenario.grid, scenario.start_ij, scenario.goal_ij, config
         )
 
-KEYS = ("status", "length", "expanded", "pruned_length", "turning_points", "traj_status",
-        "traj_duration", "traj_max_curvature", "traj_min_clearance")  # fmt: skip
-rows = [[n, p, *(plan.row.get(k) for k in KEYS)] for (n, p), plan in plans.items()]
+KEYS = (
+    "status",
+    "length",
+    "expanded",
+    "pruned_length",
+    "turning_points",
+    "traj_status",
+    "traj_duration",
+    "traj_max_curvature",
+    "traj_min_clearance",
+)
+table = {key: global_plan_row(plan) for key, plan in plans.items()}
+rows = [[n, p, *(row.get(k) for k in KEYS)] for (n, p), row in table.items()]
 print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
 
 # %% [markdown]
@@ -64,7 +75,7 @@ print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
 
 # %%
 for number in (1, 2, 3, 4):
-    conv, gap = plans[number, "conventional"].row, plans[number, "gap"].row
+    conv, gap = table[number, "conventional"], table[number, "gap"]
     print(
         f"scenario {number}: expanded x{gap['expanded'] / conv['expanded']:.2f}, "
         f"grid length x{gap['length'] / conv['length']:.3f}, "
@@ -78,12 +89,11 @@ for number in (1, 2, 3, 4):
 fig, axes = plt.subplots(2, 2, figsize=(10, 10))
 for ax, number in zip(axes.ravel(), (1, 2, 3, 4), strict=True):
     scenario = gapjax.paper_scenario(number)
-    plot_grid(ax, scenario.grid.occupied, scenario.start_ij, scenario.goal_ij,
-              title=f"scenario {number}")  # fmt: skip
-    plot_gap_map(ax, scenario.grid.occupied, plans[number, "gap"].gapmap,
-                 annotate=False, arrows=False)  # fmt: skip
+    occupied = scenario.grid.occupied
+    plot_grid(ax, occupied, scenario.start_ij, scenario.goal_ij, title=f"scenario {number}")
+    plot_gap_map(ax, occupied, plans[number, "gap"].gapmap, annotate=False, arrows=False)
     for pipeline, color in (("conventional", "tab:blue"), ("gap", "tab:orange")):
-        waypoints = plans[number, pipeline].waypoints_ij
+        waypoints = plans[number, pipeline].waypoints_ij()
         ax.plot(waypoints[:, 1], waypoints[:, 0], "o-", color=color, ms=3, label=pipeline)
     ax.legend(loc="lower left", fontsize=7)
 fig.tight_layout()

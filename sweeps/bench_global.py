@@ -15,13 +15,13 @@ wavefronts, band b), "relax" (every cell relaxed per iteration, exact integer co
 ``relax_tiled:band:t[:c]``, c = 8 unless given).
 
 Speed goal (issue 4, JSON ``speed_goal`` per map): the classical planner's default engine
-(`gapjax.global_plan.default_config`: "relax" up to 64 x 64, "relax_tiled" above) as a
+(`gapjax.search.default_config`: "relax" up to 64 x 64, "relax_tiled" above) as a
 `lax.map` batch and
 scipy's loop over the same queries are timed in turn over several rounds (medians), since
 this machine's speed drifts between the phases of a run, on one thread and on two; the goal
 is a ratio <= 1 up to 64 x 64 and <= 2 on 256 x 256 and 512 x 512.
 
-Part 1b (planners): both planners through `gapjax.global_plan.plan_queries` with its
+Part 1b (planners): both planners through `gapjax.plan_queries` with its
 defaults (the settings of ``gapjax plan``) on the same queries: time per query, cells closed
 and lengths of the gap planner relative to the classical one.
 
@@ -49,6 +49,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.testing import grid_graph, heapq_astar, scipy_distances
+from gapjax.testing.bench import (
+    GOAL_EXPANDED_RATIO,
+    GOAL_LENGTH_RATIO,
+    parse_variants,
+    speed_goal_ratio,
+    variant_config,
+    variant_key,
+)
+
 SQRT2 = math.sqrt(2.0)
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "movingai"
@@ -64,45 +74,12 @@ FULL_MAPS = (
 QUICK_MAPS = (("mapf/random-32-32-20.map", "mapf/random-32-32-20-random-1.scen", 4),)
 SLOW_PEER_QUERIES = 4  # networkx / pathfinding queries per map (pure Python)
 FULL_ENGINE_MAX_CELLS = (10_000, 70_000)  # full-grid engine: band 0 / band > 0 map sizes
-GOAL_EXPANDED_RATIO = 0.5  # issue 4: gap mode closes <= 50% of the classical cells ...
-GOAL_LENGTH_RATIO = 1.02  # ... at <= 2% longer grid paths
 
 
 # ------------------------------------------------------------------------------ peers
-def grid_graph(occ):
-    """8-connected, no-corner-cutting grid graph as CSR (vectorized numpy)."""
-    import scipy.sparse
-
-    h, w = occ.shape
-    free = ~occ
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols, vals = [], [], []
-    for di in (-1, 0, 1):
-        for dj in (-1, 0, 1):
-            if di == dj == 0:
-                continue
-            src = free[max(0, -di) : h - max(0, di), max(0, -dj) : w - max(0, dj)]
-            dst = free[max(0, di) : h - max(0, -di), max(0, dj) : w - max(0, -dj)]
-            ok = src & dst
-            if di and dj:
-                side_a = free[max(0, di) : h - max(0, -di), max(0, -dj) : w - max(0, dj)]
-                side_b = free[max(0, -di) : h - max(0, di), max(0, dj) : w - max(0, -dj)]
-                ok &= side_a & side_b
-            s = idx[max(0, -di) : h - max(0, di), max(0, -dj) : w - max(0, dj)][ok]
-            d = idx[max(0, di) : h - max(0, -di), max(0, dj) : w - max(0, -dj)][ok]
-            rows.append(s)
-            cols.append(d)
-            vals.append(np.full(s.shape, SQRT2 if di and dj else 1.0))
-    rows, cols, vals = (np.concatenate(x) for x in (rows, cols, vals))
-    return scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(h * w, h * w))
-
-
 def run_scipy(graph, occ, start, goal):
-    from scipy.sparse.csgraph import dijkstra
-
-    w = occ.shape[1]
-    dist = dijkstra(graph, indices=start[0] * w + start[1])
-    return float(dist[goal[0] * w + goal[1]])
+    """scipy's Dijkstra from ``start`` (the whole distance field), read at ``goal``."""
+    return float(scipy_distances(graph, occ.shape, start)[tuple(goal)])
 
 
 def path_length(path):
@@ -165,7 +142,7 @@ def time_each(fn, queries, repeats):
 
 # ------------------------------------------------------------------------------ gapjax
 def gapjax_single(occ, config, weights):
-    from gapjax.astar import plan
+    from gapjax.search import plan
 
     occ = jnp.asarray(occ)
 
@@ -180,7 +157,7 @@ def gapjax_single(occ, config, weights):
 
 def _compiled_batch(occ, starts, goals, config, weights, how):
     """(compile s, a no-argument call returning the PlanResult of all queries)."""
-    from gapjax.astar import plan
+    from gapjax.search import plan
 
     def sequence(occ, starts, goals, config, weights):
         def query(ends):
@@ -209,21 +186,13 @@ def gapjax_batch(occ, starts, goals, config, weights, repeats, how="vmap"):
     return compile_s, statistics.median(times) / len(starts), out
 
 
-def speed_goal_ratio(shape) -> float | None:
-    """Issue 4's throughput goal (gapjax / scipy time): <= 1 up to 64 x 64, <= 2 on 256 x 256
-    and 512 x 512; other sizes have none."""
-    if shape[0] * shape[1] <= 64 * 64:
-        return 1.0
-    return 2.0 if tuple(shape) in ((256, 256), (512, 512)) else None
-
-
 def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds, two_threads=True):
     """Classical throughput against scipy, timed in turn: each round runs scipy's loop over
     all queries twice, then gapjax's `lax.map` batch twice, and times the second run of
     each; medians over the rounds. (This machine's speed drifts between the phases of a
     run by up to 1.7x; alternating cancels that.) Each is also run on two threads, each
     thread on every other query (for gapjax two compiled calls side by side, as
-    `gapjax.global_plan.plan_queries` does); the two-thread ratio is against the faster scipy.
+    `gapjax.plan_queries` does); the two-thread ratio is against the faster scipy.
     ``two_threads=False`` times the one-thread pair only.
     """
     from concurrent.futures import ThreadPoolExecutor
@@ -269,7 +238,7 @@ def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds, two
 
 
 def _speed_goal_config(shape):
-    from gapjax.global_plan import default_config
+    from gapjax.search import default_config
 
     return dataclasses.replace(default_config("classical", shape), path_capacity=4 * sum(shape))
 
@@ -287,7 +256,7 @@ def one_xla_thread_goal(map_rel, scen_rel, n, rounds) -> dict:
 
 def _speed_goal_child(map_rel, scen_rel, n, rounds):
     """Entry of `one_xla_thread_goal`'s child: prints the timing as one JSON line."""
-    from gapjax.astar import AStarWeights
+    from gapjax.search import AStarWeights
 
     occ, starts, goals, _ = load_queries(map_rel, scen_rel, int(n))
     config = _speed_goal_config(occ.shape)
@@ -298,44 +267,9 @@ def _speed_goal_child(map_rel, scen_rel, n, rounds):
     print(json.dumps(out))
 
 
-def heapq_expanded(occ, start, goal):
-    """Cells closed by a textbook heapq A* (octile, ties to larger g), goal included."""
-    import heapq
-
-    h, w = occ.shape
-
-    def octile(i, j):
-        dr, dc = abs(i - goal[0]), abs(j - goal[1])
-        return max(dr, dc) + (SQRT2 - 1) * min(dr, dc)
-
-    g = {tuple(start): 0.0}
-    heap = [(octile(*start), 0.0, tuple(start))]
-    closed = set()
-    while heap:
-        _, _, cell = heapq.heappop(heap)
-        if cell in closed:
-            continue
-        closed.add(cell)
-        if cell == tuple(goal):
-            break
-        i, j = cell
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                a, b = i + di, j + dj
-                if (di == dj == 0) or not (0 <= a < h and 0 <= b < w) or occ[a, b]:
-                    continue
-                if di and dj and (occ[i + di, j] or occ[i, j + dj]):
-                    continue
-                cand = g[cell] + (SQRT2 if di and dj else 1.0)
-                if cand < g.get((a, b), math.inf) - 1e-12:
-                    g[(a, b)] = cand
-                    heapq.heappush(heap, (cand + octile(a, b), -cand, (a, b)))
-    return len(closed)
-
-
 # ------------------------------------------------------------------------------ part 1
 def load_queries(map_rel, scen_rel, n):
-    from gapjax.io import load_map, load_scen
+    from gapjax.maps import load_map, load_scen
 
     occ = np.asarray(load_map(DATA / map_rel).occupied)
     scen = load_scen(DATA / scen_rel)
@@ -343,37 +277,8 @@ def load_queries(map_rel, scen_rel, n):
     return occ, scen.start_xy[rows, ::-1], scen.goal_xy[rows, ::-1], scen.optimal[rows]
 
 
-def variant_config(engine: str, band: float, tile: int | None, capacity: int | None, shape):
-    """The search settings of one ``engine:band[:tile[:capacity]]`` variant (tiles:
-    ``tile`` rounds per visit, ``capacity`` tiles per iteration, default 8)."""
-    from gapjax.astar import AStarConfig
-
-    tiles = {}
-    if tile is not None:
-        tiles = {"tile": tile, "local_steps": tile, "tile_capacity": capacity or 8}
-    return AStarConfig(engine=engine, band=band, path_capacity=4 * sum(shape), **tiles)
-
-
-def variant_key(config) -> str:
-    """JSON key of a variant: engine, band and (for the tiled relaxation) tile side and
-    tiles per iteration."""
-    tile = f"_t{config.tile}_c{config.tile_capacity}" if config.engine == "relax_tiled" else ""
-    return f"{config.engine}_b{config.band:g}{tile}"
-
-
-def parse_variants(text: str):
-    """``engine:band[:tile[:capacity]],...`` -> [(engine, band, tile, capacity)], None
-    where not given."""
-    out = []
-    for item in text.split(","):
-        engine, band, *tiling = item.split(":")
-        tile, capacity = ([int(x) for x in tiling] + [None, None])[:2]
-        out.append((engine, float(band), tile, capacity))
-    return out
-
-
 def bench_map(map_rel, scen_rel, n, variants, repeats):
-    from gapjax.astar import AStarWeights
+    from gapjax.search import AStarWeights
 
     occ, starts, goals, optimal = load_queries(map_rel, scen_rel, n)
     queries = list(zip(starts.tolist(), goals.tolist(), strict=True))
@@ -391,7 +296,7 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
     row["networkx_s"], row["pathfinding_s"] = nx_s, pf_s
     row["scipy_max_err"] = float(np.max(np.abs(np.asarray(scipy_len) - optimal)))
     row["pyastar2d_len_ratio"] = float(np.median(np.asarray(pya_len) / optimal))
-    row["heapq_expanded"] = float(np.median([heapq_expanded(occ, s, g) for s, g in slow]))
+    row["heapq_expanded"] = float(np.median([heapq_astar(occ, s, g)[1] for s, g in slow]))
     for engine, band, tile, capacity in variants:
         if engine == "full" and occ.size > FULL_ENGINE_MAX_CELLS[band > 0]:
             continue
@@ -444,7 +349,8 @@ def bench_planners(map_rel, scen_rel, n):
     The gap planner's time includes its gap map and its per-map route data, once per call.
     Lengths are relative to the `.scen` optimum, cells closed to the classical planner's.
     """
-    from gapjax.global_plan import default_config, plan_queries
+    from gapjax.app import plan_queries
+    from gapjax.search import default_config
 
     occ, starts, goals, optimal = load_queries(map_rel, scen_rel, n)
     starts_xy, goals_xy = starts[:, ::-1], goals[:, ::-1]
@@ -487,7 +393,7 @@ def print_planner_table(rows):
 # ------------------------------------------------------------------------------ part 2
 def paper_like(n_generated):
     """(occupied (N, 30, 30), starts (N, 2), goals (N, 2), names) of paper-like queries."""
-    from gapjax import scenarios
+    from gapjax import maps as scenarios
 
     occ, starts, goals, names = [], [], [], []
     for k in range(1, 5):
@@ -516,7 +422,7 @@ def paper_like(n_generated):
 
 
 def gap_presets(quick=False):
-    from gapjax.astar import AStarConfig, AStarWeights
+    from gapjax.search import AStarConfig, AStarWeights
 
     gap_mode = AStarConfig(mode="gap")
     presets = {
@@ -535,7 +441,7 @@ def gap_presets(quick=False):
         "routed_no_route": (gap_mode, AStarWeights.make(0, 1.3, 0.6, 0, 1, 0, 0)),
         "route_paper_h": (gap_mode, AStarWeights.make(0, 1, 1, 0, 1, 0, 1)),
         "route_paper_h_x0.9": (gap_mode, AStarWeights.make(0, 0.9, 0.9, 0, 1, 0, 1)),
-        # The default at `global_plan.default_config`'s band 2 (fewer iterations, more cells).
+        # The default at `gapjax.search.default_config`'s band 2 (fewer iterations, more cells).
         "routed_band2": (AStarConfig(mode="gap", band=2.0), AStarWeights.routed()),
     }
     if quick:
@@ -570,9 +476,9 @@ def goal_check(exp_ratio, len_ratio, names) -> dict:
 
 
 def bench_gap(n_generated, repeats, quick=False):
-    from gapjax.astar import AStarConfig, AStarWeights, GapGuide, plan
-    from gapjax.gapmap import GapConfig, gap_map
-    from gapjax.scenarios import PAPER_RESOLUTION_M
+    from gapjax.gaps import GapConfig, gap_map
+    from gapjax.maps import PAPER_RESOLUTION_M
+    from gapjax.search import AStarConfig, AStarWeights, GapGuide, plan
 
     occ, starts, goals, names = paper_like(n_generated)
     gap_config = GapConfig.from_robot((30, 30), 0.5 / PAPER_RESOLUTION_M)

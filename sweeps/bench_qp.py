@@ -4,11 +4,11 @@ For N segments (default 10, 50, 200) on the same random zig-zag waypoints, times
 
 * equality-only: gapjax banded `lax.scan` (jit, one trajectory, and vmap over a batch),
   a LAPACK banded solve of the same joint system (scipy ``solve_banded``, the O(N) limit),
-  and the sparse QP through gapjax.qp (ProxQP) and qpsolvers (osqp, clarabel, piqp, proxqp
-  dense);
-* corridor: tight boxes (segment bounding box + margin) so that constraints bind; gapjax.qp
-  cold (ProxQP sparse via qpsolvers), gapjax.qp.WarmQP warm re-solve after moving the
-  waypoints by a few millimetres, and the same peers.
+  and the sparse QP through `gapjax.trajectory.qp` (ProxQP) and qpsolvers (osqp, clarabel,
+  piqp, proxqp dense);
+* corridor: tight boxes (segment bounding box + margin) so that constraints bind;
+  `gapjax.trajectory.qp` cold (ProxQP sparse via qpsolvers), its `WarmQP` re-solve after
+  moving the waypoints by a few millimetres, and the same peers.
 
 Prints median milliseconds, ratios to the banded LAPACK / gapjax proxqp rows and the max
 control-point difference to the reference solution; writes ``<out>/bench_qp.json``.
@@ -29,9 +29,8 @@ import numpy as np
 import qpsolvers
 import scipy.linalg
 
-from gapjax import qp
 from gapjax import trajectory as tj
-from gapjax import trajectory_qp as tq
+from gapjax.trajectory import assemble, banded, bernstein, qp
 
 PEERS = ("osqp", "clarabel", "piqp")
 PEER_OPTIONS = {
@@ -88,7 +87,7 @@ def joint_system_numpy(waypoints, durations):
     axes: ``ab`` (7, 2(N+1)) diagonal-ordered and ``rhs`` (2(N+1), 2)."""
     diag, lower, upper, rhs = (
         np.asarray(a)
-        for a in tj._joint_system(
+        for a in banded.joint_system(
             jnp.asarray(durations), jnp.asarray(waypoints), jnp.zeros((2, 2)), jnp.zeros((2, 2))
         )
     )
@@ -117,7 +116,7 @@ def lapack_banded(waypoints, durations, ab, rhs):
         [waypoints[:-1, None], joint[:-1], waypoints[1:, None], joint[1:]], axis=1
     )
     scale = durations[:, None, None] ** np.array([0, 1, 2, 0, 1, 2])[None, :, None]
-    return np.einsum("ij,njd->nid", tj.hermite_unit(), hermite * scale)
+    return np.einsum("ij,njd->nid", bernstein.hermite_unit(), hermite * scale)
 
 
 def peer_solve(problem: qp.QPProblem, solver: str, to_cp):
@@ -155,11 +154,11 @@ def forms(waypoints, durations, boxes):
     config = tj.TrajectoryConfig()
     fixed = np.ones(len(waypoints), bool)
     lo, hi = boxes if boxes is not None else (None, None)
-    cp_problem = tq.build_qp(waypoints, fixed, durations, config, None, lo, hi)
-    hermite = tq.build_hermite_qp(waypoints, fixed, durations, config, None, lo, hi)
+    cp_problem = assemble.build_qp(waypoints, fixed, durations, config, None, lo, hi)
+    hermite = assemble.build_hermite_qp(waypoints, fixed, durations, config, None, lo, hi)
     k = len(durations)
     return {
-        "control_points": (cp_problem, lambda x: tq.control_points_from_qp(x, k)),
+        "control_points": (cp_problem, lambda x: assemble.control_points_from_qp(x, k)),
         "hermite": (hermite.problem, hermite.control_points),
     }
 
@@ -238,7 +237,8 @@ def bench_corridor(n_seg, waypoints, durations, margin, repeats):
     ref = to_cp(result.x)
     fixed = np.ones(n_seg + 1, bool)
     build_ms = median_ms(
-        lambda: tq.build_hermite_qp(waypoints, fixed, durations, config, None, *boxes), repeats
+        lambda: assemble.build_hermite_qp(waypoints, fixed, durations, config, None, *boxes),
+        repeats,
     )
     rows = [row(n_seg, "corridor", "gapjax build_hermite_qp (assembly)", build_ms, 0.0)]
     rows += qp_rows(n_seg, "corridor", problems, ref, repeats)
@@ -255,7 +255,7 @@ def warm_row(n_seg, waypoints, durations, boxes, problem, cold, repeats):
     fixed = np.ones(n_seg + 1, bool)
     rng = np.random.default_rng(n_seg)
     moved = [waypoints + rng.uniform(-0.005, 0.005, waypoints.shape) for _ in range(repeats)]
-    hermites = [tq.build_hermite_qp(w, fixed, durations, config, None, *boxes) for w in moved]
+    hermites = [assemble.build_hermite_qp(w, fixed, durations, config, None, *boxes) for w in moved]
     solver = qp.WarmQP(qp.QPConfig(interface="proxsuite"))
     solver.solve(problem)
     times, iters, diffs = [], [], []

@@ -2,14 +2,13 @@
 
 import json
 
-from bench_scripts import load_bench
+from helpers import run_script
 
 
 def test_bench_gapmap_quick_writes_json(tmp_path):
-    bench = load_bench("bench_gapmap")
-    result = bench.main(["--quick", "--out", str(tmp_path)])
+    printed = run_script("bench_gapmap", "--quick", "--out", str(tmp_path))
     saved = json.loads((tmp_path / "bench_gapmap.json").read_text())
-    assert saved == json.loads(json.dumps(result))
+    assert "maps/s" in printed
     for key in ("gapjax", "peers", "ratios", "goals", "big_shape", "small_batch"):
         assert key in saved
     for key in ("big_s", "big_compile_s", "small_batch_s", "small_maps_per_s", "small_compile_s"):

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import json
 
-from bench_scripts import load_bench
+from helpers import run_script
+
+from gapjax.testing.bench import parse_variants, speed_goal_ratio, variant_config, variant_key
 
 
 def test_bench_global_quick(tmp_path):
-    bench = load_bench("bench_global")
     variants = "full:2,relax:0,relax_tiled:4:8"
-    bench.main(["--quick", "--out", str(tmp_path), "--variants", variants])
+    run_script("bench_global", "--quick", "--out", str(tmp_path), "--variants", variants)
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
     for row in report["maps"]:
@@ -47,30 +48,29 @@ def test_bench_global_quick(tmp_path):
 
 
 def test_variants_parse_and_name():
-    bench = load_bench("bench_global")
-    variants = bench.parse_variants("full:2,relax_tiled:32:16,relax_tiled:16:8:4")
+    variants = parse_variants("full:2,relax_tiled:32:16,relax_tiled:16:8:4")
     assert variants == [
         ("full", 2.0, None, None),
         ("relax_tiled", 32.0, 16, None),
         ("relax_tiled", 16.0, 8, 4),
     ]
-    config = bench.variant_config(*variants[1], (64, 64))
+    config = variant_config(*variants[1], (64, 64))
     assert (config.tile, config.local_steps, config.tile_capacity) == (16, 16, 8)
-    assert bench.variant_key(config) == "relax_tiled_b32_t16_c8"
-    config = bench.variant_config(*variants[2], (64, 64))
+    assert variant_key(config) == "relax_tiled_b32_t16_c8"
+    config = variant_config(*variants[2], (64, 64))
     assert (config.tile, config.local_steps, config.tile_capacity) == (8, 8, 4)
-    assert bench.variant_key(bench.variant_config(*variants[0], (64, 64))) == "full_b2"
+    assert variant_key(variant_config(*variants[0], (64, 64))) == "full_b2"
 
 
 def test_speed_goal_ratio_by_size():
-    ratio = load_bench("bench_global").speed_goal_ratio
+    ratio = speed_goal_ratio
     assert ratio((32, 32)) == ratio((64, 64)) == 1.0
     assert ratio((256, 256)) == ratio((512, 512)) == 2.0
     assert ratio((81, 65)) is None and ratio((128, 128)) is None
 
 
 def test_bench_global_gap_part_only(tmp_path):
-    load_bench("bench_global").main(["--quick", "--out", str(tmp_path), "--part", "gap"])
+    run_script("bench_global", "--quick", "--out", str(tmp_path), "--part", "gap")
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert report["part"] == "gap" and report["maps"] == []
     assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}

@@ -4,13 +4,13 @@ import json
 
 import numpy as np
 import pytest
-from bench_scripts import load_bench
+from helpers import run_script
 
 
 def test_bench_qp_quick(tmp_path):
     for peer in ("osqp", "clarabel", "piqp"):  # the [bench] extras
         pytest.importorskip(peer)
-    load_bench("bench_qp").main(["--quick", "--out", str(tmp_path)])
+    run_script("bench_qp", "--quick", "--out", str(tmp_path))
     payload = json.loads((tmp_path / "bench_qp.json").read_text())
     assert {"sizes", "batch", "repeats", "compile_s", "rows"} <= set(payload)
     rows = payload["rows"]

@@ -1,4 +1,4 @@
-"""Tests of gapjax.trajectory, gapjax.corridor and gapjax.guidance against independent
+"""Tests of gapjax.trajectory (basis, banded solve, corridors, guidance) against independent
 references: scipy BPoly (Bernstein piecewise polynomials), numpy polynomial quadrature, a dense
 numpy KKT solve, scipy distance transforms, central finite differences."""
 
@@ -11,12 +11,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy import ndimage
-from scipy.interpolate import BPoly
 
-from gapjax import corridor, guidance
 from gapjax import trajectory as tj
-from gapjax import trajectory_qp as tq
-from gapjax.grid import cell_to_world, make_grid
+from gapjax.core import Status
+from gapjax.maps import cell_to_world, make_grid, world_to_cell_float
+from gapjax.testing import bpoly, solve_kkt
+from gapjax.testing.traces import count_traces
+from gapjax.trajectory import assemble, corridor, guidance
 
 CFG = tj.TrajectoryConfig()
 
@@ -24,21 +25,6 @@ CFG = tj.TrajectoryConfig()
 def random_waypoints(seed, n_seg):
     rng = np.random.default_rng(seed)
     return np.cumsum(rng.uniform(0.3, 1.5, size=(n_seg + 1, 2)) * rng.choice([-1, 1], (1, 2)), 0)
-
-
-def bpoly(traj):
-    """Independent piecewise-Bernstein reference (scipy), shape (6, N, 2) coefficients."""
-    cp = np.asarray(traj.control_points)
-    breaks = np.concatenate([[0.0], np.cumsum(np.asarray(traj.durations))])
-    return BPoly(cp.transpose(1, 0, 2), breaks)
-
-
-def solve_kkt(problem):
-    """Dense KKT solve of an equality-only QP (numpy)."""
-    p, a = problem.P.toarray(), problem.A.toarray()
-    n, m = p.shape[0], a.shape[0]
-    kkt = np.block([[p, a.T], [a, np.zeros((m, m))]])
-    return np.linalg.solve(kkt, np.concatenate([-problem.q, problem.b]))[:n]
 
 
 def corridor_map():
@@ -56,7 +42,7 @@ def corridor_map():
 def corridor_fit():
     """The default corridor fit on `corridor_map` (radius 0.15 m), computed once."""
     grid, wp = corridor_map()
-    return tq.fit_trajectory(wp, CFG, grid, 0.15)
+    return tj.fit_trajectory(wp, CFG, grid, 0.15)
 
 
 # ----------------------------------------------------------------------------- basis
@@ -168,8 +154,8 @@ def test_banded_equals_dense_kkt():
     wp = random_waypoints(8, 12)
     durations = tj.allocate_times(jnp.asarray(wp), CFG)
     traj = tj.min_jerk_banded(jnp.asarray(wp), durations)
-    problem = tq.build_qp(wp, np.ones(13, bool), np.asarray(durations), CFG)
-    ref = tq.control_points_from_qp(solve_kkt(problem), 12)
+    problem = assemble.build_qp(wp, np.ones(13, bool), np.asarray(durations), CFG)
+    ref = assemble.control_points_from_qp(solve_kkt(problem), 12)
     np.testing.assert_allclose(traj.control_points, ref, atol=1e-9)
 
 
@@ -181,9 +167,9 @@ def test_banded_start_velocity():
     _, vel, acc = tj.evaluate(traj, jnp.array([0.0, float(tj.duration(traj))]))
     np.testing.assert_allclose(vel, [v0, [0, 0]], atol=1e-10)
     np.testing.assert_allclose(acc, 0.0, atol=1e-10)
-    problem = tq.build_qp(wp, np.ones(6, bool), np.asarray(durations), CFG, v0)
+    problem = assemble.build_qp(wp, np.ones(6, bool), np.asarray(durations), CFG, v0)
     np.testing.assert_allclose(
-        traj.control_points, tq.control_points_from_qp(solve_kkt(problem), 5), atol=1e-9
+        traj.control_points, assemble.control_points_from_qp(solve_kkt(problem), 5), atol=1e-9
     )
 
 
@@ -202,9 +188,9 @@ def test_banded_jit_vmap_and_no_retrace():
     for i in range(4):
         single = tj.min_jerk_banded(wps[i], durs[i])
         np.testing.assert_allclose(batched.control_points[i], single.control_points, atol=1e-12)
-    before = tj.min_jerk_banded._cache_size()
-    tj.min_jerk_banded(wps[1] + 0.1, durs[1] * 1.1)  # new traced values, same shapes
-    assert tj.min_jerk_banded._cache_size() == before
+    with count_traces("min_jerk_banded") as traces:
+        tj.min_jerk_banded(wps[1] + 0.1, durs[1] * 1.1)  # new traced values, same shapes
+    assert traces.count == 0
 
 
 def test_banded_jit_equals_eager():
@@ -323,17 +309,17 @@ def test_clearance_cells_matches_scipy():
 
 def test_world_uv_roundtrip():
     grid, wp = corridor_map()
-    uv = corridor.world_to_uv(grid, wp)
+    uv = world_to_cell_float(grid, wp)
     np.testing.assert_allclose(uv, [[25, 5], [5, 5], [5, 15], [25, 15], [25, 25], [5, 25]], 1e-4)
-    np.testing.assert_allclose(corridor.uv_to_world(grid, uv), wp, atol=1e-5)
+    np.testing.assert_allclose(cell_to_world(grid, uv), wp, atol=1e-5)
 
 
 def test_corridor_fit_is_collision_free_and_inside_boxes():
     grid, wp = corridor_map()
     radius_m = 0.15
-    free_fit = tq.fit_trajectory(wp, dataclasses.replace(CFG, corridor=False), grid, radius_m)
+    free_fit = tj.fit_trajectory(wp, dataclasses.replace(CFG, corridor=False), grid, radius_m)
     result = corridor_fit()
-    assert result.status == tj.TrajectoryStatus.OK, result.message
+    assert result.status == Status.OK, result.message
     assert free_fit.min_clearance < 0 < result.min_clearance  # the corridor matters here
     cp = np.asarray(result.trajectory.control_points)
     lo, hi = result.box_lo_world[:, None, :], result.box_hi_world[:, None, :]
@@ -342,7 +328,7 @@ def test_corridor_fit_is_collision_free_and_inside_boxes():
     assert np.all((dense >= lo - 1e-7) & (dense <= hi + 1e-7))
     # independent clearance: scipy EDT of the cell holding each of 1000 samples per segment
     dist = ndimage.distance_transform_edt(~np.asarray(grid.occupied))
-    uv = np.asarray(corridor.world_to_uv(grid, dense.reshape(-1, 2)))
+    uv = np.asarray(world_to_cell_float(grid, dense.reshape(-1, 2)))
     cells = np.rint(uv).astype(int)
     clearance = dist[cells[:, 0], cells[:, 1]] - radius_m / 0.1
     assert clearance.min() > 0 and result.min_clearance > 0
@@ -354,8 +340,8 @@ def test_corridor_fit_is_collision_free_and_inside_boxes():
 
 def test_corridor_continuity_c3():
     grid, wp = corridor_map()
-    result = tq.fit_trajectory(wp, dataclasses.replace(CFG, continuity=3), grid, 0.15)
-    assert result.status == tj.TrajectoryStatus.OK, result.message
+    result = tj.fit_trajectory(wp, dataclasses.replace(CFG, continuity=3), grid, 0.15)
+    assert result.status == Status.OK, result.message
     cp, durations = (
         np.asarray(result.trajectory.control_points),
         np.asarray(result.trajectory.durations),
@@ -370,16 +356,16 @@ def test_infeasible_corridor_returns_status():
     grid, wp = corridor_map()
     config = dataclasses.replace(CFG, boundary="start_velocity")
     # the first segment runs up along the left wall; start moving fast into the wall (-x)
-    result = tq.fit_trajectory(wp, config, grid, 0.15, start_velocity=np.array([-50.0, 0.0]))
-    assert result.status == tj.TrajectoryStatus.INFEASIBLE, result.message
+    result = tj.fit_trajectory(wp, config, grid, 0.15, start_velocity=np.array([-50.0, 0.0]))
+    assert result.status == Status.INFEASIBLE, result.message
     assert np.all(np.isfinite(result.trajectory.control_points))
     assert math.isfinite(result.min_clearance) and math.isfinite(result.max_curvature)
 
 
 def test_corridor_failed_when_waypoint_blocked():
     grid, wp = corridor_map()
-    result = tq.fit_trajectory(wp, CFG, grid, 0.6)  # 6-cell radius closes the passage
-    assert result.status == tj.TrajectoryStatus.CORRIDOR_FAILED
+    result = tj.fit_trajectory(wp, CFG, grid, 0.6)  # 6-cell radius closes the passage
+    assert result.status == Status.CORRIDOR_FAILED
     assert "segment" in result.message or "waypoint" in result.message
     assert np.all(np.isfinite(result.trajectory.control_points))
 
@@ -414,7 +400,7 @@ def test_split_segments_corner_passing_line():
 
 def test_summary_and_validation():
     grid, wp = corridor_map()
-    summary = tq.trajectory_summary(corridor_fit())
+    summary = tj.trajectory_summary(corridor_fit())
     assert set(summary) == {
         "traj_status",
         "traj_duration",
@@ -423,15 +409,15 @@ def test_summary_and_validation():
         "qp_time_s",
     }
     assert summary["traj_status"] == 0 and summary["traj_min_clearance"] > 0
-    assert tq.trajectory_summary(tq.fit_trajectory(wp, CFG))["traj_min_clearance"] is None
+    assert tj.trajectory_summary(tj.fit_trajectory(wp, CFG))["traj_min_clearance"] is None
     with pytest.raises(ValueError, match="coincide"):
-        tq.fit_trajectory(np.array([[0.0, 0.0], [0.0, 0.0]]))
+        tj.fit_trajectory(np.array([[0.0, 0.0], [0.0, 0.0]]))
     with pytest.raises(ValueError, match="N >= 1"):
-        tq.fit_trajectory(np.zeros((1, 2)))
+        tj.fit_trajectory(np.zeros((1, 2)))
     with pytest.raises(ValueError, match="NaN"):
-        tq.fit_trajectory(np.array([[0.0, np.nan], [1.0, 1.0]]))
+        tj.fit_trajectory(np.array([[0.0, np.nan], [1.0, 1.0]]))
     with pytest.raises(ValueError, match="start_velocity"):
-        tq.fit_trajectory(wp, dataclasses.replace(CFG, boundary="start_velocity"))
+        tj.fit_trajectory(wp, dataclasses.replace(CFG, boundary="start_velocity"))
     with pytest.raises(ValueError, match="v_max"):
         tj.TrajectoryConfig(v_max=0.0)
 

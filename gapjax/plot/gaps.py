@@ -11,7 +11,7 @@ def plot_gap_map(ax, occupied, gapmap, *, annotate: bool = True, arrows: bool = 
     Args:
       ax: a matplotlib Axes.
       occupied: (H, W) bool, True = obstacle.
-      gapmap: one (unbatched) `gapjax.gapmap.GapMap` of that grid.
+      gapmap: one (unbatched) `gapjax.gaps.GapMap` of that grid.
       annotate: write each region's width [cells] next to its centre.
       arrows: draw the orientation across the gap, scaled to the region width.
 

@@ -14,10 +14,9 @@ def _to_axes(grid, world_xy):
     world_xy = np.asarray(world_xy, dtype=float)
     if grid is None:
         return world_xy
-    from gapjax.corridor import world_to_uv
+    from gapjax.maps.grid import world_to_cell_float
 
-    uv = np.asarray(world_to_uv(grid, world_xy))
-    return uv[..., ::-1]
+    return world_to_cell_float(grid, world_xy)[..., ::-1]
 
 
 def _draw_boxes(ax, grid, lo, hi):
@@ -27,18 +26,25 @@ def _draw_boxes(ax, grid, lo, hi):
         a, b = _to_axes(grid, box_lo), _to_axes(grid, box_hi)
         corner = np.minimum(a, b)
         size = np.abs(b - a)
-        ax.add_patch(Rectangle(corner, size[0], size[1], fill=False, lw=0.8, ec="tab:blue",
-                               alpha=0.6))  # fmt: skip
+        box = Rectangle(corner, size[0], size[1], fill=False, lw=0.8, ec="tab:blue", alpha=0.6)
+        ax.add_patch(box)
 
 
-def plot_trajectory(ax, result, grid=None, waypoints_world=None, subgoals_world=None,
-                    samples_per_segment: int = 40, title: str | None = None):  # fmt: skip
+def plot_trajectory(
+    ax,
+    result,
+    grid=None,
+    waypoints_world=None,
+    subgoals_world=None,
+    samples_per_segment: int = 40,
+    title: str | None = None,
+):
     """Draws a trajectory coloured by speed, with boxes, waypoints and sub-goals.
 
     Args:
       ax: a matplotlib Axes.
       result: a `gapjax.trajectory.TrajectoryResult` (boxes drawn) or a `Trajectory`.
-      grid: optional `gapjax.grid.Grid`; drawn underneath, and coordinates become cells.
+      grid: optional `gapjax.maps.Grid`; drawn underneath, and coordinates become cells.
       waypoints_world: optional (N+1, 2) waypoints [m].
       subgoals_world: optional (M, 2) guidance sub-goals [m].
       samples_per_segment: dense samples per segment for the curve.

@@ -1,0 +1,292 @@
+"""The ``gapjax`` command line (contract in the README, "Command line").
+
+Bad input ends with exit status 2 and one line ``gapjax: error: ...``; no traceback and no
+partial output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+from gapjax.maps.loaders import MapFormatError, load_map
+
+EXIT_BAD_INPUT = 2
+
+
+class CliError(Exception):
+    """A user error reported as ``gapjax: error: <message>`` with exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        raise CliError(message)
+
+
+def parse_cell(text: str) -> tuple[int, int]:
+    """Parses ``x,y`` (x = column, y = row) into a (row, col) tuple."""
+    parts = text.split(",")
+    try:
+        x, y = (int(p) for p in parts[:2])
+    except ValueError:
+        raise CliError(f"expected a cell as X,Y integers, got {text!r}") from None
+    if len(parts) != 2:
+        raise CliError(f"expected a cell as X,Y, got {text!r}")
+    return y, x
+
+
+def _map_stats(occupied: np.ndarray) -> dict:
+    import scipy.ndimage as ndi
+
+    free = ~occupied
+    _, free_components = ndi.label(free)  # 4-connected == 8-connected without corner cutting
+    _, obstacle_components = ndi.label(occupied, structure=np.ones((3, 3)))
+    return {
+        "height": int(occupied.shape[0]),
+        "width": int(occupied.shape[1]),
+        "free_fraction": round(float(free.mean()), 6),
+        "free_components": int(free_components),
+        "obstacle_components": int(obstacle_components),
+    }
+
+
+def cmd_info(args) -> None:
+    grid = load_map(args.map)
+    stats = _map_stats(np.asarray(grid.occupied))
+    stats["resolution_m"] = float(grid.resolution)
+    stats["origin_xy"] = [float(v) for v in np.asarray(grid.origin_xy)]
+    if args.json:
+        print(json.dumps({"map": str(args.map), **stats}))
+        return
+    for key, value in stats.items():
+        print(f"{key:20s} {value}")
+
+
+def _robot(args):
+    from gapjax.local import RobotConfig
+
+    return RobotConfig(radius_m=args.robot_radius, v_max=args.v_max, a_max=args.a_max)
+
+
+def cmd_gaps(args) -> None:
+    from gapjax.gaps import GapConfig, gap_map, regions_to_records
+
+    grid = load_map(args.map)
+    shape, resolution = grid.shape, float(grid.resolution)
+    config = GapConfig.from_metres(
+        shape,
+        resolution,
+        2 * args.robot_radius,
+        max_gap_m=args.max_gap,
+        min_passable_m=args.min_passable,
+        reading=args.reading,
+        max_regions=args.max_regions,
+    )
+    result = gap_map(grid.occupied, config)
+    records = regions_to_records(result)
+    if args.json:
+        for record in records:
+            print(json.dumps(record))
+        return
+    from tabulate import tabulate
+
+    table = [[r["center"], r["width"], r["cells"], r["orientation"]] for r in records]
+    print(
+        tabulate(table, headers=["center [x, y]", "width", "cells", "orientation"], floatfmt=".3g")
+    )
+    overflow = (
+        " (more than --max-regions: the rest are not listed)" if bool(result.overflow) else ""
+    )
+    print(f"{int(result.region_count)} gap regions{overflow}")
+
+
+def _query_cells(args, grid) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(starts_xy, goals_xy, optimal or None) from --start/--goal or --scen."""
+    from gapjax.maps.loaders import load_scen
+
+    if args.scen is not None:
+        if args.start or args.goal:
+            raise CliError("give either --scen or --start/--goal, not both")
+        scen = load_scen(args.scen, map_shape=grid.shape)
+        n = len(scen.optimal) if args.limit is None else args.limit
+        return scen.start_xy[:n], scen.goal_xy[:n], scen.optimal[:n]
+    if not (args.start and args.goal):
+        raise CliError("plan needs --start X,Y and --goal X,Y, or --scen FILE")
+    start = _cell_arg(grid, args.start, args.world, "start")
+    goal = _cell_arg(grid, args.goal, args.world, "goal")
+    return np.array([start]), np.array([goal]), None
+
+
+def _cell_arg(grid, text: str, world: bool, name: str) -> tuple[int, int]:
+    """One --start/--goal value as cell (x, y), from cells or (with --world) metres."""
+    from gapjax.maps.grid import world_to_cell
+
+    if not world:
+        row, col = parse_cell(text)
+        return col, row
+    parts = text.split(",")
+    try:
+        x, y = (float(v) for v in parts)
+    except ValueError:
+        raise CliError(f"--{name}: expected X,Y in metres, got {text!r}") from None
+    if not (np.isfinite(x) and np.isfinite(y)):
+        raise CliError(f"--{name}: expected finite X,Y in metres, got {text!r}")
+    row, col = (int(v) for v in np.asarray(world_to_cell(grid, np.array([x, y]))))
+    return col, row
+
+
+def _check_free(grid, starts_xy, goals_xy) -> None:
+    occupied = np.asarray(grid.occupied)
+    height, width = occupied.shape
+    for name, cells in (("start", starts_xy), ("goal", goals_xy)):
+        for k, (x, y) in enumerate(np.asarray(cells)):
+            which = f"{name} {x},{y}" + (f" (query {k})" if len(cells) > 1 else "")
+            if not (0 <= x < width and 0 <= y < height):
+                raise CliError(f"{which} is outside the {width}x{height} map")
+            if occupied[y, x]:
+                raise CliError(f"{which} is on an obstacle cell")
+
+
+def cmd_plan(args) -> None:
+    import jax
+
+    from gapjax.app.queries import solve_queries
+    from gapjax.app.rows import path_row, trajectory_row
+    from gapjax.episode import PipelineConfig, fit_waypoints
+
+    grid = load_map(args.map)
+    starts, goals, optimal = _query_cells(args, grid)
+    _check_free(grid, starts, goals)
+    radius_cells = args.robot_radius / float(grid.resolution)
+    paths, per_query = solve_queries(
+        grid.occupied, starts, goals, args.planner, inflate_cells=radius_cells
+    )
+    config = PipelineConfig(robot=_robot(args))
+    rows = []
+    for k in range(len(starts)):
+        path = jax.tree.map(lambda x, k=k: x[k], paths)
+        row = path_row(path, per_query)
+        if optimal is not None:
+            row["optimal"] = float(optimal[k])
+        if args.trajectory and row["status"] == "OK":
+            waypoints_ij = np.asarray(path.pruned.waypoints_ij)[: int(path.pruned.count)]
+            result = fit_waypoints(grid, waypoints_ij, config)
+            if result is not None:
+                row.update(trajectory_row(result))
+        rows.append(row)
+    _print_rows(rows, args.json)
+
+
+def _print_rows(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        for row in rows:
+            print(json.dumps(row))
+        return
+    from tabulate import tabulate
+
+    keys = [k for k in rows[0] if k not in ("pruned_xy", "pruned_status", "iterations")]
+    print(tabulate([[row.get(k) for k in keys] for row in rows], headers=keys, floatfmt=".4g"))
+
+
+def cmd_demo(args) -> None:
+    from gapjax.app import demo
+
+    demo.run_demo(pathlib.Path(args.out))
+
+
+def _positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return int(text)
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def _robot_flags(parser, radius_default: float) -> None:
+    from gapjax.local import RobotConfig
+
+    robot = RobotConfig()
+    flags = (
+        ("--robot-radius", radius_default, "robot radius [m]"),
+        ("--v-max", robot.v_max, "speed limit [m/s]"),
+        ("--a-max", robot.a_max, "acceleration limit [m/s^2]"),
+    )
+    for flag, default, text in flags:
+        parser.add_argument(
+            flag, type=_finite_float, default=default, help=f"{text} (default {default})"
+        )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="gapjax", description="Gap-feature path planning (Wang et al. 2025).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    info = sub.add_parser("info", help="map size, free fraction, connected components")
+    info.add_argument("map", type=pathlib.Path)
+    info.add_argument("--json", action="store_true")
+    info.set_defaults(func=cmd_info)
+    gaps = sub.add_parser("gaps", help="gap regions of a map (Sec 2.1)")
+    gaps.add_argument("map", type=pathlib.Path)
+    gaps.add_argument("--json", action="store_true", help="one JSON object per region")
+    gaps.add_argument("--robot-radius", type=float, default=0.25, help="[m] (default 0.25)")
+    gaps.add_argument(
+        "--max-gap", type=float, default=None, help="widest gap [m] (default: 1/6 of the map size)"
+    )
+    gaps.add_argument(
+        "--min-passable",
+        type=float,
+        default=None,
+        help="narrowest gap [m] (default: 1.5 x robot width)",
+    )
+    gaps.add_argument("--reading", choices=("passage", "literal"), default="passage")
+    gaps.add_argument("--max-regions", type=int, default=256)
+    gaps.set_defaults(func=cmd_gaps)
+    plan = sub.add_parser("plan", help="global plans: A*, pruning, optional trajectory")
+    plan.add_argument("map", type=pathlib.Path)
+    plan.add_argument("--start", help="start cell X,Y (x = column, y = row from the top)")
+    plan.add_argument("--goal", help="goal cell X,Y")
+    plan.add_argument("--world", action="store_true", help="--start/--goal are metres")
+    plan.add_argument("--scen", type=pathlib.Path, help="MovingAI .scen file of queries")
+    plan.add_argument("--limit", type=_positive_int, help="first N rows of --scen")
+    plan.add_argument("--planner", choices=("classical", "gap"), default="classical")
+    plan.add_argument("--json", action="store_true", help="one JSON object per query")
+    plan.add_argument("--trajectory", action="store_true", help="fit the quintic trajectory")
+    _robot_flags(plan, radius_default=0.0)
+    plan.set_defaults(func=cmd_plan)
+    demo = sub.add_parser("demo", help="the embedded narrow-gap scenario end to end")
+    demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
+    demo.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``gapjax`` command; returns the exit status.
+
+    The command computes in float64 (exact path lengths; the library itself leaves the
+    ``jax_enable_x64`` flag to its user).
+    """
+    import jax
+
+    jax.config.update("jax_enable_x64", True)
+    try:
+        args = build_parser().parse_args(argv)
+        args.func(args)
+    except (CliError, MapFormatError, ValueError) as err:
+        print(f"gapjax: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,166 @@
+"""Eager front door of the global planner: a batch of queries -> table rows (for the CLI).
+
+`plan_queries` validates its input, plans every query with compiled calls of
+`gapjax.episode.plan_paths` (search, pruning, turning points) and returns one plain dict per
+query (JSON-ready: non-finite numbers become None).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.app.rows import path_row
+from gapjax.core.validate import validate_weights
+from gapjax.episode import GlobalPath, plan_paths
+from gapjax.maps.grid import inflate
+from gapjax.path import PruneConfig
+from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
+from gapjax.search.defaults import default_config, default_guide
+
+
+def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
+    """(N, 2) x,y cells -> (N, 2) int32 (row, col), with eager checks."""
+    arr = np.asarray(cells_xy)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] == 0:
+        raise ValueError(f"{name} must be (N, 2) cells x,y, got shape {arr.shape}")
+    if not np.issubdtype(arr.dtype, np.integer):
+        if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+            raise ValueError(f"{name} must hold integer cells x,y")
+    arr = arr.astype(np.int64)
+    bad = (arr[:, 0] < 0) | (arr[:, 0] >= shape[1]) | (arr[:, 1] < 0) | (arr[:, 1] >= shape[0])
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} x,y = {tuple(arr[i])} is outside the {shape[1]}x{shape[0]} map")
+    return arr[:, ::-1].astype(np.int32)
+
+
+def _interleaved_parts(n_queries: int, parts: int) -> list[np.ndarray]:
+    """``parts`` (<= ``n_queries``) interleaved index sets of equal length, a short one padded
+    by repeating its own indices, so that every part runs through one compiled function."""
+    size = -(-n_queries // parts)
+    return [np.resize(np.arange(k, n_queries, parts), size) for k in range(parts)]
+
+
+def _run_in_threads(run_share, n_queries: int, threads: int):
+    """Calls ``run_share(indices)`` on interleaved shares of the queries side by side on
+    ``threads`` Python threads (XLA:CPU runs one call of a small map on one core) and puts
+    the results back in query order. Returns (results, wall seconds)."""
+    parts = _interleaved_parts(n_queries, threads)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(len(parts)) as pool:
+        outs = list(pool.map(run_share, parts))
+    wall = time.perf_counter() - t0
+    _, first = np.unique(np.concatenate(parts), return_index=True)  # one row per query
+    return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs), wall
+
+
+def plan_queries(occupied, starts_xy, goals_xy, planner: str = "classical", **options):
+    """Plans N queries on one map (eager; validates its input): one row per query.
+
+    Arguments as `solve_queries`.
+
+    Returns:
+      One dict per query (`gapjax.app.rows.path_row`): status, length, expanded,
+      iterations, pruned_length, pruned_status, turning_points (of the pruned path), time_s
+      (batch time / N, compile excluded) and pruned_xy (waypoints as [x, y] cells). Lengths
+      are None without a path.
+    """
+    paths, per_query = solve_queries(occupied, starts_xy, goals_xy, planner, **options)
+    count = len(paths.turning_points)
+    return [path_row(jax.tree.map(lambda x, k=k: x[k], paths), per_query) for k in range(count)]
+
+
+def solve_queries(
+    occupied,
+    starts_xy,
+    goals_xy,
+    planner: str = "classical",
+    *,
+    config: AStarConfig | None = None,
+    weights: AStarWeights | None = None,
+    guide: GapGuide | None = None,
+    inflate_cells: float = 0.0,
+    prune_config: PruneConfig | None = None,
+    threads: int | None = None,
+) -> tuple[GlobalPath, float]:
+    """Plans N queries on one map with one compiled function (eager; validates its input).
+
+    The queries run one after another inside a compiled call (`jax.lax.map`, faster per
+    query than a `vmap` batch of while-loop searches, where every query waits for the
+    slowest). Two such calls, each on half of the queries, run side by side on two threads.
+
+    Args:
+      occupied: (H, W) bool-like grid, nonzero = obstacle.
+      starts_xy, goals_xy: (N, 2) int cells x = column, y = row.
+      planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
+        paper's gap-guided search, Eq 1-6 as read in `gapjax.search`, and gap-point pruning;
+        computes the gap map unless ``guide`` is given).
+      config: search settings; default `default_config` (``expanded`` then counts the cells
+        closed by that engine, for the classical planner's relaxation engines the cells every
+        best-first A* closes; pass ``AStarConfig(mode=planner)`` for a best-first A*'s count).
+      weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
+        h stretched by the gap-route lower bound; the r / R factor of Eq 4-5 and Eq 6 are
+        left out by default because they measured longer paths or more cells).
+      guide: gap map for ``planner="gap"``; default `default_guide`.
+      inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
+      prune_config: `PruneConfig`; default `PruneConfig()`.
+      threads: the queries are split into this many interleaved shares that run side by
+        side on Python threads, one compiled call each; default min(2, CPU count). Results
+        do not depend on it.
+
+    Returns:
+      (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
+      query: the batch's wall time / N, compile excluded).
+
+    Raises:
+      ValueError: on a bad planner name, grid, cell or a non-finite weight.
+    """
+    if planner not in PLANNERS:
+        raise ValueError(f"planner must be one of {PLANNERS}, got {planner!r}")
+    occ = np.asarray(occupied)
+    if occ.ndim != 2 or occ.size == 0:
+        raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occ.shape}")
+    if not np.isfinite(inflate_cells) or inflate_cells < 0:
+        raise ValueError(f"inflate_cells must be a finite number >= 0, got {inflate_cells}")
+    occ = jnp.asarray(occ != 0)
+    starts = _cells_ij("start", starts_xy, occ.shape)
+    goals = _cells_ij("goal", goals_xy, occ.shape)
+    if starts.shape != goals.shape:
+        raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
+    if weights is None:
+        gap = planner == "gap"
+        weights = AStarWeights.routed() if gap else AStarWeights.classical()
+    validate_weights(weights)
+    uses_eq6 = float(weights.dynamic) != 0.0
+    config = config or default_config(planner, occ.shape, eq6=uses_eq6)
+    if config.mode == "gap" and uses_eq6 and not registry.get(config.engine).eq6:
+        raise ValueError(
+            f"engine={config.engine!r} does not apply Eq 6: use weights with dynamic=0 or "
+            "engine='full'"
+        )
+    if planner == "gap" and guide is None:
+        guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
+    threads = min(2, os.cpu_count() or 1) if threads is None else threads
+    if not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads must be a positive int, got {threads!r}")
+    threads = min(threads, len(starts))
+    occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
+    static = (config, prune_config or PruneConfig(), planner)
+    share = _interleaved_parts(len(starts), threads)[0]
+    shares = (jnp.asarray(starts[share]), jnp.asarray(goals[share]))
+    compiled = plan_paths.lower(occ_inflated, *shares, weights, guide, *static).compile()
+
+    def run_share(index):
+        out = compiled(occ_inflated, starts[index], goals[index], weights, guide)
+        return jax.block_until_ready(out)
+
+    paths, wall = _run_in_threads(run_share, len(starts), threads)
+    return paths, wall / len(starts)

@@ -1,0 +1,193 @@
+"""The global half of an episode as array code: gap map -> A* -> pruning -> trajectory.
+
+`plan_paths` is the jitted part (search, pruning and turning points for the queries on one
+map, returning a `GlobalPath` pytree with a leading query axis); `plan_global` runs the
+global half of one query top to bottom and adds the quintic trajectory, whose corridor QP is
+eager (ProxQP). Nothing here formats rows: `gapjax.app` does that.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.core.status import Status
+from gapjax.gaps import GapConfig, GapMap, gap_map
+from gapjax.local.robot import RobotConfig
+from gapjax.maps.grid import Grid, cell_to_world, inflate
+from gapjax.path import PruneConfig, PrunedPath, prune_path, simplify_line_of_sight, turning_points
+from gapjax.search import AStarConfig, AStarWeights, GapGuide, PlanResult, gap_rooms, plan
+from gapjax.search.defaults import default_config
+from gapjax.trajectory import TrajectoryConfig, TrajectoryResult, fit_trajectory
+
+PIPELINES = {"conventional": "classical", "gap": "gap"}  # pipeline -> planner
+
+
+class GlobalPath(NamedTuple):
+    """Search and pruning results (arrays; a leading query axis from `plan_paths`).
+
+    Attributes:
+      search: `gapjax.search.PlanResult` (grid path, length, status, expanded).
+      pruned: `gapjax.path.PrunedPath` (fixed-size padded waypoints with a count).
+      turning_points: int32 turning points of the pruned polyline.
+    """
+
+    search: PlanResult
+    pruned: PrunedPath
+    turning_points: jax.Array
+
+
+def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_config, planner):
+    """Search, prune (gap points or plain line of sight), count turning points."""
+    result = plan(occ_inflated, start, goal, config, weights, guide, rooms)
+    if planner == "gap":
+        pruned = prune_path(
+            occ_inflated, result.path_ij, result.path_len, guide.gap_mask, prune_config
+        )
+    else:
+        pruned = simplify_line_of_sight(occ_inflated, result.path_ij, result.path_len, prune_config)
+    return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
+
+
+@functools.partial(jax.jit, static_argnames=("config", "prune_config", "planner"))
+def plan_paths(
+    occupied_inflated,
+    starts_ij,
+    goals_ij,
+    weights: AStarWeights,
+    guide: GapGuide | None,
+    config: AStarConfig,
+    prune_config: PruneConfig,
+    planner: str,
+) -> GlobalPath:
+    """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
+
+    Args:
+      occupied_inflated: (H, W) bool robot-inflated grid (search and pruning run on it).
+      starts_ij, goals_ij: (N, 2) int32 cells (row, col), inside the grid (traced).
+      weights: `AStarWeights` (traced).
+      guide: `GapGuide` for the gap planner (traced), or None.
+      config: `AStarConfig` (static); prune_config: `PruneConfig` (static).
+      planner: "classical" (line-of-sight pruning) or "gap" (gap-point pruning); static.
+
+    Returns:
+      `GlobalPath` with a leading axis of N. The gap route's room graph is computed once for
+      the map and shared by the queries. Not differentiable (a discrete search).
+    """
+    rooms = None
+    if planner == "gap" and config.mode == "gap":
+        rooms = gap_rooms(occupied_inflated, guide, config, jnp.result_type(float))
+
+    def query(ends):
+        start, goal = ends
+        return _one_query(
+            occupied_inflated, start, goal, weights, guide, rooms, config, prune_config, planner
+        )
+
+    return jax.lax.map(query, (starts_ij, goals_ij))
+
+
+@dataclasses.dataclass(frozen=True)
+class PipelineConfig:
+    """Static settings of one episode's global half.
+
+    Attributes:
+      pipeline: "conventional" (exact octile A*, line-of-sight pruning) or "gap" (the paper's
+        gap-weighted A* and gap-point pruning).
+      robot: the robot (its radius inflates the grid for search, pruning and corridors).
+      trajectory: settings of the quintic trajectory stage (speed limits come from ``robot``
+        unless set explicitly).
+      search: search settings; None = `gapjax.search.default_config` for the map.
+      prune: pruning settings.
+    """
+
+    pipeline: str = "gap"
+    robot: RobotConfig = RobotConfig()
+    trajectory: TrajectoryConfig | None = None
+    search: AStarConfig | None = None
+    prune: PruneConfig = PruneConfig()
+
+    def __post_init__(self):
+        if self.pipeline not in PIPELINES:
+            raise ValueError(
+                f"PipelineConfig.pipeline must be one of {sorted(PIPELINES)}, got {self.pipeline!r}"
+            )
+
+    @property
+    def planner(self) -> str:
+        """The global planner of the pipeline ("classical" or "gap")."""
+        return PIPELINES[self.pipeline]
+
+    def trajectory_config(self) -> TrajectoryConfig:
+        return self.trajectory or TrajectoryConfig(v_max=self.robot.v_max, a_max=self.robot.a_max)
+
+    def search_config(self, shape: tuple[int, int]) -> AStarConfig:
+        return self.search or default_config(self.planner, shape)
+
+
+class GlobalPlan(NamedTuple):
+    """The global half's outcome for one query.
+
+    Attributes:
+      path: `GlobalPath` of the query (arrays, no query axis).
+      trajectory: the fitted `TrajectoryResult` (its `Trajectory` holds the arrays), or None
+        without a path or when start == goal.
+      gapmap: the `GapMap` that guided the search ("gap" pipeline), else None.
+      time_s: wall time of the search and pruning call [s] (compile excluded).
+    """
+
+    path: GlobalPath
+    trajectory: TrajectoryResult | None
+    gapmap: GapMap | None
+    time_s: float
+
+    def waypoints_ij(self) -> np.ndarray:
+        """(count, 2) int pruned waypoints, (row, col) cells; empty without a path."""
+        count = int(self.path.pruned.count)
+        return np.asarray(self.path.pruned.waypoints_ij)[:count]
+
+
+def gap_config_for(grid: Grid, robot: RobotConfig) -> GapConfig:
+    """The paper's gap-map settings for ``robot`` on ``grid`` (`GapConfig.from_robot`)."""
+    radius_cells = robot.radius_m / float(grid.resolution)
+    return GapConfig.from_robot(grid.shape, max(1.0, 2 * radius_cells))
+
+
+def fit_waypoints(grid: Grid, waypoints_ij, config: PipelineConfig) -> TrajectoryResult | None:
+    """Quintic trajectory through pruned waypoints (cells), with corridors on ``grid``; None
+    for fewer than two waypoints (start == goal: nothing to fit)."""
+    waypoints_ij = np.asarray(waypoints_ij, dtype=float)
+    if len(waypoints_ij) < 2:
+        return None
+    waypoints_world = cell_to_world(grid, waypoints_ij)
+    return fit_trajectory(waypoints_world, config.trajectory_config(), grid, config.robot.radius_m)
+
+
+def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> GlobalPlan:
+    """Gap map -> A* -> pruning -> trajectory for one query (each stage is jitted; the
+    corridor QP is eager). Start and goal must be free cells inside the grid."""
+    radius_cells = config.robot.radius_m / float(grid.resolution)
+    gapmap = guide = None
+    if config.planner == "gap":
+        gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))
+        guide = GapGuide.from_gapmap(gapmap)
+    occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
+    weights = AStarWeights.routed() if config.planner == "gap" else AStarWeights.classical()
+    ends = (jnp.asarray(start_ij, jnp.int32)[None], jnp.asarray(goal_ij, jnp.int32)[None])
+    static = (config.search_config(grid.shape), config.prune, config.planner)
+    jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))  # compile
+    start = time.perf_counter()
+    batch = jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))
+    plan_time = time.perf_counter() - start
+    path = jax.tree.map(lambda x: x[0], batch)
+    trajectory = None
+    if int(path.search.status) == Status.OK:
+        count = int(path.pruned.count)
+        trajectory = fit_waypoints(grid, np.asarray(path.pruned.waypoints_ij)[:count], config)
+    return GlobalPlan(path, trajectory, gapmap, plan_time)

@@ -1,0 +1,70 @@
+"""Gap regions: 8-connected components of gap cells, their middle point, width, orientation
+and the two obstacles they separate."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.core.gather import segment_op, take
+from gapjax.gaps.cells import STEPS_IJ, Runs, end_cells
+
+
+class Regions(NamedTuple):
+    label: jax.Array
+    center_ij: jax.Array
+    width: jax.Array
+    cells: jax.Array
+    rep: jax.Array  # (K,) flat index of the narrowest cell (lowest index on ties)
+    valid: jax.Array
+    count: jax.Array
+
+
+def region_stats(components, gap_mask: jax.Array, gap_width: jax.Array, k_max: int, dtype):
+    """Per-region centroid, minimum width, size and narrowest cell (a `Regions`).
+
+    ``components`` is the ``(labels, count)`` pair of `label_components` of ``gap_mask``.
+    """
+    labels, count = components
+    seg = jnp.where((labels >= 0) & (labels < k_max), labels, k_max).ravel()  # k_max: none
+    height, width = gap_mask.shape
+    ii, jj = jnp.meshgrid(jnp.arange(height), jnp.arange(width), indexing="ij")
+    # the narrowest type no moment sum can overflow (int16 halves the scatter traffic)
+    bound = max(height, width) * gap_mask.size
+    moment_type = jnp.int16 if bound < 2**15 else jnp.int32 if bound < 2**31 else dtype
+    moments = jnp.stack([jnp.ones(gap_mask.size, int), ii.ravel(), jj.ravel()], axis=-1)
+    sums = segment_op("sum", k_max)(moments.astype(moment_type), seg).astype(dtype)
+    cells = sums[:, 0].astype(jnp.int32)
+    valid = jnp.arange(k_max) < count
+    center = jnp.where(valid[:, None], sums[:, 1:] / jnp.maximum(sums[:, :1], 1), 0)
+    min_width = segment_op("min", k_max)(gap_width.ravel(), seg)
+    flat = jnp.arange(gap_mask.size, dtype=jnp.int32)
+    at_min = gap_width.ravel() == take(jnp.append(min_width, jnp.inf), seg)
+    rep = segment_op("min", k_max)(jnp.where(at_min, flat, gap_mask.size), seg)
+    region_label = jnp.where(seg < k_max, seg, -1).reshape(gap_mask.shape).astype(jnp.int32)
+    width_out = jnp.where(valid, min_width, 0).astype(dtype)
+    return Regions(region_label, center.astype(dtype), width_out, cells, rep, valid, count)
+
+
+def region_geometry(regions: Regions, orientation, runs: Runs, labels_flat, pad: int, dtype):
+    """Orientation unit vectors (K, 2) and end obstacle labels (K, 2) at each narrowest cell."""
+    height, width = orientation.shape
+    rep = jnp.where(regions.valid, regions.rep, 0)
+    k = jnp.maximum(take(orientation.ravel(), rep), 0)
+    steps = np.asarray([(dj, di) for di, dj in STEPS_IJ], dtype=np.float64)
+    unit = jnp.asarray(steps / np.linalg.norm(steps, axis=1, keepdims=True), dtype=dtype)[k]
+    ij = (rep // width + pad, rep % width + pad)  # in the (bordered) grid the runs measured
+    ext_width = width + 2 * pad
+    ext_rep = ij[0] * ext_width + ij[1]
+    ends = []
+    for sign, side in ((-1, runs.back), (1, runs.fwd)):
+        # K lookups per orientation, then pick k: no (4, H, W) stack of the run planes
+        per_k = [take(plane.ravel(), ext_rep).astype(jnp.int32) for plane in side]
+        at_rep = jnp.select([k == o for o in range(3)], per_k[:3], per_k[3])
+        ends.append(take(labels_flat, end_cells(at_rep, k, sign, ij, ext_width)))
+    valid = regions.valid[:, None]
+    obstacles = jnp.where(valid, jnp.stack(ends, axis=-1), -1).astype(jnp.int32)
+    return jnp.where(valid, unit, 0), obstacles

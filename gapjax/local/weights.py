@@ -1,0 +1,49 @@
+"""Traced, tunable weights of the local half (DWA, Eq 7-11).
+
+Every leaf is a float array with an explicit dtype (a weakly typed leaf retraces after the
+first optax step), so that a sweep or a gradient step over weights never recompiles. Check
+them eagerly with `gapjax.core.validate.validate_weights`.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+
+def _leaf(value, dtype=jnp.float32) -> jax.Array:
+    return jnp.asarray(value, dtype=dtype)
+
+
+class DWAWeights(NamedTuple):
+    """Evaluation weights of Eq 10: G(v, w) = a*heading + b*dist + c*vel + e*gap.
+
+    Attributes:
+      heading: a, weight of the heading-to-sub-goal term.
+      clearance: b, weight of the obstacle-distance term.
+      velocity: c, weight of the forward-speed term.
+      gap: e (the paper's eta), weight of the gap-angle term (Eq 11); 0 = classical DWA.
+      gap_width: m1 of the gap utility U = m1*d_gap + m2*(pi - delta_n) (Eq 8-9).
+      gap_angle: m2 of the gap utility.
+      temperature: softmax temperature of the soft (differentiable) sample selection.
+    """
+
+    heading: jax.Array
+    clearance: jax.Array
+    velocity: jax.Array
+    gap: jax.Array
+    gap_width: jax.Array
+    gap_angle: jax.Array
+    temperature: jax.Array
+
+    @classmethod
+    def classical(cls, dtype=jnp.float32) -> DWAWeights:
+        """Fox et al. 1997 style weights, no gap term (the conventional baseline)."""
+        return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 1.0, 1.0, 0.05)))
+
+    @classmethod
+    def paper(cls, dtype=jnp.float32) -> DWAWeights:
+        """The gap pipeline's weights: the classical ones plus the gap-angle term."""
+        return cls.classical(dtype)._replace(gap=_leaf(0.5, dtype))

@@ -1,0 +1,65 @@
+"""Occupancy grids: the `Grid` pytree and its frames, map file loaders, scenarios."""
+
+from gapjax.maps.generators import (
+    MazeConfig,
+    NarrowGapConfig,
+    RandomFieldConfig,
+    RoomsConfig,
+    corridor_maze,
+    narrow_gap_walls,
+    random_field,
+    rooms_with_doors,
+)
+from gapjax.maps.grid import (
+    Grid,
+    cell_to_world,
+    distance_field,
+    in_bounds,
+    inflate,
+    make_grid,
+    reachable,
+    world_to_cell,
+    world_to_cell_float,
+)
+from gapjax.maps.loaders import MapFormatError, ScenTable, load_map, load_mpd, load_scen
+from gapjax.maps.scenarios import (
+    PAPER_RESOLUTION_M,
+    Scenario,
+    default_scenario,
+    pad_and_stack,
+    pad_to,
+    paper_scenario,
+    stack,
+)
+
+__all__ = [
+    "PAPER_RESOLUTION_M",
+    "Grid",
+    "MapFormatError",
+    "MazeConfig",
+    "NarrowGapConfig",
+    "RandomFieldConfig",
+    "RoomsConfig",
+    "ScenTable",
+    "Scenario",
+    "cell_to_world",
+    "corridor_maze",
+    "default_scenario",
+    "distance_field",
+    "in_bounds",
+    "inflate",
+    "load_map",
+    "load_mpd",
+    "load_scen",
+    "make_grid",
+    "narrow_gap_walls",
+    "pad_and_stack",
+    "pad_to",
+    "paper_scenario",
+    "random_field",
+    "reachable",
+    "rooms_with_doors",
+    "stack",
+    "world_to_cell",
+    "world_to_cell_float",
+]

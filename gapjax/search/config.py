@@ -1,0 +1,183 @@
+"""Settings of the global search: `AStarConfig` (static), `AStarWeights` (traced) and the
+`GapGuide` (the gap map fields the gap mode reads)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from gapjax.core import validate as check
+from gapjax.search import registry
+
+KEY_LIMIT = 2**29  # relaxation engines: int32 cost keys stay below this (no overflow in a sum)
+
+
+@dataclasses.dataclass(frozen=True)
+class AStarConfig:
+    """Static search settings (hashable; pass as a static argument).
+
+    Attributes:
+      connectivity: 8 (cardinal cost 1, diagonal sqrt 2) or 4 (cardinal moves only).
+      corner_cutting: allow a diagonal move past an occupied side cell (MovingAI: False).
+      mode: "classical" (f = g + h, h from the weights, no gap terms) or "gap" (Eq 4-6).
+      eq6: reading of the dynamic weight of Eq 6: "literal" uses i = cells closed so far,
+        "normalized" divides i by the octile start-goal distance + 1 (`dynamic_weight`).
+      direction_pruning: drop the moves pointing away from a gap lying between a cell and the
+        goal (Sec 2.1.2); only in "gap" mode. Can make a reachable goal unreachable.
+      band: f-width [cells] of the set of cells closed per iteration; 0 closes only ties
+        (A* semantics, most iterations), larger values close more cells per iteration.
+        The "relax_tiled" engine visits the tiles whose key is within ``band`` of the
+        smallest; "relax" does not use it.
+      max_iterations: outer-iteration budget; None = 4 H W (an inadmissible gap-mode
+        heuristic re-opens cells).
+      path_capacity: length of the fixed path buffer; None = 4 (H + W).
+      engine: the registered engine that runs the search (`gapjax.search.registry`):
+        "full" (`wavefront`: the whole grid every iteration, any mode), "tiled"
+        (`wavefront_tiled`: active tiles only; in gap mode without Eq 6 and without
+        direction pruning), "relax" (`relax`: classical mode only, every cell relaxed per
+        iteration in exact integer costs) or "relax_tiled" (`relax_tiled`: the same
+        relaxation on active tiles).
+      tile: tile side [cells] of the tiled engines.
+      tile_capacity: tiles visited per iteration by the tiled engines.
+      local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
+        or relaxation rounds that stop early once no visited tile changes).
+      key_limit: exclusive bound of the relaxation engines' int32 cost keys: a path of about
+        ``key_limit / 19601`` moves or more ends BUDGET_EXHAUSTED (2**16 .. 2**29; small
+        values are for tests).
+    """
+
+    connectivity: int = 8
+    corner_cutting: bool = False
+    mode: str = "classical"
+    eq6: str = "normalized"
+    direction_pruning: bool = False
+    band: float = 0.0
+    max_iterations: int | None = None
+    path_capacity: int | None = None
+    engine: str = "full"
+    tile: int = 8
+    tile_capacity: int = 16
+    local_steps: int = 8
+    key_limit: int = KEY_LIMIT
+
+    def __post_init__(self):
+        check.one_of(self, "connectivity", (4, 8))
+        check.one_of(self, "mode", ("classical", "gap"))
+        check.one_of(self, "eq6", ("literal", "normalized"))
+        check.number(self, "band", low=0)
+        for name in ("tile", "tile_capacity", "local_steps"):
+            check.integer(self, name, low=1)
+        for name in ("max_iterations", "path_capacity"):
+            check.integer(self, name, low=1, optional=True)
+        check.integer(self, "key_limit", low=2**16)
+        if self.key_limit > KEY_LIMIT:
+            raise ValueError(f"AStarConfig.key_limit must be <= 2**29, got {self.key_limit}")
+        registry.check_support(self)
+
+    def iterations_for(self, shape: tuple[int, int]) -> int:
+        """The iteration budget for a grid of ``shape``."""
+        return self.max_iterations or 4 * shape[0] * shape[1]
+
+    def capacity_for(self, shape: tuple[int, int]) -> int:
+        """The path buffer length for a grid of ``shape``."""
+        return self.path_capacity or 4 * (shape[0] + shape[1])
+
+
+def _leaf(value, dtype):
+    return jnp.asarray(value, dtype=dtype or jnp.result_type(float))
+
+
+class AStarWeights(NamedTuple):
+    """Traced heuristic coefficients (a pytree of scalar float arrays; sweeps compile once).
+
+    The priority is ``f = g + w (1 + gap_ratio * min(r / R, ratio_cap)) tau h`` with
+    ``h = h_grid * octile + h_euclid * Euclidean + h_cheb * Chebyshev`` (Eq 1-5; the grid
+    metric is Manhattan when 4-connected), ``r`` the distance to the relevant gap center, ``R``
+    the distance to the goal, ``w = 1 + dynamic * (w_eq6 - 1)`` (Eq 6) and the route factor
+    ``tau = 1 + gap_route * (route / octile - 1)`` (``route`` from `gap_route_bound`, a lower
+    bound on the cost to go, so ``tau * octile`` stays admissible for ``gap_route`` in [0, 1]).
+    The gap terms (r / R, Eq 6, tau) are used in ``mode="gap"`` only.
+
+    Attributes:
+      h_grid: coefficient of the exact grid metric (octile / Manhattan); admissible when <= 1.
+      h_euclid: coefficient of the Euclidean distance h1 (Eq 2).
+      h_cheb: coefficient of the Chebyshev distance h2 (Eq 3).
+      gap_ratio: coefficient of r / R (Eq 4-5).
+      ratio_cap: upper clip of r / R (bounds the inflation of h).
+      dynamic: 1 applies the dynamic weight of Eq 6, 0 disables it (w = 1).
+      gap_route: 1 stretches h by the gap-route lower bound (`gap_route_bound`), 0 disables
+        it (tau = 1).
+    """
+
+    h_grid: jax.Array
+    h_euclid: jax.Array
+    h_cheb: jax.Array
+    gap_ratio: jax.Array
+    ratio_cap: jax.Array
+    dynamic: jax.Array
+    gap_route: jax.Array
+
+    @classmethod
+    def classical(cls, dtype=None) -> AStarWeights:
+        """Octile heuristic with weight 1: exact shortest paths."""
+        return cls.make(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, dtype=dtype)
+
+    @classmethod
+    def paper(cls, dtype=None) -> AStarWeights:
+        """The paper's Eq 1-6: h = Euclidean + Chebyshev, (1 + r/R), dynamic weight on."""
+        return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 1.0, dtype=dtype)
+
+    @classmethod
+    def paper_static(cls, dtype=None) -> AStarWeights:
+        """Eq 1-5 as written, without the dynamic weight of Eq 6."""
+        return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 0.0, dtype=dtype)
+
+    @classmethod
+    def routed(cls, dtype=None) -> AStarWeights:
+        """The gap planner's default: h = 1.3 h1 + 0.6 h2 (Eq 1-3) stretched by the gap route,
+        no r / R factor and no Eq 6 (``docs/decisions.md``). Bound: 1.9 x the optimum."""
+        return cls.make(0.0, 1.3, 0.6, 0.0, 1.0, 0.0, 1.0, dtype=dtype)
+
+    @classmethod
+    def make(
+        cls, h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route=0.0, dtype=None
+    ):
+        """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
+        values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route)
+        return cls(*(_leaf(v, dtype) for v in values))
+
+    def inflation_bound(self) -> float:
+        """Eager upper bound k on L / optimal for these weights (without direction pruning).
+
+        ``h <= (h_grid + h_euclid + h_cheb) * octile``, the gap factor is at most
+        ``1 + gap_ratio * ratio_cap`` and ``tau * octile <= max(1, gap_route) * h*`` (the route
+        bound is admissible); with w <= 1 a weighted A* with re-opening returns a path of at
+        most ``max(1, the product)`` times the optimum.
+        """
+        grid = float(self.h_grid) + float(self.h_euclid) + float(self.h_cheb)
+        factor = 1.0 + max(float(self.gap_ratio), 0.0) * max(float(self.ratio_cap), 0.0)
+        return max(1.0, grid * factor * max(1.0, float(self.gap_route)))
+
+
+class GapGuide(NamedTuple):
+    """The gap map fields the guided search needs (same names as `gapjax.gaps.GapMap`).
+
+    Attributes:
+      gap_mask: (H, W) bool, True on gap cells.
+      region_label: (H, W) int32, gap region index of each cell, -1 where none.
+      region_center_ij: (K, 2) float, "middle point" of each gap region, (row, col) cells.
+      region_valid: (K,) bool, which of the K padded region slots are real.
+    """
+
+    gap_mask: jax.Array
+    region_label: jax.Array
+    region_center_ij: jax.Array
+    region_valid: jax.Array
+
+    @classmethod
+    def from_gapmap(cls, gap_map) -> GapGuide:
+        """Takes the fields of a `gapjax.gaps.GapMap` (or any object with them)."""
+        return cls(*(getattr(gap_map, name) for name in cls._fields))

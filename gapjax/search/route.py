@@ -1,0 +1,179 @@
+"""The gap route: a lower bound on the cost to go that knows which gaps a path must pass.
+
+The free cells outside the gap regions fall into "rooms" (8-connected components). A path
+leaving a room enters a gap region next to it, so from a cell whose room is not the goal's
+the cost is at least the cheapest route over the small graph of gap regions (`RoomGraph`).
+`gap_route_bound` is admissible for any gap map; the gap mode stretches Eq 1-3's heuristic
+by its ratio to the grid metric (`AStarWeights.gap_route`).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from gapjax.core.components import label_components
+from gapjax.core.grid_ops import cell_coordinates, dilate, grid_metric
+from gapjax.search.config import AStarConfig, GapGuide
+
+
+def used_slots(valid: jax.Array) -> jax.Array:
+    """Number of leading region slots to visit: one past the last valid slot (traced).
+
+    Loops over regions stop there instead of running all K slots (`gapjax.gaps` fills the
+    valid slots first, so on a map with 3 regions and K = 64 the loops run 3 times).
+    """
+    return jnp.max(jnp.where(valid, jnp.arange(1, valid.shape[0] + 1), 0)).astype(jnp.int32)
+
+
+class RoomGraph(NamedTuple):
+    """The goal-independent part of `gap_route_bound` for one grid and guide (`gap_rooms`).
+
+    Compute it once per map and pass it to `plan` (``rooms=``) for every query on that map.
+
+    Attributes:
+      room: (H, W) int32 room (8-connected component of the free cells outside the gap
+        regions), H*W where none (obstacles, gap cells).
+      region: (H, W) int32 valid gap region, K where none.
+      touches: (H*W + 1, K) bool, room r lies next to gap region k (last row: no room).
+      links: (K, K) bool, regions k and j touch or share a room.
+      radius: (K,) float, largest grid-metric distance from a region's center to its cells.
+    """
+
+    room: jax.Array
+    region: jax.Array
+    touches: jax.Array
+    links: jax.Array
+    radius: jax.Array
+
+
+def _grid_metric_of(config: AStarConfig):
+    def metric(delta):
+        return grid_metric(delta[..., 0], delta[..., 1], config.connectivity)
+
+    return metric
+
+
+@functools.partial(jax.jit, static_argnames=("config", "dtype"))
+def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGraph:
+    """Rooms, their gap regions and the region graph of one grid (`RoomGraph`).
+
+    Args:
+      occupied: (H, W) bool, True = obstacle (traced): the grid the search runs on.
+      guide: `GapGuide` (traced); region_label, region_center_ij, region_valid are used.
+      config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
+      dtype: float dtype of ``radius``.
+
+    Returns:
+      `RoomGraph`. Cost: O(K H W) with K region slots (a loop over the used slots).
+    """
+    occupied = jnp.asarray(occupied, bool)
+    guide = GapGuide(*(jnp.asarray(x) for x in guide))
+    n_slots = guide.region_valid.shape[0]
+    size = occupied.size
+    label = guide.region_label
+    in_gap = (label >= 0) & guide.region_valid[jnp.clip(label, 0, n_slots - 1)] & ~occupied
+    region = jnp.where(in_gap, label, n_slots).astype(jnp.int32)
+    room, _ = label_components(~occupied & ~in_gap, 8)
+    room = jnp.where(room >= 0, room, size).astype(jnp.int32)
+    centers = guide.region_center_ij.astype(dtype)
+    own = _grid_metric_of(config)(
+        cell_coordinates(occupied.shape, dtype) - centers[jnp.minimum(region, n_slots - 1)]
+    )
+    radius = jax.ops.segment_max(
+        jnp.where(region < n_slots, own, 0.0).ravel(), region.ravel(), n_slots + 1
+    )
+    valid = guide.region_valid
+
+    def visit(k, carry):
+        touches, links = carry
+        members = region == k
+        near = jnp.where(dilate(members), room, size)
+        rooms_near = jnp.zeros(size + 1, bool).at[near.ravel()].set(True).at[size].set(False)
+        touch = (rooms_near[room] | members) & valid[k]
+        hits = jax.ops.segment_max(
+            dilate(touch).ravel().astype(jnp.int32), region.ravel(), n_slots + 1
+        )
+        touches = touches.at[:, k].set(rooms_near & valid[k])
+        return touches, links.at[k].set((hits[:n_slots] > 0) & valid)
+
+    init = (jnp.zeros((size + 1, n_slots), bool), jnp.zeros((n_slots, n_slots), bool))
+    touches, links = jax.lax.fori_loop(0, used_slots(valid), visit, init)
+    return RoomGraph(room, region, touches, links, jnp.maximum(radius[:n_slots], 0.0))
+
+
+def _route_costs(rooms: RoomGraph, centers, goal_ij, valid, metric) -> jax.Array:
+    """(K,) lower bound on the cost from any cell of each gap region to the goal.
+
+    Graph: gap regions, linked when they touch or share a room; a link costs at least the
+    center distance minus both radii (shortest paths by K Bellman-Ford rounds).
+    """
+    radius = rooms.radius
+    goal_room = rooms.room[goal_ij[0], goal_ij[1]]
+    goal_region = rooms.region[goal_ij[0], goal_ij[1]]
+    reaches = (rooms.touches[goal_room] | (jnp.arange(valid.shape[0]) == goal_region)) & valid
+    link_cost = metric(centers[:, None] - centers[None]) - radius[:, None] - radius[None]
+    link_cost = jnp.where(rooms.links, jnp.maximum(link_cost, 0.0), jnp.inf)
+    last = jnp.maximum(metric(centers - goal_ij.astype(centers.dtype)) - radius, 0.0)
+    cost = jnp.where(reaches, last, jnp.inf)
+
+    def relax(_, cost):
+        return jnp.minimum(cost, jnp.min(link_cost + cost[None], axis=-1))
+
+    return jax.lax.fori_loop(0, used_slots(valid), relax, cost)
+
+
+@functools.partial(jax.jit, static_argnames=("config", "dtype"))
+def gap_route_bound(
+    occupied,
+    goal_ij,
+    guide: GapGuide,
+    config: AStarConfig,
+    dtype,
+    rooms: RoomGraph | None = None,
+) -> jax.Array:
+    """(H, W) lower bound on the cost to the goal that knows which gaps must be passed.
+
+    Rooms are the 8-connected components of the free cells outside the gap regions; a path
+    leaving a room enters a gap region touching it. So from a cell whose room is not the
+    goal's, the cost is at least ``min_k d(n, region k) + D(k)`` over the regions k touching
+    the room (``d``: grid metric to the region's center minus its radius; ``D``: the same
+    bound from region k on, over the graph of gap regions). The relevant gap of a cell is the
+    minimizing k. Elsewhere (the goal's room, no route) the bound is the grid metric. Always
+    <= the true cost (admissible) for any guide. Cost: O(K H W) with K region slots.
+
+    Args:
+      occupied: (H, W) bool, True = obstacle (traced).
+      goal_ij: (2,) int goal cell (row, col) (traced).
+      guide: `GapGuide` (traced); only region_label, region_center_ij, region_valid are used.
+      config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
+      dtype: float dtype of the result.
+      rooms: `gap_rooms` of (occupied, guide), to share between queries; None computes it.
+
+    Returns:
+      (H, W) float bound [cells] (>= the grid metric to the goal). Not differentiable.
+    """
+    occupied = jnp.asarray(occupied, bool)
+    goal_ij = jnp.asarray(goal_ij, jnp.int32)
+    guide = GapGuide(*(jnp.asarray(x) for x in guide))
+    rooms = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
+    metric = _grid_metric_of(config)
+    cells = cell_coordinates(occupied.shape, dtype)
+    centers = guide.region_center_ij.astype(dtype)
+    valid = guide.region_valid
+    cost = _route_costs(rooms, centers, goal_ij, valid, metric)
+
+    def visit(k, best):
+        touch = rooms.touches[rooms.room, k] | (rooms.region == k)
+        via = jnp.maximum(metric(cells - centers[k]) - rooms.radius[k], 0.0) + cost[k]
+        return jnp.where(touch, jnp.minimum(best, via), best)
+
+    init = jnp.full(occupied.shape, jnp.inf, dtype)
+    best = jax.lax.fori_loop(0, used_slots(valid), visit, init)
+    base = metric(cells - goal_ij.astype(dtype))
+    goal_room = rooms.room[goal_ij[0], goal_ij[1]]
+    same_room = (rooms.room == goal_room) & (goal_room < occupied.size)
+    return jnp.where(same_room | ~jnp.isfinite(best), base, jnp.maximum(best, base))

@@ -1,0 +1,45 @@
+"""What the benchmark scripts (``sweeps/bench_*.py``) and their tests share: the targets the
+issues set, and the names of search-engine variants."""
+
+from __future__ import annotations
+
+from gapjax.search import AStarConfig
+
+# Issue 4, gap mode: <= 50% of the classical search's closed cells at <= 2% longer paths.
+GOAL_EXPANDED_RATIO = 0.5
+GOAL_LENGTH_RATIO = 1.02
+
+
+def speed_goal_ratio(shape) -> float | None:
+    """Issue 4's throughput goal (gapjax / scipy time): <= 1 up to 64 x 64, <= 2 on 256 x 256
+    and 512 x 512; other sizes have none."""
+    if shape[0] * shape[1] <= 64 * 64:
+        return 1.0
+    return 2.0 if tuple(shape) in ((256, 256), (512, 512)) else None
+
+
+def parse_variants(text: str) -> list[tuple[str, float, int | None, int | None]]:
+    """``engine:band[:tile[:capacity]],...`` -> [(engine, band, tile, capacity)], None where
+    not given."""
+    out = []
+    for item in text.split(","):
+        engine, band, *tiling = item.split(":")
+        tile, capacity = ([int(x) for x in tiling] + [None, None])[:2]
+        out.append((engine, float(band), tile, capacity))
+    return out
+
+
+def variant_config(engine: str, band: float, tile: int | None, capacity: int | None, shape):
+    """The search settings of one ``engine:band[:tile[:capacity]]`` variant on a grid of
+    ``shape`` (tiles: ``tile`` rounds per visit, ``capacity`` tiles per iteration, default 8)."""
+    tiles = {}
+    if tile is not None:
+        tiles = {"tile": tile, "local_steps": tile, "tile_capacity": capacity or 8}
+    return AStarConfig(engine=engine, band=band, path_capacity=4 * sum(shape), **tiles)
+
+
+def variant_key(config: AStarConfig) -> str:
+    """JSON key of a variant: engine, band and (for the tiled relaxation) tile side and
+    tiles per iteration."""
+    tile = f"_t{config.tile}_c{config.tile_capacity}" if config.engine == "relax_tiled" else ""
+    return f"{config.engine}_b{config.band:g}{tile}"

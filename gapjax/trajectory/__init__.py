@@ -1,0 +1,48 @@
+"""The quintic trajectory stage (Eq 17-19): Bernstein basis, banded min-jerk solve,
+corridors, the corridor QP (ProxQP), its `custom_vjp`, and guidance sub-goals (Sec 2.2.2)."""
+
+from gapjax.trajectory.banded import block_thomas, min_jerk_banded
+from gapjax.trajectory.bernstein import jerk_cost, jerk_cost_matrix
+from gapjax.trajectory.config import Trajectory, TrajectoryConfig, TrajectoryResult
+from gapjax.trajectory.evaluate import (
+    curvature,
+    duration,
+    evaluate,
+    evaluate_segments,
+    heading,
+    sample_times,
+)
+from gapjax.trajectory.fit import fit_trajectory, solve_corridor_qp, trajectory_summary
+from gapjax.trajectory.guidance import (
+    GuidanceConfig,
+    current_subgoal,
+    guidance_subgoals,
+    next_subgoal_index,
+)
+from gapjax.trajectory.timing import allocate_times
+from gapjax.trajectory.vjp import corridor_control_points
+
+__all__ = [
+    "GuidanceConfig",
+    "Trajectory",
+    "TrajectoryConfig",
+    "TrajectoryResult",
+    "allocate_times",
+    "block_thomas",
+    "corridor_control_points",
+    "current_subgoal",
+    "curvature",
+    "duration",
+    "evaluate",
+    "evaluate_segments",
+    "fit_trajectory",
+    "guidance_subgoals",
+    "heading",
+    "jerk_cost",
+    "jerk_cost_matrix",
+    "min_jerk_banded",
+    "next_subgoal_index",
+    "sample_times",
+    "solve_corridor_qp",
+    "trajectory_summary",
+]

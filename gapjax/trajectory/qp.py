@@ -1,0 +1,361 @@
+"""Convex QP solves through proxsuite (ProxQP): the only gapjax module that imports it.
+
+The problem is ``min 1/2 x^T P x + q^T x  s.t.  A x = b,  l <= C x <= u,  lb <= x <= ub``
+with sparse (scipy CSC) matrices. `solve_qp` goes through qpsolvers (``solver="proxqp"``,
+sparse backend); `WarmQP` keeps a proxsuite sparse model alive and re-solves an updated
+problem with the same sparsity through proxsuite's own ``update`` and
+``WARM_START_WITH_PREVIOUS_RESULT``. Both return a `QPResult` with a status code and a
+finite ``x`` (zeros when the solver produced none).
+
+Everything here is eager numpy/scipy (no JAX): the QP path is the slow, exact, constrained
+stage; the differentiable equality-only case is `gapjax.trajectory.banded.min_jerk_banded`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import NamedTuple
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+from proxsuite import proxqp
+
+from gapjax.core.status import Status
+
+
+@dataclasses.dataclass(frozen=True)
+class QPConfig:
+    """Static ProxQP settings.
+
+    Attributes:
+      eps_abs: absolute primal/dual residual tolerance.
+      eps_rel: relative tolerance (0 = absolute only).
+      max_iter: outer iteration cap; hitting it gives NOT_CONVERGED.
+      interface: "qpsolvers" (``qpsolvers.solve_problem(solver="proxqp", backend="sparse")``;
+        two-sided rows ``l <= C x <= u`` become two one-sided blocks) or "proxsuite"
+        (``proxqp.sparse.QP`` directly, two-sided rows native; what `WarmQP` uses).
+      preconditioner: let ProxQP compute its (Ruiz) preconditioner at init. Off by default:
+        the trajectory QPs arrive scaled to unit mean diagonal (``docs/decisions.md``).
+      check_duality_gap: also stop on the duality gap (<= eps_abs); without it ProxQP stops
+        on primal/dual residuals alone, further from the solution where boxes are active.
+    """
+
+    eps_abs: float = 1e-9
+    eps_rel: float = 0.0
+    max_iter: int = 1_000
+    interface: str = "qpsolvers"
+    preconditioner: bool = False
+    check_duality_gap: bool = True
+
+    def __post_init__(self):
+        if self.interface not in ("qpsolvers", "proxsuite"):
+            raise ValueError(f"interface must be 'qpsolvers' or 'proxsuite', got {self.interface}")
+        if not (self.eps_abs > 0 and self.eps_rel >= 0 and self.max_iter >= 1):
+            raise ValueError("need eps_abs > 0, eps_rel >= 0 and max_iter >= 1")
+
+
+class QPProblem(NamedTuple):
+    """A convex QP (eager, scipy CSC)::
+
+        min 1/2 x'Px + q'x  s.t.  A x = b,  l <= C x <= u,  lb <= x <= ub
+
+    Attributes:
+      P: (n, n) symmetric PSD sparse matrix.
+      q: (n,) float64.
+      A: (m, n) sparse equality matrix, or None.
+      b: (m,) float64, or None.
+      lb, ub: (n,) float64 box bounds, or None (no box).
+      C: (p, n) sparse two-sided inequality matrix, or None.
+      l, u: (p,) float64 bounds of ``C x`` (may be +-inf), or None.
+    """
+
+    P: sp.csc_matrix
+    q: np.ndarray
+    A: sp.csc_matrix | None = None
+    b: np.ndarray | None = None
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+    C: sp.csc_matrix | None = None
+    l: np.ndarray | None = None
+    u: np.ndarray | None = None
+
+
+class QPResult(NamedTuple):
+    """Outcome of one solve.
+
+    Attributes:
+      x: (n,) float64 primal solution; zeros unless the solver returned finite values.
+      status: int `Status` code (OK, INFEASIBLE, NOT_CONVERGED).
+      iterations: solver iterations.
+      time_s: wall time of the solve call (model setup included for a cold solve).
+      message: human-readable status.
+    """
+
+    x: np.ndarray
+    status: int
+    iterations: int
+    time_s: float
+    message: str
+
+
+def _validate(problem: QPProblem) -> None:
+    """Shape and finiteness checks at the public boundary."""
+    n = problem.q.shape[0]
+    if problem.P.shape != (n, n):
+        raise ValueError(f"P must be ({n}, {n}), got {problem.P.shape}")
+    if (problem.A is None) != (problem.b is None):
+        raise ValueError("A and b must be given together")
+    if problem.A is not None and problem.A.shape != (problem.b.shape[0], n):
+        raise ValueError(f"A must be ({problem.b.shape[0]}, {n}), got {problem.A.shape}")
+    for name in ("q", "b"):
+        value = getattr(problem, name)
+        if value is not None and not np.all(np.isfinite(value)):
+            raise ValueError(f"{name} contains NaN or inf")
+    if problem.lb is not None and problem.ub is not None and np.any(problem.lb > problem.ub):
+        bad = int(np.argmax(problem.lb > problem.ub))
+        raise ValueError(f"box bound lb > ub at variable {bad}")
+    if (problem.C is None) != (problem.l is None) or (problem.C is None) != (problem.u is None):
+        raise ValueError("C, l and u must be given together")
+    if problem.C is not None:
+        if problem.C.shape != (problem.l.shape[0], n) or problem.u.shape != problem.l.shape:
+            raise ValueError(f"C must be (p, {n}) with l, u of length p")
+        if np.any(np.isnan(problem.l)) or np.any(np.isnan(problem.u)):
+            raise ValueError("l or u contains NaN")
+
+
+def _status_of(info) -> tuple[int, str]:
+    """Maps a proxsuite ``results.info`` to a `Status` and message."""
+    out = proxqp.QPSolverOutput
+    if info.status == out.PROXQP_SOLVED:
+        return Status.OK, "solved"
+    if info.status in (out.PROXQP_PRIMAL_INFEASIBLE, out.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
+        return Status.INFEASIBLE, f"primal infeasible (primal residual {info.pri_res:.3g})"
+    if info.status == out.PROXQP_DUAL_INFEASIBLE:
+        return Status.INFEASIBLE, "dual infeasible (objective unbounded below)"
+    return Status.NOT_CONVERGED, (
+        f"not converged after {info.iter} iterations (primal residual {info.pri_res:.3g}, "
+        f"dual residual {info.dua_res:.3g})"
+    )
+
+
+def _finite_or_zero(x, n: int) -> np.ndarray:
+    x = np.zeros(n) if x is None else np.asarray(x, dtype=float)
+    return x if x.shape == (n,) and np.all(np.isfinite(x)) else np.zeros(n)
+
+
+def _result(x, info, n: int, seconds: float) -> QPResult:
+    status, message = _status_of(info)
+    return QPResult(_finite_or_zero(x, n), int(status), int(info.iter), seconds, message)
+
+
+def equality_gap(problem: QPProblem, config: QPConfig = QPConfig()) -> float:
+    """Smallest ``max |A x - b|`` over the box ``lb <= x <= ub`` (0 when feasible).
+
+    A phase-1 QP ``min |s|^2  s.t.  A x + s = b, lb <= x <= ub`` (always feasible), solved
+    with ProxQP; used to tell an infeasible problem from a slow one, since ProxQP can run
+    to its iteration cap on infeasible box + equality problems instead of reporting them.
+    """
+    if problem.A is None:
+        return 0.0
+    n, m = problem.q.shape[0], problem.b.shape[0]
+    big = np.full(m, 1e20)
+    phase1 = QPProblem(
+        P=sp.block_diag([1e-9 * sp.identity(n), sp.identity(m)], format="csc"),
+        q=np.zeros(n + m),
+        A=sp.hstack([sp.csc_matrix(problem.A), sp.identity(m)], format="csc"),
+        b=problem.b,
+        lb=None if problem.lb is None else np.concatenate([problem.lb, -big]),
+        ub=None if problem.ub is None else np.concatenate([problem.ub, big]),
+        C=None if problem.C is None else sp.hstack([problem.C, sp.csc_matrix((len(problem.l), m))]),
+        l=problem.l,
+        u=problem.u,
+    )
+    solution = _solve_once(phase1, dataclasses.replace(config, eps_abs=1e-10))
+    return float(np.max(np.abs(solution.x[n:]))) if solution.x is not None else math.inf
+
+
+def one_sided(problem: QPProblem):
+    """``l <= C x <= u`` as qpsolvers' ``G x <= h`` (infinite sides dropped); (None, None)
+    when there is no C."""
+    if problem.C is None:
+        return None, None
+    c = sp.csc_matrix(problem.C)
+    upper, lower = np.isfinite(problem.u), np.isfinite(problem.l)
+    g = sp.vstack([c[upper], -c[lower]], format="csc")
+    return g, np.concatenate([problem.u[upper], -problem.l[lower]])
+
+
+def to_qpsolvers(problem: QPProblem) -> qpsolvers.Problem:
+    """The same QP as a `qpsolvers.Problem` (for peers and `solve_qp`)."""
+    g, h = one_sided(problem)
+    return qpsolvers.Problem(
+        sp.csc_matrix(problem.P),
+        np.asarray(problem.q, dtype=float),
+        G=g,
+        h=h,
+        A=None if problem.A is None else sp.csc_matrix(problem.A),
+        b=problem.b,
+        lb=problem.lb,
+        ub=problem.ub,
+    )
+
+
+def _solve_once(problem: QPProblem, config: QPConfig):
+    qp = to_qpsolvers(problem)
+    return qpsolvers.solve_problem(
+        qp,
+        solver="proxqp",
+        backend="sparse",
+        eps_abs=config.eps_abs,
+        eps_rel=config.eps_rel,
+        max_iter=config.max_iter,
+        compute_preconditioner=config.preconditioner,
+        check_duality_gap=config.check_duality_gap,
+        eps_duality_gap_abs=config.eps_abs,
+        eps_duality_gap_rel=config.eps_rel,
+    )
+
+
+def _diagnose(problem: QPProblem, result: QPResult, config: QPConfig) -> QPResult:
+    """Turns NOT_CONVERGED into INFEASIBLE when the phase-1 gap proves infeasibility."""
+    if result.status != Status.NOT_CONVERGED or problem.A is None:
+        return result
+    gap = equality_gap(problem, config)
+    if gap <= 1e-6 * max(1.0, float(np.max(np.abs(problem.b)))):
+        return result
+    message = f"primal infeasible (closest point of the box misses A x = b by {gap:.3g})"
+    return result._replace(status=int(Status.INFEASIBLE), message=message)
+
+
+def solve_qp(problem: QPProblem, config: QPConfig = QPConfig()) -> QPResult:
+    """Solves a QP once (cold start) with ProxQP's sparse backend, through qpsolvers
+    (``config.interface == "qpsolvers"``, the default) or proxsuite's own API ("proxsuite").
+
+    When ProxQP stops without a solution, a phase-1 solve (`equality_gap`) decides between
+    INFEASIBLE and NOT_CONVERGED.
+
+    Args:
+      problem: the `QPProblem` (eager; matrices are converted to CSC).
+      config: static tolerances.
+
+    Returns:
+      `QPResult`; ``status`` OK, INFEASIBLE or NOT_CONVERGED, ``x`` never NaN.
+
+    Raises:
+      ValueError: on inconsistent shapes, NaN data or lb > ub.
+    """
+    _validate(problem)
+    if config.interface == "proxsuite":
+        return WarmQP(config).solve(problem)
+    start = time.perf_counter()
+    solution = _solve_once(problem, config)
+    seconds = time.perf_counter() - start
+    result = _result(solution.x, solution.extras["info"], problem.q.shape[0], seconds)
+    return _diagnose(problem, result, config)
+
+
+def _inequality_rows(problem: QPProblem):
+    """``C`` and box bounds stacked as proxsuite's two-sided rows ``l <= C x <= u``."""
+    n = problem.q.shape[0]
+    mats, lows, ups = [], [], []
+    if problem.C is not None:
+        mats.append(_csc(problem.C))
+        lows.append(np.clip(problem.l, -1e20, 1e20))
+        ups.append(np.clip(problem.u, -1e20, 1e20))
+    if problem.lb is not None or problem.ub is not None:
+        mats.append(sp.identity(n, format="csc"))
+        lows.append(np.full(n, -1e20) if problem.lb is None else np.asarray(problem.lb, float))
+        ups.append(np.full(n, 1e20) if problem.ub is None else np.asarray(problem.ub, float))
+    if not mats:
+        return None, None, None
+    if len(mats) == 1:
+        return mats[0], lows[0], ups[0]
+    return sp.vstack(mats, format="csc"), np.concatenate(lows), np.concatenate(ups)
+
+
+def _signature(problem: QPProblem) -> tuple:
+    """Sizes and sparsity patterns that must match for an in-place proxsuite update."""
+
+    def pattern(m):
+        if m is None:
+            return None
+        m = _csc(m)
+        return (m.shape, m.indptr.tobytes(), m.indices.tobytes())
+
+    has_box = problem.lb is not None or problem.ub is not None
+    return (pattern(problem.P), pattern(problem.A), pattern(problem.C), has_box)
+
+
+class WarmQP:
+    """A proxsuite sparse model kept alive between solves of same-structure problems.
+
+    The first `solve` initializes the model (cold); later calls with the same sizes and
+    sparsity patterns update the data in place (matrices only when their values changed)
+    and warm start from the previous primal-dual result
+    (``InitialGuess.WARM_START_WITH_PREVIOUS_RESULT``). A problem with another structure
+    re-initializes. Eager and stateful: not for use under `jax.jit`.
+    """
+
+    def __init__(self, config: QPConfig = QPConfig()):
+        self.config = config
+        self._model = None
+        self._signature = None
+        self._matrices = None
+
+    def _init(self, problem: QPProblem, matrices) -> None:
+        P, A, C, l, u = matrices
+        n = problem.q.shape[0]
+        self._model = proxqp.sparse.QP(
+            n, 0 if A is None else A.shape[0], 0 if C is None else C.shape[0]
+        )
+        settings = self._model.settings
+        settings.eps_abs, settings.eps_rel = self.config.eps_abs, self.config.eps_rel
+        settings.max_iter = self.config.max_iter
+        settings.check_duality_gap = self.config.check_duality_gap
+        settings.eps_duality_gap_abs = self.config.eps_abs
+        settings.eps_duality_gap_rel = self.config.eps_rel
+        settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+        self._model.init(
+            P, problem.q, A, problem.b, C, l, u, compute_preconditioner=self.config.preconditioner
+        )
+
+    def _update(self, problem: QPProblem, matrices) -> None:
+        P, A, C, l, u = matrices
+        changed = [
+            None if new is None or np.array_equal(new.data, old.data) else new
+            for new, old in zip((P, A, C), self._matrices[:3], strict=True)
+        ]
+        self._model.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._model.update(
+            H=changed[0], g=problem.q, A=changed[1], b=problem.b, C=changed[2], l=l, u=u
+        )
+
+    def solve(self, problem: QPProblem) -> QPResult:
+        """Solves ``problem``, warm-started when the structure matches the previous one.
+
+        Returns:
+          `QPResult` (``time_s`` covers model init or update plus the solve).
+        """
+        _validate(problem)
+        start = time.perf_counter()
+        C, l, u = _inequality_rows(problem)
+        matrices = (_csc(problem.P), _csc(problem.A), C, l, u)
+        signature = _signature(problem)
+        if self._model is None or signature != self._signature:
+            self._init(problem, matrices)
+            self._signature = signature
+        else:
+            self._update(problem, matrices)
+        self._matrices = matrices
+        self._model.solve()
+        seconds = time.perf_counter() - start
+        results = self._model.results
+        result = _result(results.x, results.info, problem.q.shape[0], seconds)
+        return _diagnose(problem, result, self.config)
+
+
+def _csc(matrix):
+    return None if matrix is None else sp.csc_matrix(matrix).tocsc()

@@ -1,0 +1,57 @@
+"""Helpers shared by the tests: MovingAI queries, batched planning calls, running the
+benchmark scripts."""
+
+import functools
+import pathlib
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.maps import load_map, load_scen
+from gapjax.search import AStarWeights, plan
+
+
+def scen_queries(data_dir, map_rel, scen_rel, rows):
+    """(occupancy, starts, goals (row, col), optimal lengths) of ``rows`` of a .scen file."""
+    occ = np.asarray(load_map(data_dir / map_rel).occupied)
+    scen = load_scen(data_dir / scen_rel)
+    rows = np.arange(len(scen.optimal)) if rows is None else np.asarray(rows)
+    return occ, scen.start_xy[rows, ::-1], scen.goal_xy[rows, ::-1], scen.optimal[rows]
+
+
+@functools.partial(jax.jit, static_argnums=3)
+def _vmapped(occ, starts, goals, config):
+    weights = AStarWeights.classical()
+    return jax.vmap(plan, in_axes=(None, 0, 0, None, None))(occ, starts, goals, config, weights)
+
+
+def batched_lengths(occ, starts, goals, config):
+    """(status, length) numpy arrays of a `jax.vmap` batch of classical queries."""
+    out = _vmapped(occ, jnp.asarray(starts), jnp.asarray(goals), config)
+    return np.asarray(out.status), np.asarray(out.length)
+
+
+@functools.partial(jax.jit, static_argnums=3)
+def sequential_lengths(occ, starts, goals, config):
+    """Queries one after another in one call (faster than vmap for the tiled engine)."""
+
+    def query(ends):
+        out = plan(occ, ends[0], ends[1], config, AStarWeights.classical())
+        return out.status, out.length
+
+    return jax.lax.map(query, (starts, goals))
+
+
+SWEEPS = pathlib.Path(__file__).resolve().parents[1] / "sweeps"
+
+
+def run_script(name: str, *args: str) -> str:
+    """Runs ``sweeps/<name>.py`` with ``args`` as a user would (a child process); returns its
+    standard output and fails the test with its standard error if it exits non-zero."""
+    command = [sys.executable, str(SWEEPS / f"{name}.py"), *args]
+    child = subprocess.run(command, capture_output=True, text=True)
+    assert child.returncode == 0, child.stderr[-4000:]
+    return child.stdout

@@ -1,0 +1,140 @@
+"""The command line: output contract and one-line errors with exit status 2."""
+
+import json
+
+import pytest
+
+from gapjax.app.cli import main, parse_cell
+
+
+def test_info_json(data_dir, capsys):
+    assert main(["info", str(data_dir / "movingai/mapf/den312d.map"), "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert (row["height"], row["width"]) == (81, 65)
+    assert 0 < row["free_fraction"] < 1 and row["free_components"] >= 1
+
+
+@pytest.mark.parametrize(
+    "argv,fragment",
+    [
+        (["info", "tests/data/malformed/unknown_char.map"], "unknown_char.map:6"),
+        (["info", "tests/data/malformed/image_missing.yaml"], "missing.pgm"),
+        (["info", "nowhere.npy"], "not found"),
+        (["info"], "required"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_error_line_with_status_2(argv, fragment, capsys):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gapjax: error: ")
+    assert fragment in lines[0]
+    assert captured.out == ""
+
+
+def test_parse_cell_is_x_then_y():
+    assert parse_cell("3,15") == (15, 3)
+
+
+def test_demo_writes_figure_and_table(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["metric", "conventional", "gap"]
+    status = next(line for line in lines if line.startswith("status"))
+    assert status.split()[1:] == ["OK", "OK"]
+    figure = tmp_path / "demo.png"
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _json_rows(capsys):
+    return [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+
+
+def test_plan_scen_rows_are_exact(data_dir, capsys):
+    folder = data_dir / "movingai/mapf"
+    argv = ["plan", str(folder / "den312d.map"), "--scen", str(folder / "den312d-random-1.scen")]
+    assert main([*argv, "--limit", "12", "--json"]) == 0
+    rows = _json_rows(capsys)
+    assert len(rows) == 12
+    for row in rows:
+        assert row["status"] == "OK"
+        assert abs(row["length"] - row["optimal"]) < 1e-6
+        assert row["pruned_length"] <= row["length"] + 1e-9
+        for key in ("expanded", "turning_points", "time_s"):
+            assert row[key] >= 0
+
+
+def test_plan_gap_planner_with_trajectory(tmp_path, capsys):
+    import numpy as np
+
+    from gapjax.maps import paper_scenario
+
+    np.save(tmp_path / "s4.npy", np.asarray(paper_scenario(4).grid.occupied).astype(np.uint8))
+    argv = ["plan", str(tmp_path / "s4.npy"), "--start", "3,15", "--goal", "26,15"]
+    assert main([*argv, "--planner", "gap", "--trajectory", "--json"]) == 0
+    (row,) = _json_rows(capsys)
+    assert row["status"] == "OK" and row["length"] > 22
+    for key in ("traj_status", "traj_duration", "traj_max_curvature", "qp_time_s"):
+        assert key in row
+    assert row["traj_duration"] > 0
+
+
+def test_plan_unreachable_goal_is_a_status_not_an_error(tmp_path, capsys):
+    import numpy as np
+
+    walled = np.zeros((5, 7), dtype=np.uint8)
+    walled[:, 3] = 1
+    np.save(tmp_path / "wall.npy", walled)
+    assert (
+        main(["plan", str(tmp_path / "wall.npy"), "--start", "0,0", "--goal", "6,4", "--json"]) == 0
+    )
+    (row,) = _json_rows(capsys)
+    assert row["status"] == "NO_PATH" and row["length"] is None
+
+
+@pytest.mark.parametrize(
+    "extra,fragment",
+    [
+        (["--start", "0,0", "--goal", "8,14"], "start 0,0 is on an obstacle"),
+        (["--start", "61,40", "--goal", "65,14"], "goal 65,14 is outside"),
+        (["--start", "61,40"], "needs --start X,Y and --goal X,Y"),
+        (["--start", "61;40", "--goal", "8,14"], "expected a cell"),
+        (["--scen", "tests/data/malformed/other_size.scen"], "other_size.scen:2"),
+        (["--scen", "tests/data/movingai/mapf/den312d-random-1.scen", "--limit", "0"], "positive"),
+        (["--start", "61,40", "--goal", "8,14", "--planner", "magic"], "invalid choice"),
+    ],
+)
+def test_plan_bad_input(extra, fragment, capsys):
+    assert main(["plan", "tests/data/movingai/mapf/den312d.map", *extra]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    (line,) = captured.err.strip().splitlines()
+    assert line.startswith("gapjax: error: ") and fragment in line
+
+
+def test_gaps_json_on_a_door(tmp_path, capsys):
+    import numpy as np
+
+    room = np.zeros((20, 20), dtype=np.uint8)
+    room[[0, -1], :] = room[:, [0, -1]] = 1
+    room[:, 10] = 1
+    room[8:11, 10] = 0  # a 3-cell door in the middle wall
+    np.save(tmp_path / "door.npy", room)
+    assert main(["gaps", str(tmp_path / "door.npy"), "--robot-radius", "0.5", "--json"]) == 0
+    rows = _json_rows(capsys)
+    assert len(rows) == 1
+    (door,) = rows
+    assert door["center"] == pytest.approx([10.0, 9.0]) and door["width"] == pytest.approx(3.0)
+    assert door["cells"] == 3 and abs(door["orientation"][1]) == pytest.approx(1.0)
+
+
+def test_plan_world_coordinates_map_to_cells(data_dir, capsys):
+    # TenByTen: 1 m cells, origin (0, 0) at the bottom-left corner, row 0 at the top
+    argv = ["plan", str(data_dir / "ros/TenByTen.yaml"), "--world", "--json"]
+    assert main([*argv, "--start", "0.5,0.5", "--goal", "5.2,9.9"]) == 0
+    (row,) = _json_rows(capsys)
+    assert row["status"] == "OK"
+    assert row["pruned_xy"][0] == [0, 9] and row["pruned_xy"][-1] == [5, 0]
+    assert main([*argv, "--start", "0.5,0.5,1", "--goal", "5.2,9.9"]) == 2
+    assert "expected X,Y in metres" in capsys.readouterr().err

@@ -1,0 +1,94 @@
+"""The eager front door `gapjax.app.plan_queries`: rows, validation, threads, defaults."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gapjax.app import plan_queries
+from gapjax.search import RELAX_TILING, AStarConfig, AStarWeights, default_config
+from gapjax.testing.traces import count_traces
+
+
+def test_plan_queries_rows():
+    occ = np.zeros((12, 12), bool)
+    occ[3:9, 6] = True
+    rows = plan_queries(occ, [[0, 5], [1, 1]], [[11, 5], [1, 1]])
+    assert [r["status"] for r in rows] == ["OK", "OK"]
+    assert rows[1]["length"] == 0.0 and rows[1]["pruned_xy"] == [[1, 1]]
+    first = rows[0]
+    assert first["pruned_length"] <= first["length"] + 1e-9
+    assert first["pruned_xy"][0] == [0, 5] and first["pruned_xy"][-1] == [11, 5]
+    assert first["time_s"] > 0 and first["expanded"] > 0
+    blocked = plan_queries(np.ones((4, 4), bool), [[0, 0]], [[3, 3]])
+    assert blocked[0]["status"] == "NO_PATH" and blocked[0]["length"] is None
+    with pytest.raises(ValueError, match="outside"):
+        plan_queries(occ, [[12, 0]], [[0, 0]])
+    with pytest.raises(ValueError, match="planner"):
+        plan_queries(occ, [[0, 0]], [[1, 1]], planner="fast")
+
+
+def test_plan_queries_traces_once_per_settings_and_shape():
+    occ = np.zeros((9, 9), bool)
+    occ[2:7, 4] = True
+    with count_traces("plan_paths") as traces:
+        first = plan_queries(occ, [[0, 4]], [[8, 4]])
+        traced = traces.count
+        occ[2:7, 5] = True  # other values, same shapes: no new trace
+        second = plan_queries(occ, [[0, 4]], [[8, 4]])
+    assert traced <= 1 and traces.count == traced
+    assert second[0]["length"] != first[0]["length"]
+
+
+@pytest.mark.parametrize("planner", ["classical", "gap"])
+def test_plan_queries_threads_do_not_change_rows(planner):
+    """Shares of 5 queries on 1, 2 and 3 threads (padded shares): the same rows in order."""
+    rng = np.random.default_rng(5)
+    occ = rng.random((14, 15)) < 0.2
+    free = np.argwhere(~occ)[:, ::-1]  # x, y
+    pick = rng.integers(0, len(free), (5, 2))
+    starts, goals = free[pick[:, 0]], free[pick[:, 1]]
+    rows = [plan_queries(occ, starts, goals, planner, threads=t) for t in (1, 2, 3)]
+    for other in rows[1:]:
+        for a, b in zip(rows[0], other, strict=True):
+            assert {k: v for k, v in a.items() if k != "time_s"} == {
+                k: v for k, v in b.items() if k != "time_s"
+            }
+    with pytest.raises(ValueError, match="threads"):
+        plan_queries(occ, starts, goals, threads=0)
+
+
+def test_plan_queries_gap_planner():
+    occ = np.zeros((24, 24), bool)
+    occ[:, 12] = True
+    occ[10:13, 12] = False
+    rows = plan_queries(occ, [[2, 2], [20, 20]], [[21, 21], [3, 3]], planner="gap")
+    assert all(r["status"] == "OK" for r in rows)
+    for r in rows:
+        assert r["pruned_length"] <= r["length"] + 1e-9
+
+
+def test_plan_queries_tiled_gap_planner_and_eq6():
+    """Large maps: the gap planner runs the tiled engine; weights with Eq 6 keep the full grid
+    by default and are refused by an explicit tiled config."""
+    occ = np.zeros((130, 130), bool)
+    occ[:, 64] = True
+    occ[60:64, 64] = False
+    assert default_config("gap", occ.shape).engine == "tiled"
+    assert default_config("classical", occ.shape).engine == "relax_tiled"
+    assert default_config("classical", (64, 64)).engine == "relax"
+    assert default_config("classical", (512, 512)) == RELAX_TILING
+    assert default_config("gap", occ.shape, eq6=True).engine == "full"
+    rows = plan_queries(occ, [[5, 5]], [[120, 120]], planner="gap")
+    assert rows[0]["status"] == "OK"
+    exact = plan_queries(occ, [[5, 5]], [[120, 120]])[0]["length"]
+    assert exact - 1e-9 <= rows[0]["length"] <= AStarWeights.routed().inflation_bound() * exact
+    tiled = AStarConfig(mode="gap", engine="tiled", band=6.0)
+    with pytest.raises(ValueError, match="Eq 6"):
+        plan_queries(occ, [[5, 5]], [[120, 120]], "gap", config=tiled, weights=AStarWeights.paper())
+
+
+def test_plan_queries_rejects_nan_weights_by_name():
+    weights = AStarWeights.paper_static()._replace(h_cheb=np.asarray(np.nan))
+    with pytest.raises(ValueError, match=r"AStarWeights\.h_cheb"):
+        plan_queries(np.zeros((6, 6), bool), [[0, 0]], [[5, 5]], "gap", weights=weights)

@@ -1,0 +1,52 @@
+"""Weights pytrees: explicit dtypes, no retrace across values, NaN rejected by name."""
+
+import jax
+import jax.numpy as jnp
+import pytest
+
+from gapjax.core.validate import validate_weights
+from gapjax.local import DWAWeights
+
+
+def test_presets_have_explicit_dtypes_and_differ_only_in_gap():
+    classical, paper = DWAWeights.classical(), DWAWeights.paper()
+    for leaf in (*classical, *paper):
+        assert leaf.dtype == jnp.float32 and not leaf.weak_type
+    assert float(classical.gap) == 0.0 and float(paper.gap) > 0.0
+    same = [bool(a == b) for a, b in zip(classical._replace(gap=paper.gap), paper, strict=True)]
+    assert all(same)
+
+
+def test_new_weight_values_do_not_retrace():
+    traces = []
+
+    @jax.jit
+    def score(w):
+        traces.append(1)
+        return w.heading + 2 * w.gap
+
+    score(DWAWeights.classical())
+    score(DWAWeights.paper())
+    score(jax.tree.map(lambda x: x * 3, DWAWeights.paper()))
+    assert len(traces) == 1
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), "heavy"])
+def test_validate_weights_names_the_bad_leaf(bad):
+    weights = DWAWeights.paper()._replace(clearance=bad)
+    with pytest.raises(ValueError, match=r"DWAWeights\.clearance"):
+        validate_weights(weights)
+    validate_weights(DWAWeights.paper())  # the presets pass
+
+
+def test_configs_are_hashable_and_validated():
+    from gapjax.local import DWAConfig, RobotConfig
+
+    assert hash(DWAConfig()) == hash(DWAConfig()) and hash(RobotConfig()) == hash(RobotConfig())
+    assert DWAConfig(num_v=10, num_w=100).num_samples == 1000
+    with pytest.raises(ValueError, match="num_w"):
+        DWAConfig(num_w=0)
+    with pytest.raises(ValueError, match="radius_m"):
+        RobotConfig(radius_m=float("nan"))
+    with pytest.raises(ValueError, match="v_min"):
+        RobotConfig(v_min=2.0, v_max=1.0)

@@ -1,0 +1,87 @@
+"""Grid transforms, distance field and inflation against scipy/numpy references."""
+
+import jax
+import numpy as np
+import pytest
+import scipy.ndimage as ndi
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from gapjax.maps.grid import distance_field, inflate, make_grid, reachable
+
+# a few fixed shapes (thin, square, odd) so that jit compiles once per shape
+SHAPES = st.sampled_from([(1, 1), (1, 7), (6, 1), (9, 11)])
+grids = SHAPES.flatmap(lambda shape: arrays(bool, shape, elements=st.booleans()))
+jit_distance_field = jax.jit(distance_field)
+jit_reachable = jax.jit(reachable)
+
+
+@settings(max_examples=60, deadline=None)
+@given(grids)
+def test_distance_field_matches_scipy(occupied):
+    if not occupied.any():
+        occupied[0, 0] = True
+    expected = ndi.distance_transform_edt(~occupied)
+    np.testing.assert_allclose(np.asarray(jit_distance_field(occupied)), expected, atol=1e-9)
+
+
+def test_distance_field_jit_equals_eager_and_vmap_equals_loop():
+    rng = np.random.default_rng(1)
+    batch = rng.random((5, 20, 17)) < 0.1
+    batch[:, 0, 0] = True
+    jitted = jax.jit(distance_field)
+    batched = np.asarray(jax.vmap(distance_field)(batch))
+    for k in range(len(batch)):
+        eager = np.asarray(distance_field(batch[k]))
+        np.testing.assert_allclose(np.asarray(jitted(batch[k])), eager, atol=1e-12)
+        np.testing.assert_allclose(batched[k], eager, atol=1e-12)
+
+
+def test_distance_field_without_obstacles_is_finite():
+    field = np.asarray(distance_field(np.zeros((6, 9), dtype=bool)))
+    assert np.all(np.isfinite(field)) and np.all(field > 9)
+
+
+@pytest.mark.parametrize("radius", [0.0, 1.0, 1.5, 2.3])
+def test_inflate_matches_brute_force_disc(radius):
+    rng = np.random.default_rng(2)
+    occupied = rng.random((15, 13)) < 0.08
+    rows, cols = np.nonzero(occupied)
+    ii, jj = np.indices(occupied.shape)
+    d2 = (ii[..., None] - rows) ** 2 + (jj[..., None] - cols) ** 2
+    expected = (d2 <= radius**2 + 1e-9).any(axis=-1)
+    np.testing.assert_array_equal(np.asarray(inflate(occupied, radius)), expected)
+
+
+@settings(max_examples=40, deadline=None)
+@given(grids, st.data())
+def test_reachable_matches_scipy_label(occupied, data):
+    free = ~occupied
+    assume(free.any())
+    cells = np.argwhere(free)
+    seed = cells[data.draw(st.integers(0, len(cells) - 1))]
+    labels, _ = ndi.label(free)  # 4-connectivity by default
+    expected = labels == labels[tuple(seed)]
+    np.testing.assert_array_equal(np.asarray(jit_reachable(free, seed)), expected)
+
+
+def test_make_grid_rejects_bad_input():
+    with pytest.raises(ValueError, match="2-D"):
+        make_grid(np.zeros(3))
+    with pytest.raises(ValueError, match="resolution"):
+        make_grid(np.zeros((2, 2)), resolution=float("nan"))
+    with pytest.raises(ValueError, match="origin"):
+        make_grid(np.zeros((2, 2)), origin_xy=(0.0, float("inf")))
+
+
+def test_world_cell_transforms_invert_each_other():
+    from gapjax.maps.grid import cell_to_world, world_to_cell, world_to_cell_float
+
+    grid = make_grid(np.zeros((7, 5)), resolution=0.2, origin_xy=(-1.0, 3.0))
+    cells = np.stack(np.indices((7, 5)), axis=-1).reshape(-1, 2)
+    world = cell_to_world(grid, cells)
+    np.testing.assert_allclose(np.asarray(world_to_cell_float(grid, world)), cells, atol=1e-5)
+    np.testing.assert_array_equal(np.asarray(world_to_cell(grid, world)), cells)
+    # the top-left cell's centre: half a cell right of the origin, 6.5 cells above it
+    np.testing.assert_allclose(np.asarray(world[0]), [-0.9, 3.0 + 6.5 * 0.2], atol=1e-6)

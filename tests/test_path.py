@@ -1,0 +1,270 @@
+"""Line of sight, gap-point pruning and turning points (gapjax.path) against references."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gapjax.core import Status
+from gapjax.maps import inflate
+from gapjax.path import (
+    PruneConfig,
+    gap_points,
+    line_of_sight,
+    prune_path,
+    simplify_line_of_sight,
+    turning_points,
+)
+from gapjax.search import AStarConfig, AStarWeights, plan
+
+BATCHED_LOS = jax.jit(jax.vmap(line_of_sight, in_axes=(None, 0, 0)))
+
+
+# ---------------------------------------------------------------- references
+def segment_touches_square(a, b, i, j):
+    """Exact (Fraction) Liang-Barsky test: does the segment between the centres of cells a
+    and b meet the closed unit square of cell (i, j)?"""
+    p0 = [Fraction(2 * a[0] + 1, 2), Fraction(2 * a[1] + 1, 2)]
+    d = [Fraction(b[0] - a[0]), Fraction(b[1] - a[1])]
+    lo, hi = Fraction(0), Fraction(1)
+    for axis, (low, high) in enumerate([(i, i + 1), (j, j + 1)]):
+        if d[axis] == 0:
+            if not low <= p0[axis] <= high:
+                return False
+            continue
+        t0, t1 = (low - p0[axis]) / d[axis], (high - p0[axis]) / d[axis]
+        lo, hi = max(lo, min(t0, t1)), min(hi, max(t0, t1))
+    return lo <= hi
+
+
+def los_reference(occ, a, b):
+    """Brute force over the bounding box: no occupied cell meets the segment."""
+    for i in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
+        for j in range(min(a[1], b[1]), max(a[1], b[1]) + 1):
+            if occ[i, j] and segment_touches_square(a, b, i, j):
+                return False
+    return True
+
+
+def turning_reference(points):
+    count = 0
+    for p, q, r in zip(points[:-2], points[1:-1], points[2:], strict=True):
+        d1, d2 = np.subtract(q, p), np.subtract(r, q)
+        if d1[0] * d2[1] - d1[1] * d2[0] != 0 or np.dot(d1, d2) <= 0:
+            count += 1
+    return count
+
+
+def check_pruned(occ, pruned, path, n):
+    """Waypoints: an in-order subsequence of the path from start to goal, segments free."""
+    k = int(pruned.count)
+    way = [tuple(p) for p in np.asarray(pruned.waypoints_ij)[:k]]
+    cells = [tuple(p) for p in np.asarray(path)[:n]]
+    assert way[0] == cells[0] and way[-1] == cells[-1]
+    positions = [cells.index(p) for p in way]
+    assert positions == sorted(positions)
+    for a, b in zip(way[:-1], way[1:], strict=True):
+        assert los_reference(occ, a, b), (a, b)
+    length = sum(np.hypot(*np.subtract(b, a)) for a, b in zip(way[:-1], way[1:], strict=True))
+    assert abs(float(pruned.length) - length) < 1e-9
+    return way
+
+
+# ---------------------------------------------------------------- line of sight
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), density=st.floats(0.0, 0.3))
+def test_line_of_sight_matches_exact_supercover(seed, density):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((9, 10)) < density
+    cells = rng.integers(0, [9, 10], (16, 2))
+    a_cells, b_cells = cells[:8], cells[8:]
+    got = BATCHED_LOS(occ, a_cells, b_cells)
+    want = [los_reference(occ, tuple(a), tuple(b)) for a, b in zip(a_cells, b_cells, strict=True)]
+    np.testing.assert_array_equal(np.asarray(got), want)
+
+
+def test_line_of_sight_corner_is_conservative():
+    occ = np.zeros((3, 3), bool)
+    occ[0, 1] = True
+    assert not bool(line_of_sight(occ, (0, 0), (1, 1)))  # passes the corner of (0, 1)
+    assert bool(line_of_sight(occ, (1, 0), (2, 1)))
+    assert bool(line_of_sight(occ, (2, 2), (2, 2)))
+    assert not bool(line_of_sight(occ, (0, 1), (0, 1)))
+
+
+# ---------------------------------------------------------------- pruning
+def _planned(rng, shape=(20, 22), density=0.25):
+    while True:
+        occ = rng.random(shape) < density
+        free = np.argwhere(~occ)
+        start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+        result = plan(occ, start, goal, AStarConfig(path_capacity=200), AStarWeights.classical())
+        if int(result.status) == Status.OK and int(result.path_len) > 3:
+            return occ, result
+
+
+def test_simplify_and_prune_are_collision_free_and_shorter():
+    rng = np.random.default_rng(0)
+    simplify = jax.jit(simplify_line_of_sight)
+    prune = jax.jit(prune_path)
+    for _ in range(6):
+        occ, result = _planned(rng)
+        n = int(result.path_len)
+        gap_mask = rng.random(occ.shape) < 0.3
+        for pruned in (
+            simplify(occ, result.path_ij, result.path_len),
+            prune(occ, result.path_ij, result.path_len, gap_mask),
+        ):
+            assert int(pruned.status) == Status.OK
+            check_pruned(occ, pruned, result.path_ij, n)
+            assert float(pruned.length) <= float(result.length) + 1e-9
+            assert int(pruned.count) <= n
+
+
+def test_chunked_sight_equals_one_vmapped_loop():
+    """Path buffers longer than `PruneConfig.sight_chunk` check their rays in chunks and skip
+    empty ones; the waypoints must be those of one loop over the whole buffer."""
+    rng = np.random.default_rng(3)
+    gap_mask = rng.random((20, 22)) < 0.3  # the shape of `_planned`'s grids
+
+    def both(occ, result, config):
+        return (
+            simplify_line_of_sight(occ, result.path_ij, result.path_len, config),
+            prune_path(occ, result.path_ij, result.path_len, gap_mask, config),
+        )
+
+    for _ in range(4):
+        occ, result = _planned(rng)
+        assert result.path_ij.shape[0] > 8 * 3  # several chunks of 8
+        chunked = both(occ, result, PruneConfig(sight_chunk=8))
+        whole = both(occ, result, PruneConfig(sight_chunk=4096))
+        for a, b in zip(chunked, whole, strict=True):
+            np.testing.assert_array_equal(a.waypoints_ij, b.waypoints_ij)
+            assert int(a.count) == int(b.count) and int(a.status) == int(b.status)
+
+
+def test_prune_reduces_to_baseline_without_or_with_all_gap_cells():
+    rng = np.random.default_rng(1)
+    for _ in range(4):
+        occ, result = _planned(rng)
+        base = simplify_line_of_sight(occ, result.path_ij, result.path_len)
+        for gap_mask in (np.zeros(occ.shape, bool), np.ones(occ.shape, bool)):
+            pruned = prune_path(occ, result.path_ij, result.path_len, gap_mask)
+            np.testing.assert_array_equal(pruned.waypoints_ij, base.waypoints_ij)
+            assert int(pruned.count) == int(base.count)
+
+
+def test_prune_passes_through_gap_points_in_sight_order():
+    """A wall with a one-cell door: the door is a gap point and must stay a waypoint when the
+    goal is not visible from the start."""
+    occ = np.zeros((11, 11), bool)
+    occ[:, 5] = True
+    occ[2, 5] = False
+    gap_mask = np.zeros_like(occ)
+    gap_mask[2, 5] = True
+    result = plan(occ, (9, 1), (9, 9), AStarConfig(), AStarWeights.classical())
+    pruned = prune_path(occ, result.path_ij, result.path_len, gap_mask)
+    way = check_pruned(occ, pruned, result.path_ij, int(result.path_len))
+    assert (2, 5) in way
+    assert np.all(np.asarray(gap_points(result.path_ij, result.path_len, gap_mask)).sum() == 3)
+
+
+def test_collision_status_when_path_crosses_inflated_cells():
+    occ = np.zeros((9, 9), bool)
+    occ[4, 4] = True
+    result = plan(occ, (3, 0), (3, 8), AStarConfig(), AStarWeights.classical())
+    inflated = inflate(jnp.asarray(occ), 1.5)
+    pruned = simplify_line_of_sight(inflated, result.path_ij, result.path_len)
+    assert int(pruned.status) == Status.COLLISION
+    ok = simplify_line_of_sight(occ, result.path_ij, result.path_len)
+    assert int(ok.status) == Status.OK and int(ok.count) == 2
+
+
+def test_empty_and_single_cell_paths():
+    occ = np.zeros((5, 5), bool)
+    none = plan(np.ones((5, 5), bool), (0, 0), (4, 4), AStarConfig(), AStarWeights.classical())
+    pruned = simplify_line_of_sight(occ, none.path_ij, none.path_len)
+    assert int(pruned.status) == Status.NO_PATH and int(pruned.count) == 0
+    assert np.isinf(float(pruned.length))
+    same = plan(occ, (2, 2), (2, 2), AStarConfig(), AStarWeights.classical())
+    pruned = prune_path(occ, same.path_ij, same.path_len, np.zeros((5, 5), bool))
+    assert int(pruned.status) == Status.OK and int(pruned.count) == 1
+    assert float(pruned.length) == 0.0
+
+
+def test_overflow_status():
+    rng = np.random.default_rng(2)
+    occ, result = _planned(rng, density=0.35)
+    full = simplify_line_of_sight(occ, result.path_ij, result.path_len)
+    if int(full.count) < 3:
+        pytest.skip("path too simple")
+    small = simplify_line_of_sight(occ, result.path_ij, result.path_len, PruneConfig(capacity=2))
+    assert int(small.status) == Status.PATH_OVERFLOW
+
+
+def test_vmap_equals_loop():
+    rng = np.random.default_rng(4)
+    occ, _ = _planned(rng)
+    free = np.argwhere(~occ)
+    pick = rng.integers(0, len(free), (4, 2))
+    results = jax.vmap(plan, in_axes=(None, 0, 0, None, None))(
+        occ,
+        free[pick[:, 0]],
+        free[pick[:, 1]],
+        AStarConfig(path_capacity=200),
+        AStarWeights.classical(),
+    )
+    batched = jax.vmap(simplify_line_of_sight, in_axes=(None, 0, 0))(
+        occ, results.path_ij, results.path_len
+    )
+    for k in range(4):
+        single = simplify_line_of_sight(occ, results.path_ij[k], results.path_len[k])
+        for field in single._fields:
+            np.testing.assert_array_equal(
+                np.asarray(getattr(batched, field))[k], np.asarray(getattr(single, field))
+            )
+
+
+# ---------------------------------------------------------------- turning points
+def test_turning_points_match_reference():
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        occ, result = _planned(rng)
+        n = int(result.path_len)
+        path = np.asarray(result.path_ij)
+        assert int(turning_points(result.path_ij, result.path_len)) == turning_reference(path[:n])
+        pruned = simplify_line_of_sight(occ, result.path_ij, result.path_len)
+        k = int(pruned.count)
+        got = int(turning_points(pruned.waypoints_ij, pruned.count))
+        assert got == turning_reference(np.asarray(pruned.waypoints_ij)[:k])
+    assert int(turning_points(np.array([[0, 0], [0, 1], [0, 0]]), 3)) == 1
+
+
+def test_plot_global_plan(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gapjax.plot.paths import plot_global_plan
+
+    occ = np.zeros((10, 10), bool)
+    occ[2:8, 5] = True
+    result = plan(occ, (5, 1), (5, 9), AStarConfig(), AStarWeights.classical())
+    pruned = simplify_line_of_sight(occ, result.path_ij, result.path_len)
+    ax = plot_global_plan(
+        occ,
+        result.path_ij,
+        result.path_len,
+        pruned.waypoints_ij,
+        pruned.count,
+        gap_mask=occ.T,
+        title="t",
+    )
+    ax.figure.savefig(tmp_path / "plan.png")
+    assert (tmp_path / "plan.png").stat().st_size > 0
+    assert len(ax.lines) == 2

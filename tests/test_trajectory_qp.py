@@ -1,0 +1,198 @@
+"""Tests of gapjax.trajectory.qp and the corridor QP: KKT residuals, proxsuite called
+directly, the banded min-jerk solve, warm-started re-solves and failure statuses."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import qpsolvers
+import scipy.sparse as sp
+from proxsuite import proxqp
+
+from gapjax import trajectory as tj
+from gapjax.core import Status
+from gapjax.testing import kkt_residual
+from gapjax.trajectory import assemble, qp
+from gapjax.trajectory import vjp as tv
+
+CFG = tj.TrajectoryConfig()
+
+
+def random_qp(seed, n=30, m=8, box=True):
+    rng = np.random.default_rng(seed)
+    root = rng.normal(size=(n, n))
+    p = root @ root.T / n + 0.1 * np.eye(n)
+    a = rng.normal(size=(m, n))
+    x_feas = rng.uniform(-0.5, 0.5, n)
+    lb, ub = (-np.ones(n), np.ones(n)) if box else (None, None)
+    return qp.QPProblem(sp.csc_matrix(p), rng.normal(size=n), sp.csc_matrix(a), a @ x_feas, lb, ub)
+
+
+def test_solve_qp_kkt_and_direct_proxsuite():
+    problem = random_qp(0)
+    result = qp.solve_qp(problem)
+    assert result.status == Status.OK and result.message == "solved"
+    residual, sign_ok = kkt_residual(problem, result.x)
+    assert residual < 1e-7 and sign_ok
+    n = problem.q.shape[0]
+    direct = proxqp.dense.solve(
+        problem.P.toarray(), problem.q, problem.A.toarray(), problem.b,
+        np.eye(n), problem.lb, problem.ub, eps_abs=1e-10,
+    )  # fmt: skip
+    np.testing.assert_allclose(result.x, direct.x, atol=1e-6)
+    assert result.iterations > 0 and result.time_s > 0
+
+
+@pytest.mark.parametrize(
+    "form, interface",
+    [("control_points", "qpsolvers"), ("hermite", "proxsuite"), ("hermite", "qpsolvers")],
+)
+def test_equality_only_trajectory_qp_equals_banded(form, interface):
+    rng = np.random.default_rng(1)
+    wp = np.cumsum(rng.uniform(0.3, 1.2, size=(21, 2)) * np.array([1, -1]), axis=0)
+    durations = tj.allocate_times(jnp.asarray(wp), CFG)
+    banded = tj.min_jerk_banded(jnp.asarray(wp), durations)
+    config = tj.TrajectoryConfig(qp_form=form, qp_interface=interface)
+    control_points, result = tj.solve_corridor_qp(wp, np.ones(21, bool), durations, config)
+    assert result.status == Status.OK
+    np.testing.assert_allclose(control_points, banded.control_points, atol=1e-8)
+
+
+def test_corridor_qp_kkt_with_active_boxes():
+    wp = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [4.0, 2.0]])
+    durations = np.asarray(tj.allocate_times(jnp.asarray(wp), CFG))
+    lo = np.minimum(wp[:-1], wp[1:]) - 0.05
+    hi = np.maximum(wp[:-1], wp[1:]) + 0.05
+    problem = assemble.build_qp(wp, np.ones(4, bool), durations, CFG, None, lo, hi)
+    result = qp.solve_qp(problem)
+    assert result.status == Status.OK
+    residual, sign_ok = kkt_residual(problem, result.x)
+    assert residual < 1e-6 and sign_ok
+    free = qp.solve_qp(problem._replace(lb=None, ub=None)).x
+    assert np.any(free < problem.lb - 1e-3) or np.any(free > problem.ub + 1e-3)  # boxes bind
+
+
+def test_infeasible_and_not_converged_statuses():
+    problem = random_qp(2)
+    # |a_i . x| <= 1e-3 sum |a_i| < 0.05 inside the box, but b_i >= 10: infeasible
+    inconsistent = problem._replace(
+        b=np.abs(problem.b) + 10.0, lb=np.full(30, -1e-3), ub=np.full(30, 1e-3)
+    )
+    bad = qp.solve_qp(inconsistent)
+    assert bad.status == Status.INFEASIBLE, bad.message
+    assert np.all(np.isfinite(bad.x)) and "infeasible" in bad.message
+    assert qp.equality_gap(inconsistent) > 9.0
+    assert qp.equality_gap(problem) < 1e-8
+    capped = qp.solve_qp(problem, qp.QPConfig(max_iter=1))
+    assert capped.status == Status.NOT_CONVERGED
+    assert np.all(np.isfinite(capped.x)) and "not converged" in capped.message
+
+
+@pytest.mark.parametrize("form", ["hermite", "control_points"])
+def test_waypoint_outside_box_is_infeasible(form):
+    wp = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    durations = np.array([1.0, 1.0])
+    lo = np.array([[0.0, -0.1], [0.5, 0.2]])  # second box misses waypoint 1 (y = 0)
+    hi = np.array([[1.0, 0.1], [1.1, 1.0]])
+    config = tj.TrajectoryConfig(qp_form=form, qp_interface="qpsolvers")
+    cp, result = tj.solve_corridor_qp(wp, np.ones(3, bool), durations, config, None, lo, hi)
+    assert result.status == Status.INFEASIBLE, result.message
+    assert np.all(cp == 0.0)
+
+
+def test_warm_resolve_matches_cold_and_saves_iterations():
+    solver = qp.WarmQP()
+    problem = random_qp(3)
+    first = solver.solve(problem)
+    perturbed = problem._replace(q=problem.q + 0.01, b=problem.b * 1.001)
+    warm = solver.solve(perturbed)
+    cold = qp.solve_qp(perturbed)
+    assert first.status == warm.status == cold.status == Status.OK
+    np.testing.assert_allclose(warm.x, cold.x, atol=1e-7)
+    assert warm.iterations <= cold.iterations
+    other = random_qp(4, n=12, m=3)  # new structure: re-initialized, still right
+    np.testing.assert_allclose(solver.solve(other).x, qp.solve_qp(other).x, atol=1e-7)
+
+
+def test_validation_errors():
+    problem = random_qp(5)
+    with pytest.raises(ValueError, match="P must be"):
+        qp.solve_qp(problem._replace(P=sp.identity(3, format="csc")))
+    with pytest.raises(ValueError, match="NaN"):
+        qp.solve_qp(problem._replace(q=np.full(30, np.nan)))
+    with pytest.raises(ValueError, match="lb > ub"):
+        qp.solve_qp(problem._replace(lb=np.ones(30), ub=np.zeros(30)))
+    with pytest.raises(ValueError, match="together"):
+        qp.solve_qp(problem._replace(b=None))
+
+
+@pytest.mark.parametrize("continuity", [2, 3])
+def test_hermite_form_matches_control_point_form_and_clarabel(continuity):
+    pytest.importorskip("clarabel")  # a [bench] extra
+    rng = np.random.default_rng(6)
+    angle = np.cumsum(rng.uniform(-1.2, 1.2, 8))
+    steps = rng.uniform(0.5, 1.5, (8, 1)) * np.stack([np.cos(angle), np.sin(angle)], -1)
+    wp = np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+    durations = np.asarray(tj.allocate_times(jnp.asarray(wp), CFG))
+    lo, hi = np.minimum(wp[:-1], wp[1:]) - 0.02, np.maximum(wp[:-1], wp[1:]) + 0.02
+    fixed = np.ones(9, bool)
+    config = tj.TrajectoryConfig(continuity=continuity)
+    hermite = assemble.build_hermite_qp(wp, fixed, durations, config, None, lo, hi)
+    result = qp.solve_qp(hermite.problem, qp.QPConfig(interface="proxsuite"))
+    assert result.status == Status.OK
+    cp = hermite.control_points(result.x)
+    full = assemble.build_qp(wp, fixed, durations, config, None, lo, hi)
+    ref_cp = assemble.control_points_from_qp(qp.solve_qp(full).x, 8)
+    np.testing.assert_allclose(cp, ref_cp, atol=1e-6)
+    clarabel = qpsolvers.solve_problem(
+        qp.to_qpsolvers(hermite.problem),
+        solver="clarabel",
+        tol_gap_abs=1e-12,
+        tol_gap_rel=1e-12,
+        tol_feas=1e-12,
+    )
+    np.testing.assert_allclose(cp, hermite.control_points(clarabel.x), atol=1e-7)
+    assert np.all(cp >= lo[:, None] - 1e-8) and np.all(cp <= hi[:, None] + 1e-8)
+    banded = np.asarray(tj.min_jerk_banded(jnp.asarray(wp), jnp.asarray(durations)).control_points)
+    assert np.abs(banded - cp).max() > 1e-3  # the boxes bind
+
+
+def test_corridor_qp_custom_vjp_matches_finite_differences():
+    rng = np.random.default_rng(6)
+    angle = np.cumsum(rng.uniform(-1.2, 1.2, 6))
+    steps = rng.uniform(0.5, 1.5, (6, 1)) * np.stack([np.cos(angle), np.sin(angle)], -1)
+    wp = jnp.asarray(np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)]))
+    durations = tj.allocate_times(wp, CFG)
+    lo = jnp.minimum(wp[:-1], wp[1:]) - 0.02
+    hi = jnp.maximum(wp[:-1], wp[1:]) + 0.02
+
+    def loss(w, low, high):
+        cp, _ = tv.corridor_control_points(w, durations, low, high, CFG)
+        return jnp.sum(jnp.sin(3 * cp))
+
+    cp, status = tv.corridor_control_points(wp, durations, lo, hi, CFG)
+    assert int(status) == 0
+    banded = tj.min_jerk_banded(wp, durations).control_points
+    assert float(jnp.max(jnp.abs(cp - banded))) > 1e-3  # boxes bind: a real QP gradient
+    grads = jax.jit(jax.grad(loss, argnums=(0, 1, 2)))(wp, lo, hi)
+    args = [wp, lo, hi]
+    eps = 1e-4  # the solution is piecewise linear in the data: FD is exact up to O(eps^2)
+    for i, grad in enumerate(grads):
+        direction = jnp.asarray(rng.normal(size=args[i].shape))
+        plus, minus = list(args), list(args)
+        plus[i], minus[i] = args[i] + eps * direction, args[i] - eps * direction
+        fd = (loss(*plus) - loss(*minus)) / (2 * eps)
+        assert np.isclose(jnp.vdot(grad, direction), fd, rtol=1e-5), i
+    batched = jax.vmap(lambda w: tv.corridor_control_points(w, durations, lo, hi, CFG)[0])
+    np.testing.assert_allclose(batched(jnp.stack([wp, wp + 0.001]))[0], cp, atol=1e-12)
+
+
+def test_corridor_qp_custom_vjp_failure_is_finite():
+    wp = jnp.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    durations = jnp.array([1.0, 1.0])
+    lo = jnp.array([[0.0, -0.1], [0.5, 0.2]])  # misses waypoint 1: infeasible
+    hi = jnp.array([[1.0, 0.1], [1.1, 1.0]])
+    cp, status = tv.corridor_control_points(wp, durations, lo, hi, CFG)
+    assert int(status) == Status.INFEASIBLE and np.all(cp == 0)
+    grad = jax.grad(lambda w: jnp.sum(tv.corridor_control_points(w, durations, lo, hi, CFG)[0]))
+    assert np.all(grad(wp) == 0)
