@@ -15,11 +15,15 @@ $(STAMP): pyproject.toml | $(VENV)/bin/python
 demo: $(STAMP)
 	$(VENV)/bin/gapjax demo --out demo_out
 
+# Two test processes (pytest-xdist), the slowest 15 tests listed, the wall time printed.
 test: $(STAMP) lint
-	$(PY) -m pytest -q
+	@start=$$(date +%s); \
+	$(PY) -m pytest -q -n 2 --durations=15; status=$$?; \
+	echo "make test: pytest took $$(( $$(date +%s) - start )) s of wall time"; exit $$status
 
+# The long checks, with XLA's default optimisation level (XLA_FLAGS set, empty).
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	XLA_FLAGS= $(PY) -m pytest -q -m slow --durations=15
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check gapjax tests sweeps notebooks

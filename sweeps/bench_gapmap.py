@@ -25,6 +25,7 @@ import numpy as np
 from scipy import ndimage
 
 from gapjax.testing import oracle_gap_map, scipy_gap_map
+from gapjax.testing.bench import machine
 from gapjax.testing.data import MPD_FILES, mpd_crops
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -92,7 +93,7 @@ def run_benchmark(quick: bool) -> dict:
     peers["oracle_big_s"] = 0.0 if quick else _median_time(lambda: oracle_gap_map(big, cfg_big), 1)
     gap_small = t_small / n_small
     return {
-        "device": str(jax.devices()[0]),
+        "machine": machine(),
         "quick": quick,
         "big_shape": list(big.shape),
         "small_batch": n_small,

@@ -53,6 +53,7 @@ from gapjax.testing import grid_graph, heapq_astar, scipy_distances
 from gapjax.testing.bench import (
     GOAL_EXPANDED_RATIO,
     GOAL_LENGTH_RATIO,
+    machine,
     parse_variants,
     speed_goal_ratio,
     variant_config,
@@ -643,8 +644,7 @@ def main(argv=None):
     report = {
         "quick": args.quick,
         "variants": args.variants.split(","),
-        "device": jax.devices()[0].device_kind,
-        "jax": jax.__version__,
+        "machine": machine(),
         "part": args.part,
         "maps": maps,
         "planners": planners,

@@ -30,6 +30,7 @@ import qpsolvers
 import scipy.linalg
 
 from gapjax import trajectory as tj
+from gapjax.testing.bench import machine
 from gapjax.trajectory import assemble, banded, bernstein, qp
 
 PEERS = ("osqp", "clarabel", "piqp")
@@ -354,6 +355,7 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     payload = {
+        "machine": machine(),
         "sizes": sizes,
         "batch": batch,
         "repeats": repeats,

@@ -1,13 +1,32 @@
-"""Test-session settings: float64 everywhere (exact path lengths, tight QP tolerances)."""
+"""Test-session settings.
 
+* float64 everywhere (exact path lengths, tight QP tolerances);
+* JAX's persistent compilation cache in the virtual environment (``GAPJAX_TEST_JAX_CACHE``
+  overrides the folder, an empty value turns it off), so that the test processes of one run
+  and later runs load the programs another one compiled;
+* XLA's CPU backend at optimisation level 0 unless ``XLA_FLAGS`` is set (``make test-slow``
+  sets it empty): the same programs, compiled by LLVM without its optimisation passes, in
+  about 0.75x the time (compiling is most of the suite's time; see docs/decisions.md).
+"""
+
+import os
 import pathlib
 
-import jax
-import pytest
+os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")  # before any backend
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data"
+CACHE = os.environ.get("GAPJAX_TEST_JAX_CACHE", str(ROOT / ".venv" / "jax-cache"))
 
 jax.config.update("jax_enable_x64", True)
-
-DATA = pathlib.Path(__file__).parent / "data"
+if CACHE:
+    os.environ["GAPJAX_TEST_JAX_CACHE"] = CACHE  # the benchmark scripts' child processes too
+    jax.config.update("jax_compilation_cache_dir", CACHE)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 
 @pytest.fixture

@@ -2,6 +2,7 @@
 benchmark scripts."""
 
 import functools
+import os
 import pathlib
 import subprocess
 import sys
@@ -52,6 +53,11 @@ def run_script(name: str, *args: str) -> str:
     """Runs ``sweeps/<name>.py`` with ``args`` as a user would (a child process); returns its
     standard output and fails the test with its standard error if it exits non-zero."""
     command = [sys.executable, str(SWEEPS / f"{name}.py"), *args]
-    child = subprocess.run(command, capture_output=True, text=True)
+    env = dict(os.environ)
+    if os.environ.get("GAPJAX_TEST_JAX_CACHE"):  # the test session's compilation cache
+        env["JAX_COMPILATION_CACHE_DIR"] = os.environ["GAPJAX_TEST_JAX_CACHE"]
+        env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+        env["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
+    child = subprocess.run(command, capture_output=True, text=True, env=env)
     assert child.returncode == 0, child.stderr[-4000:]
     return child.stdout

@@ -107,8 +107,8 @@ def solve_queries(
         closed by that engine, for the classical planner's relaxation engines the cells every
         best-first A* closes; pass ``AStarConfig(mode=planner)`` for a best-first A*'s count).
       weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
-        h stretched by the gap-route lower bound; the r / R factor of Eq 4-5 and Eq 6 are
-        left out by default because they measured longer paths or more cells).
+        h stretched by the gap-route lower bound, without the r / R factor of Eq 4-5 and
+        without Eq 6; ``docs/decisions.md`` says why).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
       prune_config: `PruneConfig`; default `PruneConfig()`.

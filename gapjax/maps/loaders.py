@@ -3,7 +3,7 @@
 
 Every malformed input raises `MapFormatError`, whose message names the file and, where there
 is one, the line. Loaders are eager Python (file parsing never runs under ``jit``); they return
-a `gapjax.grid.Grid`.
+a `gapjax.maps.Grid`.
 """
 
 from __future__ import annotations

@@ -43,3 +43,28 @@ def variant_key(config: AStarConfig) -> str:
     tiles per iteration."""
     tile = f"_t{config.tile}_c{config.tile_capacity}" if config.engine == "relax_tiled" else ""
     return f"{config.engine}_b{config.band:g}{tile}"
+
+
+def machine() -> dict:
+    """What the benchmark ran on: CPU model, core count, platform and JAX version (the CPU
+    under these machines changes between runs, so every results file records it)."""
+    import os
+    import platform
+
+    import jax
+
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as info:
+            names = [line.split(":", 1)[1] for line in info if line.startswith("model name")]
+        model = names[0].strip() if names else model
+    except OSError:
+        pass
+    return {
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "jax": jax.__version__,
+        "device": jax.devices()[0].device_kind,
+    }

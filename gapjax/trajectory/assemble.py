@@ -106,7 +106,7 @@ def build_qp(
       box_lo_world, box_hi_world: (K, 2) [m] or None (equality-only).
 
     Returns:
-      `gapjax.qp.QPProblem` (eager numpy / scipy).
+      `gapjax.trajectory.qp.QPProblem` (eager numpy / scipy).
     """
     points = np.asarray(points_world, dtype=float)
     durations = np.asarray(durations, dtype=float)
@@ -149,7 +149,7 @@ class HermiteQP(NamedTuple):
     free joints; C0-C2 hold by construction. Control points are ``basis @ z + offset``.
 
     Attributes:
-      problem: `gapjax.qp.QPProblem` over ``x = [z_x, z_y]``; boxes are rows of ``C``.
+      problem: `gapjax.trajectory.qp.QPProblem` over ``x = [z_x, z_y]``; boxes are rows of ``C``.
       basis: (6K, n) sparse map, shared by both axes.
       offset: (6K, 2) contribution of the known joint values.
       feasible: False when a control point fixed by the data (a waypoint) leaves its box.

@@ -29,9 +29,9 @@ class TrajectoryConfig:
       corridor: use corridor boxes when `fit_trajectory` gets a grid.
       qp_form: "hermite" (joint velocities/accelerations as variables, `build_hermite_qp`)
         or "control_points" (all Bernstein control points, `build_qp`); same minimizer.
-      qp_interface: `gapjax.qp.QPConfig.interface`: "proxsuite" (direct, two-sided rows
-        native; measured faster on the hermite form) or "qpsolvers".
-      qp_preconditioner: `gapjax.qp.QPConfig.preconditioner`.
+      qp_interface: `gapjax.trajectory.qp.QPConfig.interface`: "proxsuite" (direct,
+        two-sided rows native; the default) or "qpsolvers".
+      qp_preconditioner: `gapjax.trajectory.qp.QPConfig.preconditioner`.
       max_box_growth: growth rounds (cells per side) of each corridor box.
       samples_per_segment: dense samples per segment for clearance and curvature checks.
       curvature_min_speed: speeds below this fraction of ``v_max`` are left out of

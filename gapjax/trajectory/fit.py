@@ -40,8 +40,8 @@ def solve_corridor_qp(
     """Builds and solves the trajectory QP with ProxQP (eager), in ``config.qp_form``.
 
     Returns:
-      (control_points (K, 6, 2) numpy, `gapjax.qp.QPResult`); the control points are zeros
-      when the solve failed (never NaN).
+      (control_points (K, 6, 2) numpy, `gapjax.trajectory.qp.QPResult`); the control points
+      are zeros when the solve failed (never NaN).
     """
     qp_config = QPConfig(
         eps_abs=config.eps_abs,
