@@ -219,12 +219,14 @@ def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
     jax.block_until_ready(batched(wps, durs))
     compile_s[f"banded_vmap{batch}_N{n_seg}"] = time.perf_counter() - start
     ms = median_ms(lambda: jax.block_until_ready(batched(wps, durs)), max(3, repeats // 4))
-    rows.append(row(n_seg, "eq", f"gapjax banded vmap x{batch} (per traj)", ms / batch, 0.0,
-                    f"batch call {ms:.2f} ms"))  # fmt: skip
-    rows.append(row(n_seg, "eq", "LAPACK solve_banded", single["lapack"], diff_to(ref, lapack),
-                    "solve only"))  # fmt: skip
-    rows.append(row(n_seg, "eq", "LAPACK solve_banded + control points", single["lapack_cp"],
-                    diff_to(ref, lapack), "solve + Hermite->Bernstein (numpy)"))  # fmt: skip
+    name = f"gapjax banded vmap x{batch} (per traj)"
+    rows.append(row(n_seg, "eq", name, ms / batch, 0.0, f"batch call {ms:.2f} ms"))
+    lapack_diff = diff_to(ref, lapack)
+    rows.append(
+        row(n_seg, "eq", "LAPACK solve_banded", single["lapack"], lapack_diff, "solve only")
+    )
+    name, note = "LAPACK solve_banded + control points", "solve + Hermite->Bernstein (numpy)"
+    rows.append(row(n_seg, "eq", name, single["lapack_cp"], lapack_diff, note))
     rows += qp_rows(n_seg, "eq", forms(waypoints, durations, None), ref, repeats)
     return rows
 
@@ -267,8 +269,8 @@ def warm_row(n_seg, waypoints, durations, boxes, problem, cold, repeats):
         iters.append(warm.iterations)
         again = qp.solve_qp(h.problem, qp.QPConfig(interface="proxsuite"))
         diffs.append(diff_to(h.control_points(again.x), h.control_points(warm.x)))
-    note = (f"median iterations {statistics.median(iters)} (cold {cold.iterations}); "
-            "diff vs a cold solve of the moved problem")  # fmt: skip
+    note = f"median iterations {statistics.median(iters)} (cold {cold.iterations}); "
+    note += "diff vs a cold solve of the moved problem"
     name = "gapjax.qp WarmQP re-solve hermite"
     return row(n_seg, "corridor", name, 1e3 * statistics.median(times), max(diffs), note)
 
@@ -278,8 +280,8 @@ def print_table(rows):
     print(header)
     print("-" * len(header))
     for r in rows:
-        print(f"{r['n_segments']:>4} {r['problem']:9} {r['method']:50} {r['median_ms']:>10.3f} "
-              f"{r['ratio']:>8.2f} {r['max_diff']:>9.1e}  {r['note']}")  # fmt: skip
+        cells = f"{r['n_segments']:>4} {r['problem']:9} {r['method']:50} {r['median_ms']:>10.3f}"
+        print(f"{cells} {r['ratio']:>8.2f} {r['max_diff']:>9.1e}  {r['note']}")
 
 
 def add_ratios(rows):
@@ -302,10 +304,8 @@ def goal_checks(rows) -> dict:
     """The issue's goals, from the rows of this run (None where a size was not run)."""
 
     def ms(n_seg, problem, method):
-        found = [
-            r for r in rows
-            if r["n_segments"] == n_seg and r["problem"] == problem and r["method"] == method
-        ]  # fmt: skip
+        key = (n_seg, problem, method)
+        found = [r for r in rows if (r["n_segments"], r["problem"], r["method"]) == key]
         return found[0]["median_ms"] if found else None
 
     corridor = ms(50, "corridor", "gapjax.qp proxqp proxsuite hermite")

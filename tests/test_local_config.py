@@ -43,9 +43,11 @@ def test_configs_are_hashable_and_validated():
     from gapjax.local import DWAConfig, RobotConfig
 
     assert hash(DWAConfig()) == hash(DWAConfig()) and hash(RobotConfig()) == hash(RobotConfig())
-    assert DWAConfig(num_v=10, num_w=100).num_samples == 1000
-    with pytest.raises(ValueError, match="num_w"):
-        DWAConfig(num_w=0)
+    assert DWAConfig(num_v=10, num_w=100).num_samples == 1001  # the grid + the current command
+    assert DWAConfig().num_samples >= 4096  # the default size
+    for bad in ({"num_w": 1}, {"arc": "spline"}, {"scorer": "x"}, {"gap_reward": "inverse"}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            DWAConfig(**bad)
     with pytest.raises(ValueError, match="radius_m"):
         RobotConfig(radius_m=float("nan"))
     with pytest.raises(ValueError, match="v_min"):

@@ -28,6 +28,7 @@ from gapjax.search import (
     plan,
 )
 from gapjax.testing import (
+    astar_f_plane,
     dijkstra,
     free_cells,
     grid_graph,
@@ -36,7 +37,6 @@ from gapjax.testing import (
     octile_plane,
     path_error,
     random_grid,
-    scipy_distances,
 )
 from gapjax.testing.traces import count_traces
 
@@ -145,9 +145,7 @@ def test_expanded_within_astar_bounds(data_dir):
     graph = grid_graph(occ)
     for k in range(0, 1000, 250):
         start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
-        g_star = scipy_distances(graph, occ.shape, start)
-        f = g_star + octile_plane(occ.shape, goal)
-        c_star = g_star[goal]
+        f, c_star = astar_f_plane(graph, occ, start, goal)
         must, may = int(np.sum(f < c_star - 1e-9)), int(np.sum(f <= c_star + 1e-9))
         result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
         ref_len, ref_closed = heapq_astar(occ, start, goal)

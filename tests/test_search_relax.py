@@ -16,12 +16,11 @@ from gapjax.maps import load_map, load_scen
 from gapjax.search import AStarConfig, AStarWeights, plan
 from gapjax.search.keys import CARDINAL_KEY, DIAGONAL_KEY
 from gapjax.testing import (
+    astar_f_plane,
     dijkstra,
     grid_graph,
     heapq_astar,
-    octile_plane,
     random_grid,
-    scipy_distances,
 )
 from gapjax.testing.traces import count_traces
 
@@ -70,9 +69,7 @@ def test_relax_expanded_is_what_every_astar_closes(data_dir, config):
     graph = grid_graph(occ)
     for k in range(0, 1000, 200):
         start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
-        g_star = scipy_distances(graph, occ.shape, start)
-        f = g_star + octile_plane(occ.shape, goal)
-        c_star = g_star[goal]
+        f, c_star = astar_f_plane(graph, occ, start, goal)
         must = f < c_star - 1e-9
         must[start] = True
         result = plan(occ, start, goal, config, AStarWeights.classical())

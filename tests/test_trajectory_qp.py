@@ -35,10 +35,8 @@ def test_solve_qp_kkt_and_direct_proxsuite():
     residual, sign_ok = kkt_residual(problem, result.x)
     assert residual < 1e-7 and sign_ok
     n = problem.q.shape[0]
-    direct = proxqp.dense.solve(
-        problem.P.toarray(), problem.q, problem.A.toarray(), problem.b,
-        np.eye(n), problem.lb, problem.ub, eps_abs=1e-10,
-    )  # fmt: skip
+    dense = (problem.P.toarray(), problem.q, problem.A.toarray(), problem.b)
+    direct = proxqp.dense.solve(*dense, np.eye(n), problem.lb, problem.ub, eps_abs=1e-10)
     np.testing.assert_allclose(result.x, direct.x, atol=1e-6)
     assert result.iterations > 0 and result.time_s > 0
 

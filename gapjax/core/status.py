@@ -23,6 +23,8 @@ class Status(enum.IntEnum):
       NOT_CONVERGED: an iterative solver stopped at its iteration cap.
       CORRIDOR_FAILED: no collision-free corridor of boxes covers the path (trajectory).
       REGION_OVERFLOW: more gap regions than the static capacity (the extra ones unlabelled).
+      NO_ADMISSIBLE: no DWA sample is admissible (all collide); the command is a recovery
+        rotation toward the sub-goal.
     """
 
     OK = 0
@@ -34,6 +36,7 @@ class Status(enum.IntEnum):
     NOT_CONVERGED = 6
     CORRIDOR_FAILED = 7
     REGION_OVERFLOW = 8
+    NO_ADMISSIBLE = 9
 
 
 def status_name(code) -> str:

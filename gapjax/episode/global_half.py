@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import validate as check
 from gapjax.core.status import Status
 from gapjax.gaps import GapConfig, GapMap, gap_map
 from gapjax.local.robot import RobotConfig
@@ -114,10 +115,7 @@ class PipelineConfig:
     prune: PruneConfig = PruneConfig()
 
     def __post_init__(self):
-        if self.pipeline not in PIPELINES:
-            raise ValueError(
-                f"PipelineConfig.pipeline must be one of {sorted(PIPELINES)}, got {self.pipeline!r}"
-            )
+        check.one_of(self, "pipeline", tuple(PIPELINES))
 
     @property
     def planner(self) -> str:

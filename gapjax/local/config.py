@@ -6,33 +6,75 @@ import dataclasses
 
 from gapjax.core import validate as check
 
+SCORERS = ("gap", "pythonrobotics")
+ARCS = ("exact", "euler")
+ADMISSIBILITY = ("horizon", "braking")
+GAP_REWARDS = ("bounded", "reciprocal")
+
 
 @dataclasses.dataclass(frozen=True)
 class DWAConfig:
     """Static settings of the DWA local planner and its closed loop (Eq 7-16, Sec 2.2.2).
 
     Attributes:
-      num_v, num_w: samples of the dynamic window along v and w (``num_v * num_w`` arcs are
-        scored at once with ``vmap``).
+      num_v, num_w: the regular grid of samples over the dynamic window (endpoints
+        included); one more sample is the current command, so ``num_v * num_w + 1`` arcs are
+        scored at once.
       horizon_s: prediction horizon of each constant-(v, w) arc [s].
+      horizon_steps: points checked along each arc (every ``horizon_s / horizon_steps`` s).
+      arc: "exact" (closed-form circular arcs) or "euler" (Eq 14-16 read literally, stepped
+        as PythonRobotics does); see `gapjax.local.model`.
+      scorer: "gap" (Eq 10: heading, clearance, velocity and the gap term, each normalized
+        over the admissible samples, the highest total wins) or "pythonrobotics" (the
+        conventional DWA: to-goal, speed and obstacle costs, the lowest total wins).
+      admissibility: "horizon" (a sample whose arc comes within the robot radius of an
+        obstacle anywhere on the horizon is out) or "braking" (Fox et al. 1997: out when the
+        robot could not stop before the first such point, v > sqrt(2 a_max d)).
+      clearance_cap_m: clearances above this count as this much (the clearance term).
+      sensor_range_m: gap regions whose middle point is farther than this are not seen.
+      gap_reward: Eq 11's reward of a sample heading d away from the guidance angle:
+        "bounded" ((pi - |d|) / pi) or "reciprocal" (the paper's 1 / (|d| + gap_eps)).
+      gap_eps: guard of the reciprocal reward [rad].
       max_steps: closed-loop steps of one episode (a ``lax.scan`` length).
       subgoal_threshold_m: distance at which the guidance sub-goal switches to the next [m].
       goal_tolerance_m: distance to the goal that counts as arrival [m].
     """
 
-    num_v: int = 21
-    num_w: int = 41
+    num_v: int = 64
+    num_w: int = 64
     horizon_s: float = 2.0
+    horizon_steps: int = 20
+    arc: str = "exact"
+    scorer: str = "gap"
+    admissibility: str = "horizon"
+    clearance_cap_m: float = 1.0
+    sensor_range_m: float = 5.0
+    gap_reward: str = "bounded"
+    gap_eps: float = 0.1
     max_steps: int = 400
     subgoal_threshold_m: float = 0.5
     goal_tolerance_m: float = 0.2
 
     def __post_init__(self):
-        for name in ("num_v", "num_w", "max_steps"):
+        for name in ("num_v", "num_w"):
+            check.integer(self, name, low=2)
+        for name in ("horizon_steps", "max_steps"):
             check.integer(self, name, low=1)
-        for name in ("horizon_s", "subgoal_threshold_m", "goal_tolerance_m"):
+        for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps"):
             check.number(self, name, positive=True)
+        for name in ("subgoal_threshold_m", "goal_tolerance_m"):
+            check.number(self, name, positive=True)
+        check.one_of(self, "arc", ARCS)
+        check.one_of(self, "scorer", SCORERS)
+        check.one_of(self, "admissibility", ADMISSIBILITY)
+        check.one_of(self, "gap_reward", GAP_REWARDS)
 
     @property
     def num_samples(self) -> int:
-        return self.num_v * self.num_w
+        """Arcs scored per step: the grid plus the current command."""
+        return self.num_v * self.num_w + 1
+
+    @property
+    def step_s(self) -> float:
+        """Time between the points checked along an arc [s]."""
+        return self.horizon_s / self.horizon_steps

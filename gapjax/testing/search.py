@@ -142,6 +142,14 @@ def scipy_distances(graph, shape, start) -> np.ndarray:
     return dist.reshape(shape)
 
 
+def astar_f_plane(graph, occ, start, goal) -> tuple[np.ndarray, float]:
+    """(f* = g* + octile plane (H, W), C* = g*(goal)): with scipy's exact distances g* from
+    ``start`` over ``graph`` (`grid_graph`). Every best-first A* with the octile heuristic
+    closes the cells with f* < C* and none with f* > C*."""
+    g_star = scipy_distances(graph, occ.shape, start)
+    return g_star + octile_plane(occ.shape, goal), float(g_star[tuple(goal)])
+
+
 def random_grid(rng, shape, density) -> np.ndarray:
     """(H, W) bool grid with obstacles drawn independently with probability ``density``."""
     return rng.random(shape) < density

@@ -15,6 +15,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import validate as check
 from gapjax.trajectory.config import Trajectory
 from gapjax.trajectory.evaluate import evaluate, sample_times
 
@@ -32,8 +33,8 @@ class GuidanceConfig:
     samples_per_segment: int = 32
 
     def __post_init__(self):
-        if self.num_subgoals < 1 or self.samples_per_segment < 2:
-            raise ValueError("num_subgoals must be >= 1 and samples_per_segment >= 2")
+        check.integer(self, "num_subgoals", low=1)
+        check.integer(self, "samples_per_segment", low=2)
 
 
 def arc_length_table(traj: Trajectory, samples_per_segment: int):

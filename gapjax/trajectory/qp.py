@@ -23,6 +23,7 @@ import qpsolvers
 import scipy.sparse as sp
 from proxsuite import proxqp
 
+from gapjax.core import validate as check
 from gapjax.core.status import Status
 
 
@@ -51,10 +52,10 @@ class QPConfig:
     check_duality_gap: bool = True
 
     def __post_init__(self):
-        if self.interface not in ("qpsolvers", "proxsuite"):
-            raise ValueError(f"interface must be 'qpsolvers' or 'proxsuite', got {self.interface}")
-        if not (self.eps_abs > 0 and self.eps_rel >= 0 and self.max_iter >= 1):
-            raise ValueError("need eps_abs > 0, eps_rel >= 0 and max_iter >= 1")
+        check.one_of(self, "interface", ("qpsolvers", "proxsuite"))
+        check.number(self, "eps_abs", positive=True)
+        check.number(self, "eps_rel", low=0)
+        check.integer(self, "max_iter", low=1)
 
 
 class QPProblem(NamedTuple):

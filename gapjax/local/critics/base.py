@@ -1,0 +1,33 @@
+"""What every critic reads."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+
+from gapjax.local.model import RobotState
+from gapjax.local.predict import Prediction
+from gapjax.local.samples import Samples
+from gapjax.local.weights import DWAWeights
+from gapjax.local.world import LocalWorld
+
+
+class Context(NamedTuple):
+    """One DWA step's inputs and its predicted arcs (a pytree).
+
+    Attributes:
+      state: the robot's `RobotState`.
+      subgoal_xy: (2,) the sub-goal [m] the step steers to.
+      world: the `LocalWorld`.
+      samples: the `Samples`.
+      prediction: the samples' `Prediction`.
+      weights: the `DWAWeights` (the gap critic reads its utility weights).
+    """
+
+    state: RobotState
+    subgoal_xy: jax.Array
+    world: LocalWorld
+    samples: Samples
+    prediction: Prediction
+    weights: DWAWeights

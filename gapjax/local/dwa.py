@@ -1,0 +1,204 @@
+"""One DWA control step: score every sample of the dynamic window, then choose.
+
+``scorer="gap"`` (Eq 10): G = a heading + b clearance + c velocity + e gap, each term divided
+by its largest value over the admissible samples (so each lies in [0, 1], as Fox et al.
+normalize them); the highest G wins. ``scorer="pythonrobotics"`` (the conventional DWA, the
+semantics of PythonRobotics' ``dynamic_window_approach.py``): cost = a |heading error| +
+c (v_max - v) + b / (distance to the nearest obstacle), the lowest cost wins; its score is
+the negated cost. Either way an inadmissible sample never wins.
+
+Execution uses the hard choice (`dwa_step`: argmax, ties to the lowest index); the soft twin
+(`soft_command`) is the softmax(score / temperature)-weighted mean of the admissible samples'
+commands, differentiable in the weights. With no admissible sample both return the recovery
+command: the slowest speed of the window, turning toward the sub-goal.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from gapjax.core.status import Status
+from gapjax.local.config import DWAConfig
+from gapjax.local.critics import (
+    Context,
+    clearance_term,
+    gap_term,
+    guidance_angle,
+    heading_error,
+    heading_term,
+    velocity_term,
+)
+from gapjax.local.model import RobotState, bearing, dynamic_window, wrap
+from gapjax.local.predict import admissible, predict
+from gapjax.local.robot import RobotConfig
+from gapjax.local.samples import Samples, window_samples
+from gapjax.local.weights import DWAWeights
+from gapjax.local.world import LocalWorld
+
+TERMS = ("heading", "clearance", "velocity", "gap")
+
+
+class Scored(NamedTuple):
+    """Every sample of one step with its score.
+
+    Attributes:
+      samples: the `Samples`.
+      score: (K,) score (higher is better; only the admissible samples' count).
+      admissible: (K,) bool.
+      terms: (K, 4) the terms in `TERMS` order: normalized (scorer "gap") or the costs
+        (scorer "pythonrobotics": heading error [rad], v_max - v [m/s], 1 / distance [1/m],
+        0).
+      guidance: () the gap term's guidance angle [rad] (0 when no gap is seen).
+    """
+
+    samples: Samples
+    score: jax.Array
+    admissible: jax.Array
+    terms: jax.Array
+    guidance: jax.Array
+
+
+class DWAResult(NamedTuple):
+    """The hard choice of one step.
+
+    Attributes:
+      v, w: the command [m/s], [rad/s].
+      index: int32 chosen sample (K = num_samples when recovering).
+      admissible: int32 number of admissible samples.
+      status: int32 `Status.OK`, or `Status.NO_ADMISSIBLE` (the recovery command).
+      terms: (4,) the chosen sample's terms (`Scored.terms`; zeros when recovering).
+      score: the chosen sample's score (0 when recovering).
+    """
+
+    v: jax.Array
+    w: jax.Array
+    index: jax.Array
+    admissible: jax.Array
+    status: jax.Array
+    terms: jax.Array
+    score: jax.Array
+
+
+def _normalized(term: jax.Array, ok: jax.Array) -> jax.Array:
+    """``term`` divided by its largest value over the admissible samples (0 if that is 0)."""
+    top = jnp.max(jnp.where(ok, term, 0.0))
+    return term / jnp.where(top > 0, top, 1.0)
+
+
+def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, soft: bool):
+    angle, seen = guidance_angle(context, config.sensor_range_m, robot.radius_m, soft)
+    raw = (
+        heading_term(context),
+        clearance_term(context, config.clearance_cap_m),
+        velocity_term(context),
+        gap_term(context, angle, seen, config.gap_reward, config.gap_eps),
+    )
+    terms = jnp.stack([_normalized(term, ok) for term in raw], axis=-1)
+    weights = context.weights
+    gains = jnp.stack([weights.heading, weights.clearance, weights.velocity, weights.gap])
+    return terms @ gains.astype(terms.dtype), terms, jnp.where(seen, angle, 0.0)
+
+
+def _pythonrobotics_scores(context: Context, robot: RobotConfig):
+    distance = context.prediction.clearance_m + robot.radius_m
+    obstacle = 1.0 / jnp.where(distance > 0, distance, 1.0)
+    costs = (heading_error(context), robot.v_max - context.samples.v, obstacle)
+    terms = jnp.stack([*costs, jnp.zeros_like(obstacle)], axis=-1)
+    weights = context.weights
+    gains = jnp.stack([weights.heading, weights.velocity, weights.clearance])
+    cost = terms[:, :3] @ gains.astype(terms.dtype)
+    return -cost, terms, jnp.zeros((), terms.dtype)
+
+
+@functools.partial(jax.jit, static_argnames=("robot", "config", "soft"))
+def score_samples(
+    state: RobotState,
+    subgoal_xy,
+    world: LocalWorld,
+    weights: DWAWeights,
+    robot: RobotConfig,
+    config: DWAConfig,
+    soft: bool = False,
+) -> Scored:
+    """Samples, their predicted arcs, admissibility and scores for one step (``soft``: the
+    gap term's guidance angle from its soft twin)."""
+    samples = window_samples(state, robot, config)
+    prediction = predict(state, samples, world, robot, config)
+    ok = admissible(prediction, samples, robot, config)
+    subgoal_xy = jnp.asarray(subgoal_xy, state.xy.dtype)
+    context = Context(state, subgoal_xy, world, samples, prediction, weights)
+    if config.scorer == "gap":
+        score, terms, guidance = _gap_scores(context, ok, robot, config, soft)
+    else:
+        score, terms, guidance = _pythonrobotics_scores(context, robot)
+    return Scored(samples, score, ok, terms, guidance)
+
+
+def recovery_command(state: RobotState, subgoal_xy, robot: RobotConfig):
+    """(v, w): the slowest speed of the window, turning toward the sub-goal as fast as the
+    window allows (at most the heading error per control period)."""
+    window = dynamic_window(state, robot)
+    error = wrap(bearing(jnp.asarray(subgoal_xy) - state.xy) - state.yaw)
+    return window.v_lo, jnp.clip(error / robot.dt, window.w_lo, window.w_hi)
+
+
+def choose(scored: Scored, state: RobotState, subgoal_xy, robot: RobotConfig) -> DWAResult:
+    """The hard choice: the highest score (ties to the lowest index), or the recovery."""
+    count = jnp.sum(scored.admissible, dtype=jnp.int32)
+    best = jnp.argmax(jnp.where(scored.admissible, scored.score, -jnp.inf)).astype(jnp.int32)
+    any_ok = count > 0
+    v_rec, w_rec = recovery_command(state, subgoal_xy, robot)
+    samples = scored.samples
+    return DWAResult(
+        v=jnp.where(any_ok, samples.v[best], v_rec),
+        w=jnp.where(any_ok, samples.w[best], w_rec),
+        index=jnp.where(any_ok, best, samples.v.shape[0]).astype(jnp.int32),
+        admissible=count,
+        status=jnp.where(any_ok, Status.OK, Status.NO_ADMISSIBLE).astype(jnp.int32),
+        terms=jnp.where(any_ok, scored.terms[best], 0.0),
+        score=jnp.where(any_ok, scored.score[best], 0.0),
+    )
+
+
+def soft_choice(scored: Scored, temperature, state: RobotState, subgoal_xy, robot: RobotConfig):
+    """(v, w): the softmax(score / temperature)-weighted mean of the admissible samples'
+    commands, or the recovery command when none is admissible. Differentiable in the scores
+    and the temperature; tends to the hard choice as the temperature goes to 0."""
+    ok = scored.admissible
+    any_ok = jnp.any(ok)
+    logits = jnp.where(ok, scored.score, 0.0) / temperature  # finite: no NaN in gradients
+    share = jax.nn.softmax(jnp.where(ok | ~any_ok, logits, -jnp.inf)) * ok
+    v_rec, w_rec = recovery_command(state, subgoal_xy, robot)
+    v = jnp.where(any_ok, share @ scored.samples.v, v_rec)
+    return v, jnp.where(any_ok, share @ scored.samples.w, w_rec)
+
+
+@functools.partial(jax.jit, static_argnames=("robot", "config"))
+def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
+    """One control step's command (`DWAResult`), the hard choice.
+
+    Args:
+      state: `RobotState` (traced).
+      subgoal_xy: (2,) sub-goal [m] (traced).
+      world: `LocalWorld` (traced).
+      weights: `DWAWeights` (traced: new values do not recompile).
+      robot: `RobotConfig` (static); config: `DWAConfig` (static).
+
+    Returns:
+      `DWAResult`. Batch over states, sub-goals, worlds or weights with `jax.vmap`.
+    """
+    scored = score_samples(state, subgoal_xy, world, weights, robot, config)
+    return choose(scored, state, subgoal_xy, robot)
+
+
+@functools.partial(jax.jit, static_argnames=("robot", "config"))
+def soft_command(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
+    """The differentiable twin of `dwa_step`'s (v, w) (`soft_choice` with
+    ``weights.temperature``, the gap term's soft guidance angle). Differentiable in the
+    weights."""
+    scored = score_samples(state, subgoal_xy, world, weights, robot, config, soft=True)
+    return soft_choice(scored, weights.temperature, state, subgoal_xy, robot)

@@ -1,0 +1,319 @@
+"""One DWA control step (gapjax.local) against the numpy reference of gapjax.testing.local,
+plus the model, the window, soft selection, gradients and edge cases."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from gapjax.core import Status
+from gapjax.gaps import GapConfig, gap_map
+from gapjax.local import (
+    DWAConfig,
+    DWAWeights,
+    RobotConfig,
+    RobotState,
+    arc_table,
+    dwa_step,
+    dynamic_window,
+    local_world,
+    predict,
+    score_samples,
+    soft_command,
+    window_samples,
+)
+from gapjax.maps import make_grid
+from gapjax.testing.local import loop_scores, reference_scores
+from gapjax.testing.traces import count_traces
+
+ROBOT = RobotConfig()
+SMALL = DWAConfig(num_v=7, num_w=9, horizon_steps=8)  # 64 samples: a fast reference
+SHAPE, RES = (24, 24), 0.25  # 6 m x 6 m maps
+
+
+def _random_map(rng) -> np.ndarray:
+    """Clutter plus a wall with one door: gap regions for the gap term."""
+    occ = rng.random(SHAPE) < rng.uniform(0.0, 0.12)
+    col, door = rng.integers(6, 18), rng.integers(2, 18)
+    occ[:, col] = True
+    occ[door : door + rng.integers(3, 6), col] = False
+    return occ
+
+
+@functools.cache
+def _worlds(count: int = 8):
+    """``count`` random maps as one stacked `LocalWorld` (a leading map axis)."""
+    rng = np.random.default_rng(1)
+    config = GapConfig.from_robot(SHAPE, 2.0, max_regions=16)
+    worlds = []
+    for _ in range(count):
+        grid = make_grid(_random_map(rng), RES)
+        worlds.append(local_world(grid, gap_map(grid.occupied, config)))
+    return jax.tree.map(lambda *xs: jnp.stack(xs), *worlds)
+
+
+def _random_cases(rng, count: int, n_maps: int):
+    """States (mostly where the robot fits: 1 in 10 anywhere), sub-goals, map indices and
+    weights, drawn at random."""
+    maps = rng.integers(0, n_maps, count)
+    clearance = np.asarray(_worlds().clearance_m)
+    xy = rng.uniform(0.3, 5.7, (count, 2))
+    for k in range(count):
+        fits = np.argwhere(clearance[maps[k]] > ROBOT.radius_m + 0.05)
+        if rng.random() < 0.9 and len(fits):
+            row, col = fits[rng.integers(len(fits))]
+            xy[k] = ((col + 0.5) * RES, (SHAPE[0] - row - 0.5) * RES)
+    states = RobotState(
+        jnp.asarray(xy),
+        jnp.asarray(rng.uniform(-np.pi, np.pi, count)),
+        jnp.asarray(rng.uniform(0.0, 0.6 * ROBOT.v_max, count) * (rng.random(count) < 0.9)),
+        jnp.asarray(rng.uniform(-ROBOT.w_max, ROBOT.w_max, count) * (rng.random(count) < 0.9)),
+    )
+    goals = jnp.asarray(rng.uniform(0.3, 5.7, (count, 2)))
+    raw = rng.uniform(0.0, 1.5, (count, 7))
+    raw[:, 6] = 0.05
+    weights = DWAWeights(*(jnp.asarray(raw[:, k]) for k in range(7)))
+    return states, goals, maps, weights
+
+
+def _case(tree, k):
+    return jax.tree.map(lambda x: np.asarray(x)[k], tree)
+
+
+def _reference(states, goals, worlds, maps, weights, k, config):
+    state = _case(states, k)
+    world = _case(worlds, maps[k])
+    weights_k = DWAWeights(*(float(np.asarray(x)[k]) for x in weights))
+    ends = (*state.xy, state.yaw, state.v, state.w)
+    return reference_scores(ends, np.asarray(goals[k]), world, weights_k, ROBOT, config)
+
+
+@pytest.mark.parametrize("scorer", ["gap", "pythonrobotics"])
+def test_hard_choice_equals_numpy_reference_on_1000_cases(scorer):
+    """Random states, maps, sub-goals and weights (1,500 cases, at least 1,000 of them with
+    an admissible sample): the same sample is chosen (or, on a near tie, one whose reference
+    score is within 1e-9 of the best), the same samples are admissible, a chosen arc never
+    touches an obstacle when an admissible one exists, and with none the step recovers."""
+    config = dataclasses.replace(SMALL, scorer=scorer)
+    worlds = _worlds()
+    count = 1500
+    states, goals, maps, weights = _random_cases(np.random.default_rng(2), count, 8)
+    world_of = jax.tree.map(lambda x: x[maps], worlds)
+    step = jax.vmap(dwa_step, in_axes=(0, 0, 0, 0, None, None))
+    out = step(states, goals, world_of, weights, ROBOT, config)
+    scored = jax.vmap(score_samples, in_axes=(0, 0, 0, 0, None, None))(
+        states, goals, world_of, weights, ROBOT, config
+    )
+    recoveries = 0
+    for k in range(count):
+        ref = _reference(states, goals, worlds, maps, weights, k, config)
+        np.testing.assert_array_equal(np.asarray(scored.admissible[k]), ref.admissible)
+        chosen = int(out.index[k])
+        if ref.choice < 0:
+            recoveries += 1
+            assert int(out.status[k]) == Status.NO_ADMISSIBLE and chosen == config.num_samples
+            continue
+        assert int(out.status[k]) == Status.OK and ref.admissible[chosen]
+        assert chosen == ref.choice or abs(ref.score[chosen] - ref.score[ref.choice]) <= 1e-9
+        assert float(out.v[k]) == pytest.approx(ref.v[chosen], abs=1e-12)
+        assert float(out.w[k]) == pytest.approx(ref.w[chosen], abs=1e-12)
+    assert 0 < recoveries <= count - 1000
+
+
+@pytest.mark.parametrize("arc", ["exact", "euler"])
+def test_pythonrobotics_loop_and_vectorized_reference_agree(arc):
+    """The per-sample Python loop (the benchmark's PythonRobotics-style peer) and the
+    vectorized reference score alike, for both arc readings; and gapjax chooses the same."""
+    config = DWAConfig(num_v=5, num_w=7, horizon_steps=6, scorer="pythonrobotics", arc=arc)
+    worlds = _worlds()
+    states, goals, maps, weights = _random_cases(np.random.default_rng(3), 20, 8)
+    for k in range(20):
+        state, world = _case(states, k), _case(worlds, maps[k])
+        weights_k = DWAWeights(*(float(np.asarray(x)[k]) for x in weights))
+        ends = (*state.xy, state.yaw, state.v, state.w)
+        loop = loop_scores(ends, np.asarray(goals[k]), world, weights_k, ROBOT, config)
+        ref = reference_scores(ends, np.asarray(goals[k]), world, weights_k, ROBOT, config)
+        np.testing.assert_array_equal(loop.admissible, ref.admissible)
+        np.testing.assert_allclose(loop.score[ref.admissible], ref.score[ref.admissible], atol=1e-9)
+        case = (_case(states, k), goals[k], _case(worlds, maps[k]), _case(weights, k))
+        gj = dwa_step(*case, ROBOT, config)
+        if ref.choice >= 0:
+            assert abs(ref.score[int(gj.index)] - ref.score[ref.choice]) <= 1e-9
+
+
+def test_samples_lie_in_the_window_and_the_limits():
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        yaw, v, w = rng.uniform(-3, 3), rng.uniform(-0.5, 1.5), rng.uniform(-2, 2)
+        state = RobotState.make(rng.uniform(0, 5, 2), yaw, v, w)
+        window = dynamic_window(state, ROBOT)
+        samples = window_samples(state, ROBOT, SMALL)
+        v, w = np.asarray(samples.v), np.asarray(samples.w)
+        assert v.shape == (SMALL.num_samples,)
+        assert np.all(v >= float(window.v_lo) - 1e-12) and np.all(v <= float(window.v_hi) + 1e-12)
+        assert np.all(w >= float(window.w_lo) - 1e-12) and np.all(w <= float(window.w_hi) + 1e-12)
+        assert np.all((v >= ROBOT.v_min) & (v <= ROBOT.v_max) & (np.abs(w) <= ROBOT.w_max))
+        v_now = np.clip(float(state.v), ROBOT.v_min, ROBOT.v_max)
+        w_now = np.clip(float(state.w), -ROBOT.w_max, ROBOT.w_max)
+        assert (v[-1], w[-1]) == pytest.approx((v_now, w_now))  # the current command
+        assert float(window.v_hi) - float(window.v_lo) <= 2 * ROBOT.a_max * ROBOT.dt + 1e-12
+        if float(window.v_lo) == 0.0:  # pure rotation is a row of the grid
+            assert np.any((v == 0.0) & (w != 0.0))
+
+
+def test_exact_arcs_match_fine_integration():
+    """The closed form against 20,000 Euler steps (also at w = 0 and at tiny w)."""
+    w = jnp.asarray([0.0, 1e-9, 0.7, -1.4])
+    table = arc_table(jnp.asarray(0.3), w, 0.5, 4, "exact")
+    fine = 20_000
+    dt = 2.0 / fine
+    yaw = 0.3 + np.outer(np.asarray(w), np.arange(fine) * dt)
+    pos = np.stack([np.cos(yaw).cumsum(1), np.sin(yaw).cumsum(1)], -1) * dt
+    np.testing.assert_allclose(np.asarray(table.unit[:, -1]), pos[:, -1], atol=2e-4)
+    np.testing.assert_allclose(np.asarray(table.yaw[:, -1]), 0.3 + 2.0 * np.asarray(w))
+
+
+def test_soft_choice_tends_to_the_hard_choice():
+    worlds = _worlds()
+    states, goals, maps, weights = _random_cases(np.random.default_rng(5), 40, 8)
+    checked = 0
+    for k in range(40):
+        state, world, goal = _case(states, k), _case(worlds, maps[k]), goals[k]
+        w_k = _case(weights, k)
+        hard = dwa_step(state, goal, world, w_k, ROBOT, SMALL)
+        scored = score_samples(state, goal, world, w_k, ROBOT, SMALL)
+        top = np.sort(np.asarray(scored.score)[np.asarray(scored.admissible)])[::-1]
+        if len(top) < 2 or top[0] - top[1] < 1e-3:  # skip near ties: the limit is a mean there
+            continue
+        cold = w_k._replace(temperature=jnp.asarray(1e-5))
+        v, w = soft_command(state, goal, world, cold, ROBOT, SMALL)
+        assert float(v) == pytest.approx(float(hard.v), abs=1e-6)
+        assert float(w) == pytest.approx(float(hard.w), abs=1e-6)
+        checked += 1
+    assert checked >= 20
+
+
+def _doors_world():
+    """A 6 m x 6 m room split by a wall with two doors (two gap regions in sensor range)."""
+    occ = np.zeros(SHAPE, bool)
+    occ[:, 12] = True
+    occ[4:8, 12] = False
+    occ[15:18, 12] = False
+    grid = make_grid(occ, RES)
+    return local_world(grid, gap_map(grid.occupied, GapConfig.from_robot(SHAPE, 2.0)))
+
+
+@pytest.mark.parametrize("scorer", ["gap", "pythonrobotics"])
+def test_soft_command_gradients_match_finite_differences(scorer):
+    """Every weight, central differences along its axis, float64."""
+    config = dataclasses.replace(SMALL, scorer=scorer)
+    world = _doors_world()
+    state = RobotState.make((1.5, 2.5), 0.4, 0.4, 0.2)
+    goal = jnp.asarray([5.0, 4.5])
+    weights = DWAWeights(*(jnp.asarray(x) for x in (1.0, 0.6, 0.4, 0.8, 0.7, 0.9, 0.3)))
+
+    def output(w):
+        v, yaw_rate = soft_command(state, goal, world, w, ROBOT, config)
+        return v + 0.7 * yaw_rate
+
+    grad = jax.grad(output)(weights)
+    eps = 1e-6
+    for field in DWAWeights._fields:
+        up = weights._replace(**{field: getattr(weights, field) + eps})
+        down = weights._replace(**{field: getattr(weights, field) - eps})
+        fd = (float(output(up)) - float(output(down))) / (2 * eps)
+        assert np.isfinite(float(getattr(grad, field)))
+        assert float(getattr(grad, field)) == pytest.approx(fd, rel=1e-5, abs=1e-8), field
+    if scorer == "gap":  # the gap term is live: its weights move the command
+        assert abs(float(grad.gap)) > 1e-6 and abs(float(grad.gap_angle)) > 1e-9
+
+
+@pytest.mark.parametrize(
+    "xy, v, w, goal",
+    [
+        ((1.5, 2.5), 0.0, 0.0, (5.0, 4.5)),  # at rest
+        ((1.5, 2.5), 0.5, 0.0, (1.5, 2.5)),  # at the goal
+        ((1.5, 5.0), 0.3, 0.1, (1.0, 5.5)),  # no gap within the sensor range
+        ((3.05, 3.05), 0.3, 0.0, (5.0, 4.5)),  # inside the wall: every sample inadmissible
+    ],
+)
+def test_outputs_and_gradients_are_finite_at_the_edges(xy, v, w, goal):
+    world = _doors_world()
+    config = dataclasses.replace(SMALL, sensor_range_m=2.0)
+    state = RobotState.make(xy, 0.0, v, w)
+    weights = DWAWeights.paper(jnp.float64)
+    hard = dwa_step(state, jnp.asarray(goal), world, weights, ROBOT, config)
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in hard)
+    if xy == (3.05, 3.05):
+        assert int(hard.status) == Status.NO_ADMISSIBLE and int(hard.admissible) == 0
+        assert int(hard.index) == config.num_samples  # never an index into the samples
+
+    def command_sum(ws):
+        return sum(soft_command(state, jnp.asarray(goal), world, ws, ROBOT, config))
+
+    grad = jax.grad(command_sum)(weights)
+    assert all(np.isfinite(float(x)) for x in grad)
+
+
+def test_gap_term_steers_toward_the_door_near_the_goal_direction():
+    """Two doors; the sub-goal is behind the lower one: with a strong gap term the chosen
+    arc turns toward that door, and `Scored.guidance` is its bearing."""
+    world = _doors_world()
+    state = RobotState.make((1.5, 3.0), 0.0, 0.3, 0.0)
+    goal = jnp.asarray([5.5, 1.0])  # the door at rows 15-17 is the lower one (y about 1.5 m)
+    weights = DWAWeights.paper(jnp.float64)._replace(gap=jnp.asarray(3.0))
+    scored = score_samples(state, goal, world, weights, ROBOT, SMALL)
+    centre = np.asarray(world.gap_center_xy)[np.asarray(world.gap_valid)]
+    lower = centre[np.argmin(centre[:, 1])]
+    expected = np.arctan2(lower[1] - 3.0, lower[0] - 1.5)
+    assert float(scored.guidance) == pytest.approx(expected, abs=1e-9)
+    hard = dwa_step(state, goal, world, weights, ROBOT, SMALL)
+    assert float(hard.w) < 0  # turning clockwise, toward the lower door
+
+
+def test_vmap_equals_loop_and_weights_do_not_retrace():
+    worlds = _worlds()
+    states, goals, maps, weights = _random_cases(np.random.default_rng(6), 6, 8)
+    world_of = jax.tree.map(lambda x: x[maps], worlds)
+    batched = jax.vmap(dwa_step, in_axes=(0, 0, 0, 0, None, None))(
+        states, goals, world_of, weights, ROBOT, SMALL
+    )
+    with count_traces("dwa_step") as traces:
+        for k in range(6):
+            case = (_case(states, k), goals[k], _case(world_of, k), _case(weights, k))
+            single = dwa_step(*case, ROBOT, SMALL)
+            for field in single._fields:
+                expected = np.asarray(getattr(single, field))
+                np.testing.assert_array_equal(np.asarray(getattr(batched, field))[k], expected)
+    assert traces.count <= 1  # the first call may trace; new weights and states do not
+
+
+def test_braking_admissibility_is_fox_rule():
+    """Straight at a wall about half a metre ahead: every straight arc reaches it within the
+    2 s horizon ("horizon": out), but the robot can stop before it ("braking": in, as Fox et
+    al.'s v <= sqrt(2 a d) says); the braking choice matches the numpy reference."""
+    occ = np.zeros(SHAPE, bool)
+    occ[:, 14:] = True  # wall from x = 3.5 m
+    world = local_world(make_grid(occ, RES))
+    braking = dataclasses.replace(SMALL, admissibility="braking", num_w=3, num_v=5)
+    horizon = dataclasses.replace(braking, admissibility="horizon")
+    state = RobotState.make((2.7, 3.0), 0.0, 0.5, 0.0)
+    weights = DWAWeights.classical(jnp.float64)
+    fox = score_samples(state, (5.0, 3.0), world, weights, ROBOT, braking)
+    plain = score_samples(state, (5.0, 3.0), world, weights, ROBOT, horizon)
+    straight = np.asarray(fox.samples.w) == 0.0
+    hit = np.asarray(predict(state, fox.samples, world, ROBOT, braking).hit_distance_m)
+    assert np.all(np.isfinite(hit[straight]))  # the straight arcs reach the wall
+    v = np.asarray(fox.samples.v)
+    assert np.all(v[straight] ** 2 <= 2 * ROBOT.a_max * hit[straight])
+    assert np.all(np.asarray(fox.admissible)[straight])
+    assert not np.any(np.asarray(plain.admissible)[straight])
+    numpy_world, numpy_weights = jax.tree.map(np.asarray, world), DWAWeights(*map(float, weights))
+    ends = (2.7, 3.0, 0.0, 0.5, 0.0)
+    ref = reference_scores(ends, np.array([5.0, 3.0]), numpy_world, numpy_weights, ROBOT, braking)
+    np.testing.assert_array_equal(np.asarray(fox.admissible), ref.admissible)
