@@ -138,3 +138,88 @@ def test_plan_world_coordinates_map_to_cells(data_dir, capsys):
     assert row["pruned_xy"][0] == [0, 9] and row["pruned_xy"][-1] == [5, 0]
     assert main([*argv, "--start", "0.5,0.5,1", "--goal", "5.2,9.9"]) == 2
     assert "expected X,Y in metres" in capsys.readouterr().err
+
+
+def _corridor_npy(tmp_path):
+    import numpy as np
+
+    room = np.zeros((40, 40), dtype=np.uint8)
+    room[[0, -1], :] = room[:, [0, -1]] = 1
+    room[:, 20] = 1
+    room[15:22, 20] = 0  # a door
+    path = tmp_path / "room.npy"
+    np.save(path, room)
+    return path
+
+
+def test_dwa_json_fields_and_plot(tmp_path, capsys):
+    room = _corridor_npy(tmp_path)
+    argv = ["dwa", str(room), "--resolution", "0.1", "--pose", "5,18,0.2", "--velocity", "0.3,0"]
+    argv += ["--subgoal", "30,18", "--samples", "401", "--json", "--plot", str(tmp_path / "f.png")]
+    assert main(argv) == 0
+    (row,) = _json_rows(capsys)
+    assert {"v", "w", "admissible", "status", "terms", "samples", "horizon_steps"} <= set(row)
+    assert row["status"] == "OK" and 0 < row["admissible"] <= row["samples"]
+    assert row["samples"] == 401 and row["step_time_s"] > 0
+    assert set(row["terms"]) == {"heading", "clearance", "velocity", "gap"}
+    assert 0.2 - 1e-9 <= row["v"] <= 0.4 + 1e-9  # within the window of one 0.1 s period
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+    conventional = [*argv[:-2], "--pipeline", "conventional"]
+    assert main(conventional) == 0
+    (row,) = _json_rows(capsys)
+    assert set(row["terms"]) == {"heading_error", "speed_cost", "obstacle_cost"}
+
+
+def test_dwa_weights_file(tmp_path, capsys):
+    from gapjax.app.weights_file import load_weights, write_weights
+    from gapjax.local import DWAWeights
+
+    room = _corridor_npy(tmp_path)
+    good = tmp_path / "w.json"
+    write_weights(good, "gap", DWAWeights.paper()._replace(gap=2.0))
+    pipeline, weights = load_weights(good)
+    assert pipeline == "gap" and float(weights.gap) == 2.0
+    argv = ["dwa", str(room), "--resolution", "0.1", "--pose", "5,18,0", "--velocity", "0,0"]
+    argv += ["--subgoal", "30,18", "--samples", "101", "--json"]
+    assert main([*argv, "--weights", str(good)]) == 0
+    capsys.readouterr()
+    values = {name: 1.0 for name in DWAWeights._fields}
+    for broken, fragment in [
+        ({**values, "speed": 1.0}, "unknown weight 'speed'"),
+        ({k: v for k, v in values.items() if k != "gap"}, "missing weight 'gap'"),
+        ({**values, "gap": -1.0}, "'gap' must be >= 0"),
+        ({**values, "heading": "fast"}, "'heading' must be a finite number"),
+    ]:
+        bad = tmp_path / "bad.json"
+        bad.write_text(json.dumps({"pipeline": "gap", "weights": broken}))
+        assert main([*argv, "--weights", str(bad)]) == 2
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert line.startswith("gapjax: error: ") and fragment in line and "bad.json" in line
+
+
+@pytest.mark.parametrize(
+    "extra,fragment",
+    [
+        (["--pose", "0,0,0", "--velocity", "0,0", "--subgoal", "30,18"], "on an obstacle"),
+        (["--pose", "50,5,0", "--velocity", "0,0", "--subgoal", "30,18"], "outside"),
+        (["--pose", "5,18", "--velocity", "0,0", "--subgoal", "30,18"], "3 finite numbers"),
+        (["--pose", "5,18,0", "--velocity", "nan,0", "--subgoal", "30,18"], "2 finite numbers"),
+        (["--pose", "5,18,0", "--velocity", "0,0", "--subgoal", "30,18", "--samples", "3"], "5"),
+    ],
+)
+def test_dwa_bad_input(tmp_path, extra, fragment, capsys):
+    room = _corridor_npy(tmp_path)
+    assert main(["dwa", str(room), "--resolution", "0.1", *extra]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    (line,) = captured.err.strip().splitlines()
+    assert line.startswith("gapjax: error: ") and fragment in line
+
+
+def test_resolution_flag(tmp_path, data_dir, capsys):
+    room = _corridor_npy(tmp_path)
+    assert main(["info", str(room), "--resolution", "0.25", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["resolution_m"] == 0.25
+    assert main(["info", str(data_dir / "ros/TenByTen.yaml"), "--resolution", "0.5"]) == 2
+    assert "does not apply to ROS maps" in capsys.readouterr().err
+    assert main(["info", str(room), "--resolution", "-1"]) == 2

@@ -39,6 +39,19 @@ def parse_cell(text: str) -> tuple[int, int]:
     return y, x
 
 
+def _load(args):
+    """The map of ``args.map``, with ``--resolution`` applied (not to ROS maps: their YAML
+    carries the resolution)."""
+    from gapjax.maps.grid import make_grid
+
+    grid = load_map(args.map)
+    if args.resolution is None:
+        return grid
+    if args.map.suffix.lower() in (".yaml", ".yml"):
+        raise CliError(f"--resolution does not apply to ROS maps ({args.map} carries its own)")
+    return make_grid(grid.occupied, args.resolution, np.asarray(grid.origin_xy))
+
+
 def _map_stats(occupied: np.ndarray) -> dict:
     import scipy.ndimage as ndi
 
@@ -55,7 +68,7 @@ def _map_stats(occupied: np.ndarray) -> dict:
 
 
 def cmd_info(args) -> None:
-    grid = load_map(args.map)
+    grid = _load(args)
     stats = _map_stats(np.asarray(grid.occupied))
     stats["resolution_m"] = float(grid.resolution)
     stats["origin_xy"] = [float(v) for v in np.asarray(grid.origin_xy)]
@@ -75,7 +88,7 @@ def _robot(args):
 def cmd_gaps(args) -> None:
     from gapjax.gaps import GapConfig, gap_map, regions_to_records
 
-    grid = load_map(args.map)
+    grid = _load(args)
     shape, resolution = grid.shape, float(grid.resolution)
     config = GapConfig.from_metres(
         shape,
@@ -158,7 +171,7 @@ def cmd_plan(args) -> None:
     from gapjax.app.rows import path_row, trajectory_row
     from gapjax.episode import PipelineConfig, fit_waypoints
 
-    grid = load_map(args.map)
+    grid = _load(args)
     starts, goals, optimal = _query_cells(args, grid)
     _check_free(grid, starts, goals)
     radius_cells = args.robot_radius / float(grid.resolution)
@@ -192,6 +205,90 @@ def _print_rows(rows: list[dict], as_json: bool) -> None:
     print(tabulate([[row.get(k) for k in keys] for row in rows], headers=keys, floatfmt=".4g"))
 
 
+def _parse_numbers(text: str, count: int, flag: str) -> tuple[float, ...]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise CliError(
+            f"{flag}: expected {count} numbers separated by commas, got {text!r}"
+        ) from None
+    if len(values) != count or not all(np.isfinite(values)):
+        raise CliError(f"{flag}: expected {count} finite numbers, got {text!r}")
+    return values
+
+
+def _position_m(grid, x: float, y: float, world: bool, flag: str) -> np.ndarray:
+    """A --pose / --subgoal position as world metres: cells x,y (the cell's centre) unless
+    ``world``; must lie on the map."""
+    from gapjax.maps.grid import cell_to_world, world_to_cell
+
+    height, width = grid.shape
+    if world:
+        point = np.array([x, y])
+        row, col = (int(v) for v in np.asarray(world_to_cell(grid, point)))
+    else:
+        if x != round(x) or y != round(y):
+            raise CliError(f"{flag}: cells are integers x,y, got {x:g},{y:g} (--world for metres)")
+        col, row = int(x), int(y)
+        point = cell_to_world(grid, np.array([row, col], float))
+    if not (0 <= row < height and 0 <= col < width):
+        raise CliError(f"{flag} {x:g},{y:g} is outside the {width}x{height} map")
+    return np.asarray(point, float)
+
+
+def cmd_dwa(args) -> None:
+    from gapjax.app.local_step import default_weights, dwa_report
+    from gapjax.app.weights_file import load_weights
+    from gapjax.local import RobotConfig, RobotState
+    from gapjax.maps.grid import world_to_cell
+
+    grid = _load(args)
+    x, y, yaw = _parse_numbers(args.pose, 3, "--pose")
+    v, w = _parse_numbers(args.velocity, 2, "--velocity")
+    sx, sy = _parse_numbers(args.subgoal, 2, "--subgoal")
+    xy = _position_m(grid, x, y, args.world, "--pose")
+    subgoal = _position_m(grid, sx, sy, args.world, "--subgoal")
+    if bool(np.asarray(grid.occupied)[tuple(np.asarray(world_to_cell(grid, xy)))]):
+        raise CliError(f"--pose {x:g},{y:g} is on an obstacle cell")
+    weights = default_weights(args.pipeline)
+    if args.weights is not None:
+        pipeline, weights = load_weights(args.weights)
+        if pipeline != args.pipeline:
+            raise CliError(
+                f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
+            )
+    robot = RobotConfig(radius_m=args.robot_radius, v_max=args.v_max, a_max=args.a_max)
+    state = RobotState.make(xy, yaw, v, w)
+    report = dwa_report(grid, state, subgoal, args.pipeline, weights, robot, args.samples)
+    if args.plot is not None:
+        _write_dwa_plot(args.plot, grid, report, subgoal)
+    if args.json:
+        print(json.dumps(report.row))
+        return
+    for key, value in report.row.items():
+        print(f"{key:14s} {value}")
+
+
+def _write_dwa_plot(path: pathlib.Path, grid, report, subgoal) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gapjax.plot.dwa import plot_dwa_step
+
+    chosen = int(report.result.index) if report.row["status"] == "OK" else None
+    fig, ax = plt.subplots(figsize=(7, 7))
+    title = f"DWA step: v = {report.row['v']:.2f} m/s, w = {report.row['w']:.2f} rad/s"
+    plot_dwa_step(ax, grid, report, subgoal, chosen, title=title)
+    fig.tight_layout()
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)  # no partial figure on failure
+
+
 def cmd_demo(args) -> None:
     from gapjax.app import demo
 
@@ -214,6 +311,24 @@ def _finite_float(text: str) -> float:
     return value
 
 
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _map_argument(parser) -> None:
+    """MAP and ``--resolution M``, for every command that reads a map."""
+    parser.add_argument("map", type=pathlib.Path)
+    parser.add_argument(
+        "--resolution",
+        type=_positive_float,
+        default=None,
+        help="metres per cell of a .npy/.png map (their files carry none; .map default 1)",
+    )
+
+
 def _robot_flags(parser, radius_default: float) -> None:
     from gapjax.local import RobotConfig
 
@@ -230,14 +345,16 @@ def _robot_flags(parser, radius_default: float) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from gapjax.local import RobotConfig
+
     parser = _Parser(prog="gapjax", description="Gap-feature path planning (Wang et al. 2025).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     info = sub.add_parser("info", help="map size, free fraction, connected components")
-    info.add_argument("map", type=pathlib.Path)
+    _map_argument(info)
     info.add_argument("--json", action="store_true")
     info.set_defaults(func=cmd_info)
     gaps = sub.add_parser("gaps", help="gap regions of a map (Sec 2.1)")
-    gaps.add_argument("map", type=pathlib.Path)
+    _map_argument(gaps)
     gaps.add_argument("--json", action="store_true", help="one JSON object per region")
     gaps.add_argument("--robot-radius", type=float, default=0.25, help="[m] (default 0.25)")
     gaps.add_argument(
@@ -253,7 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     gaps.add_argument("--max-regions", type=int, default=256)
     gaps.set_defaults(func=cmd_gaps)
     plan = sub.add_parser("plan", help="global plans: A*, pruning, optional trajectory")
-    plan.add_argument("map", type=pathlib.Path)
+    _map_argument(plan)
     plan.add_argument("--start", help="start cell X,Y (x = column, y = row from the top)")
     plan.add_argument("--goal", help="goal cell X,Y")
     plan.add_argument("--world", action="store_true", help="--start/--goal are metres")
@@ -264,6 +381,27 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--trajectory", action="store_true", help="fit the quintic trajectory")
     _robot_flags(plan, radius_default=0.0)
     plan.set_defaults(func=cmd_plan)
+    dwa = sub.add_parser("dwa", help="one DWA control step (Sec 2.2, Eq 7-16)")
+    _map_argument(dwa)
+    dwa.add_argument(
+        "--pose", required=True, help="X,Y,YAW: cell x,y (or metres with --world), yaw [rad]"
+    )
+    dwa.add_argument(
+        "--velocity", required=True, help="V,W: current speed [m/s] and yaw rate [rad/s]"
+    )
+    dwa.add_argument(
+        "--subgoal", required=True, help="X,Y: the sub-goal cell (or metres with --world)"
+    )
+    dwa.add_argument("--world", action="store_true", help="--pose/--subgoal positions are metres")
+    dwa.add_argument("--pipeline", choices=("gap", "conventional"), default="gap")
+    dwa.add_argument("--weights", type=pathlib.Path, help="weights file (JSON, see the README)")
+    dwa.add_argument(
+        "--samples", type=_positive_int, default=4097, help="arcs scored (default 4097)"
+    )
+    dwa.add_argument("--json", action="store_true", help="one JSON object")
+    dwa.add_argument("--plot", type=pathlib.Path, help="figure of the sample fan (PNG)")
+    _robot_flags(dwa, radius_default=RobotConfig().radius_m)
+    dwa.set_defaults(func=cmd_dwa)
     demo = sub.add_parser("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
     demo.set_defaults(func=cmd_demo)

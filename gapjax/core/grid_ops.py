@@ -30,15 +30,18 @@ def shift(a: jax.Array, d_row: int, d_col: int, fill, axes: tuple[int, int] = (-
 
     Cells that come from outside the grid hold ``fill``. Any offset size; ``axes`` are the
     (row, col) axes of ``a``. So ``shift(g, *move)[cell]`` is the value at the cell the
-    move came from, and ``shift(x, -d_row, -d_col)[cell]`` the value ``d`` ahead.
+    move came from, and ``shift(x, -d_row, -d_col)[cell]`` the value ``d`` ahead. Both axes
+    are padded by the same width, even when one offset is 0: XLA:CPU fuses that form into
+    its consumers better (``docs/decisions.md``).
     """
+    reach = max(abs(d_row), abs(d_col), 1)
     pad = [(0, 0)] * a.ndim
     index = [slice(None)] * a.ndim
     for axis, offset in zip(axes, (d_row, d_col), strict=True):
         size = a.shape[axis]
-        reach = min(abs(offset), size)
-        pad[axis] = (reach, reach)
-        start = reach - max(-reach, min(offset, reach))
+        width = min(reach, size)
+        pad[axis] = (width, width)
+        start = width - max(-width, min(offset, width))
         index[axis] = slice(start, start + size)
     return jnp.pad(a, pad, constant_values=fill)[tuple(index)]
 

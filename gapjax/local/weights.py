@@ -44,6 +44,13 @@ class DWAWeights(NamedTuple):
         return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 1.0, 1.0, 0.05)))
 
     @classmethod
+    def pythonrobotics(cls, dtype=jnp.float32) -> DWAWeights:
+        """The gains of PythonRobotics' ``dynamic_window_approach.py`` for the conventional
+        scorer (``DWAConfig(scorer="pythonrobotics")``): to-goal 0.15 (``heading``), speed 1.0
+        (``velocity``), obstacle 1.0 (``clearance``); no gap term."""
+        return cls(*(_leaf(v, dtype) for v in (0.15, 1.0, 1.0, 0.0, 1.0, 1.0, 0.05)))
+
+    @classmethod
     def paper(cls, dtype=jnp.float32) -> DWAWeights:
         """The gap pipeline's weights: the classical ones plus the gap-angle term."""
         return cls.classical(dtype)._replace(gap=_leaf(0.5, dtype))

@@ -1,0 +1,86 @@
+"""One DWA control step on a map, eagerly, for ``gapjax dwa``: the step, its timing, a row."""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from gapjax.core.status import status_name
+from gapjax.episode import gap_config_for
+from gapjax.gaps import gap_map
+from gapjax.local import (
+    TERMS,
+    DWAConfig,
+    DWAWeights,
+    RobotConfig,
+    RobotState,
+    Scored,
+    dwa_step,
+    local_world,
+    score_samples,
+)
+from gapjax.maps.grid import Grid
+
+SCORER = {"gap": "gap", "conventional": "pythonrobotics"}  # pipeline -> DWA scorer
+TIMED_CALLS = 21
+
+
+class StepReport(NamedTuple):
+    """A step's JSON row, its `DWAResult`, and what a figure of it needs."""
+
+    row: dict
+    result: object
+    state: RobotState
+    scored: Scored
+    config: DWAConfig
+
+
+def grid_size(samples: int) -> tuple[int, int]:
+    """(num_v, num_w) of a sample grid of about ``samples`` arcs (num_w >= num_v)."""
+    if samples < 5:
+        raise ValueError(f"--samples must be at least 5, got {samples}")
+    num_v = max(2, math.isqrt(samples - 1))
+    return num_v, max(2, (samples - 1) // num_v)
+
+
+def default_weights(pipeline: str) -> DWAWeights:
+    """The pipeline's DWA weights: `DWAWeights.paper` (gap) or `DWAWeights.pythonrobotics`."""
+    return DWAWeights.paper() if pipeline == "gap" else DWAWeights.pythonrobotics()
+
+
+def dwa_report(
+    grid: Grid, state, subgoal_xy, pipeline: str, weights, robot: RobotConfig, samples: int
+) -> StepReport:
+    """Runs one step (compiled once, then timed over repeated calls) and its row."""
+    num_v, num_w = grid_size(samples)
+    config = DWAConfig(num_v=num_v, num_w=num_w, scorer=SCORER[pipeline])
+    gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if pipeline == "gap" else None
+    dtype = jnp.result_type(float)
+    world = local_world(grid, gapmap, dtype)
+    weights = DWAWeights(*(jnp.asarray(x, dtype) for x in weights))
+    subgoal = jnp.asarray(subgoal_xy, dtype)
+    result = jax.block_until_ready(dwa_step(state, subgoal, world, weights, robot, config))
+    times = []
+    for _ in range(TIMED_CALLS):
+        start = time.perf_counter()
+        jax.block_until_ready(dwa_step(state, subgoal, world, weights, robot, config))
+        times.append(time.perf_counter() - start)
+    scored = score_samples(state, subgoal, world, weights, robot, config)
+    names = TERMS if config.scorer == "gap" else ("heading_error", "speed_cost", "obstacle_cost")
+    row = {
+        "v": float(result.v),
+        "w": float(result.w),
+        "admissible": int(result.admissible),
+        "status": status_name(result.status),
+        "terms": {name: float(value) for name, value in zip(names, result.terms, strict=False)},
+        "score": float(result.score),
+        "samples": config.num_samples,
+        "horizon_steps": config.horizon_steps,
+        "step_time_s": statistics.median(times),
+    }
+    return StepReport(row, result, state, scored, config)
