@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(PY) sweeps/bench_gapmap.py
 	$(PY) sweeps/bench_global.py
 	$(PY) sweeps/bench_qp.py
+	$(PY) sweeps/bench_local.py
 
 clean:
 	rm -rf $(VENV) demo_out

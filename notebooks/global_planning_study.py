@@ -76,6 +76,11 @@ print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
 # %%
 for number in (1, 2, 3, 4):
     conv, gap = table[number, "conventional"], table[number, "gap"]
+    if "OK" not in (conv["status"], gap["status"]) or not conv["expanded"]:
+        # scenario 1's reconstructed goal lies next to a block (1/6 m from it): the 0.25 m
+        # robot does not fit there
+        print(f"scenario {number}: no path for the robot ({conv['status']}, {gap['status']})")
+        continue
     print(
         f"scenario {number}: expanded x{gap['expanded'] / conv['expanded']:.2f}, "
         f"grid length x{gap['length'] / conv['length']:.3f}, "

@@ -11,39 +11,33 @@ and gapjax must choose the same sample (exactness, float64). Also timed: 1,024 a
 samples, horizons 10-60, float32 against float64, and the gap term's cost (the same step with
 the map's gap regions against none).
 
-Part 2 (readings, ``--readings``): Eq 11's two rewards ("bounded", "reciprocal") in closed
-loop on generated narrow-gap scenarios: the gap pipeline's global plan, its waypoints as
-sub-goals, DWA steps until arrival, collision or 400 steps. Seeds 0-19 are where the default
-was chosen; seeds 100-139 are reported as fresh scenarios.
+The speed part runs twice: in this process (XLA's default flags) and in a child process with
+XLA's YNN fusions off (``--xla_cpu_experimental_ynn_fusion_type=``, `gapjax.core.xla`), which
+the ``gapjax dwa`` command sets for itself.
 
-Usage: python sweeps/bench_local.py [--quick] [--readings] [--out DIR]
+Usage: python sweeps/bench_local.py [--quick] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import statistics
+import subprocess
+import sys
 import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gapjax.episode import PipelineConfig, gap_config_for, plan_global
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+from gapjax.episode import gap_config_for
 from gapjax.gaps import gap_map
-from gapjax.local import (
-    DWAConfig,
-    DWAWeights,
-    RobotConfig,
-    RobotState,
-    advance,
-    clearance_at,
-    dwa_step,
-    local_world,
-)
-from gapjax.maps import NarrowGapConfig, cell_to_world, load_map, make_grid, narrow_gap_walls
+from gapjax.local import DWAConfig, DWAWeights, RobotConfig, RobotState, dwa_step, local_world
+from gapjax.maps import cell_to_world, load_map, make_grid
 from gapjax.testing.bench import machine
 from gapjax.testing.local import loop_scores, reference_scores
 
@@ -59,7 +53,8 @@ def bench_inputs(dtype):
     occupied = np.asarray(load_map(BERLIN).occupied)[20:220, 20:220]
     grid = make_grid(occupied, 0.05)
     gaps = gap_map(grid.occupied, gap_config_for(grid, ROBOT))
-    with_gaps, without = local_world(grid, gaps, dtype), local_world(grid, None, dtype)
+    with_gaps = local_world(grid, gaps, dtype)
+    without = with_gaps._replace(gap_valid=jnp.zeros_like(with_gaps.gap_valid))  # same shapes
     clearance = np.asarray(with_gaps.clearance_m)
     rows, cols = np.nonzero(clearance > 1.0)
     pick = len(rows) // 2
@@ -147,7 +142,7 @@ def _size_rows(quick: bool) -> list[dict]:
     """Sample counts (1,024, 4,096) and horizons (10-60) in float32."""
     _, world, _, state, subgoal = bench_inputs(jnp.float32)
     weights = DWAWeights.paper(jnp.float32)
-    grids = [(8, 8)] if quick else [(32, 32), (64, 64), (100, 100)]
+    grids = [(20, 20)] if quick else [(32, 32), (64, 64), (100, 100)]  # quick: compiled already
     horizons = [10] if quick else [10, 20, 30, 60]
     rows = []
     for num_v, num_w in grids:
@@ -157,65 +152,14 @@ def _size_rows(quick: bool) -> list[dict]:
     return rows
 
 
-# ------------------------------------------------------------------------------ readings
-@jax.jit
-def _move(state, v, w, world):
-    """The state after one control period, and its clearance [m] (robot radius not taken)."""
-    state = advance(state, v, w, ROBOT.dt)
-    return state, clearance_at(world, state.xy)
-
-
-def closed_loop(scenario, reward: str, max_steps: int = 400) -> dict:
-    """One episode in Python: the gap pipeline's waypoints as sub-goals, DWA steps."""
-    grid = scenario.grid
-    plan = plan_global(grid, scenario.start_ij, scenario.goal_ij, PipelineConfig(pipeline="gap"))
-    waypoints = cell_to_world(grid, np.asarray(plan.waypoints_ij(), float))
-    if len(waypoints) < 2:
-        return {"status": "no_plan"}
-    gaps = gap_map(grid.occupied, gap_config_for(grid, ROBOT))
-    world = local_world(grid, gaps)
-    config = DWAConfig(num_v=32, num_w=32, gap_reward=reward)
-    weights = DWAWeights.paper(jnp.float64)
-    start = np.asarray(waypoints[0])
-    heading = np.arctan2(*(waypoints[1] - start)[::-1])
-    state = RobotState.make(start, heading, 0.0, 0.0)
-    target = 1
-    for step in range(max_steps):
-        xy = np.asarray(state.xy)
-        while target < len(waypoints) - 1 and np.linalg.norm(waypoints[target] - xy) < 0.5:
-            target += 1
-        if np.linalg.norm(waypoints[-1] - xy) <= config.goal_tolerance_m:
-            return {"status": "arrived", "steps": step}
-        result = dwa_step(state, jnp.asarray(waypoints[target]), world, weights, ROBOT, config)
-        state, clearance = _move(state, result.v, result.w, world)
-        if float(clearance) <= ROBOT.radius_m:
-            return {"status": "collision", "steps": step + 1}
-    return {"status": "timeout", "steps": max_steps}
-
-
-def readings(quick: bool) -> dict:
-    """Closed-loop arrival of the two Eq 11 rewards (chosen on seeds 0-19, reported on 100+)."""
-    config = NarrowGapConfig(num_walls=3, gap_multiple=2.0)
-    sets = {"choice": range(0, 4 if quick else 20), "fresh": range(100, 104 if quick else 140)}
-    out = {}
-    for name, seeds in sets.items():
-        scenarios = []
-        for seed in seeds:
-            scenario, ok = narrow_gap_walls(jax.random.key(seed), config)
-            if bool(ok):
-                scenarios.append(scenario)
-        for reward in ("bounded", "reciprocal"):
-            runs = [closed_loop(s, reward) for s in scenarios]
-            statuses = [r["status"] for r in runs]
-            steps = [r["steps"] for r in runs if r["status"] == "arrived"]
-            out[f"{name}_{reward}"] = {
-                "episodes": len(runs),
-                "arrived": statuses.count("arrived"),
-                "collisions": statuses.count("collision"),
-                "timeouts": statuses.count("timeout"),
-                "steps_median": float(np.median(steps)) if steps else None,
-            }
-    return out
+def no_ynn_child(quick: bool) -> dict:
+    """The speed part again in a child process whose XLA runs without YNN fusions
+    (`gapjax.core.xla.NO_YNN_FUSION`, a process flag read when JAX starts its backend)."""
+    env = dict(os.environ)
+    add_xla_flag(NO_YNN_FUSION, env)
+    args = [sys.executable, __file__, "--speed-child"] + (["--quick"] if quick else [])
+    child = subprocess.run(args, env=env, capture_output=True, text=True, check=True)
+    return json.loads(child.stdout.splitlines()[-1])
 
 
 def print_tables(report: dict) -> None:
@@ -244,22 +188,21 @@ def print_tables(report: dict) -> None:
         size = f"{r['samples']:>6} x {r['horizon_steps']:>3}"
         print(f"  {size}: {r['step_s'] * 1e3:7.3f} ms ({rate:.0f} M sample-steps/s)")
     print("goals:", report["goals"])
-    if "readings" in report:
-        print("\nEq 11 rewards in closed loop:", json.dumps(report["readings"], indent=1))
 
 
 def goals(speed: dict) -> dict:
-    """Issue 13's goals from this run (10,000 x 30, float32 for the time; exactness float64)."""
+    """Issue 13's goals from this run: 10,000 x 30 in float32 (time, and its ratio to the
+    float64 numpy scorer); exactness in float64."""
     rows = {(r["dtype"], r["scorer"]): r for r in speed["rows"]}
     fast = rows[("float32", "gap")]
     exact = [r["exact"] for r in speed["rows"] if "exact" in r]
-    ratio = rows[("float64", "gap")]["ratio_numpy"]
+    ratio = rows[("float64", "gap")]["numpy_s"] / fast["step_s"]  # numpy (float64) / gapjax
     return {
         "step_ms_float32": fast["step_s"] * 1e3,
         "step_le_1ms": bool(fast["step_s"] * 1e3 <= GOAL_MS),
         "exact": bool(all(exact)),
-        "ratio_numpy_float64": ratio,
-        "ratio_numpy_float32": rows[("float64", "gap")]["numpy_s"] / fast["step_s"],
+        "ratio_numpy_float32": ratio,
+        "ratio_numpy_float64": rows[("float64", "gap")]["ratio_numpy"],
         "ge_10x_numpy": bool(ratio >= GOAL_NUMPY_RATIO),
     }
 
@@ -267,18 +210,23 @@ def goals(speed: dict) -> dict:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke size")
-    parser.add_argument("--readings", action="store_true", help="also the closed-loop rewards")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument("--speed-child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)  # float64 for the exactness rows; float32 too
+    if args.speed_child:
+        print(json.dumps(speed_part(args.quick)))
+        return None
     t0 = time.perf_counter()
-    report = {"quick": args.quick, "machine": machine()}
+    report = {"quick": args.quick, "machine": machine(), "xla_flags": os.environ.get("XLA_FLAGS")}
     report["speed"] = speed_part(args.quick)
     report["goals"] = goals(report["speed"])
-    if args.readings:
-        report["readings"] = readings(args.quick)
+    report["no_ynn"] = {"flag": NO_YNN_FUSION, "speed": no_ynn_child(args.quick)}
+    report["no_ynn"]["goals"] = goals(report["no_ynn"]["speed"])
     report["wall_s"] = time.perf_counter() - t0
     print_tables(report)
+    print("\nwith YNN fusions off:")
+    print_tables({"speed": report["no_ynn"]["speed"], "goals": report["no_ynn"]["goals"]})
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_local.json").write_text(json.dumps(report, indent=1))

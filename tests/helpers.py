@@ -46,18 +46,35 @@ def sequential_lengths(occ, starts, goals, config):
     return jax.lax.map(query, (starts, goals))
 
 
-SWEEPS = pathlib.Path(__file__).resolve().parents[1] / "sweeps"
+TESTS = pathlib.Path(__file__).resolve().parent
+SWEEPS = TESTS.parent / "sweeps"
+
+
+def _child_env(xla_flags: str | None = None) -> dict:
+    env = dict(os.environ)
+    if os.environ.get("GAPJAX_TEST_JAX_CACHE"):  # the test session's compilation cache
+        env["JAX_COMPILATION_CACHE_DIR"] = os.environ["GAPJAX_TEST_JAX_CACHE"]
+        env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+        env["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
+    if xla_flags is not None:
+        env["XLA_FLAGS"] = xla_flags
+    return env
+
+
+def run_python(code: str, xla_flags: str | None = None) -> str:
+    """Runs ``code`` in a child Python with tests/ on its path (``xla_flags``: its XLA_FLAGS);
+    returns its standard output, failing the test with its standard error on a non-zero exit."""
+    env = _child_env(xla_flags)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(TESTS), env.get("PYTHONPATH")]))
+    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert child.returncode == 0, child.stderr[-4000:]
+    return child.stdout
 
 
 def run_script(name: str, *args: str) -> str:
     """Runs ``sweeps/<name>.py`` with ``args`` as a user would (a child process); returns its
     standard output and fails the test with its standard error if it exits non-zero."""
     command = [sys.executable, str(SWEEPS / f"{name}.py"), *args]
-    env = dict(os.environ)
-    if os.environ.get("GAPJAX_TEST_JAX_CACHE"):  # the test session's compilation cache
-        env["JAX_COMPILATION_CACHE_DIR"] = os.environ["GAPJAX_TEST_JAX_CACHE"]
-        env["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
-        env["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
-    child = subprocess.run(command, capture_output=True, text=True, env=env)
+    child = subprocess.run(command, capture_output=True, text=True, env=_child_env())
     assert child.returncode == 0, child.stderr[-4000:]
     return child.stdout

@@ -38,11 +38,13 @@ def test_parse_cell_is_x_then_y():
 
 
 def test_demo_writes_figure_and_table(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path)]) == 0
+    assert main(["demo", "--out", str(tmp_path), "--samples", "401"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split() == ["metric", "conventional", "gap"]
     status = next(line for line in lines if line.startswith("status"))
     assert status.split()[1:] == ["OK", "OK"]
+    episode = next(line for line in lines if line.startswith("episode status"))
+    assert episode.split()[2:] == ["OK", "OK"]  # both pipelines arrive
     figure = tmp_path / "demo.png"
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -167,7 +169,8 @@ def test_dwa_json_fields_and_plot(tmp_path, capsys):
     conventional = [*argv[:-2], "--pipeline", "conventional"]
     assert main(conventional) == 0
     (row,) = _json_rows(capsys)
-    assert set(row["terms"]) == {"heading_error", "speed_cost", "obstacle_cost"}
+    assert set(row["terms"]) == {"heading", "clearance", "velocity", "gap"}
+    assert row["terms"]["gap"] == 0.0  # the conventional (Fox et al.) DWA has no gap term
 
 
 def test_dwa_weights_file(tmp_path, capsys):
@@ -223,3 +226,57 @@ def test_resolution_flag(tmp_path, data_dir, capsys):
     assert main(["info", str(data_dir / "ros/TenByTen.yaml"), "--resolution", "0.5"]) == 2
     assert "does not apply to ROS maps" in capsys.readouterr().err
     assert main(["info", str(room), "--resolution", "-1"]) == 2
+
+
+RUN_FIELDS = {
+    "status",
+    "success",
+    "collision",
+    "motion_time",
+    "path_length",
+    "avg_curvature",
+    "tracking_error",
+    "min_clearance",
+    "steps",
+    "control_time_s",
+}
+
+
+def test_run_json_fields_plot_and_gif(tmp_path, capsys):
+    room = _corridor_npy(tmp_path)  # 40 x 40 at 0.1 m: a wall with a 7-cell door
+    figure, gif = tmp_path / "run.png", tmp_path / "run.gif"
+    argv = ["run", str(room), "--resolution", "0.1", "--start", "5,18,0", "--goal", "34,18"]
+    argv += ["--samples", "401", "--robot-radius", "0.1", "--json"]
+    assert main([*argv, "--plot", str(figure), "--gif", str(gif)]) == 0
+    (row,) = _json_rows(capsys)
+    assert RUN_FIELDS <= set(row)
+    assert row["status"] == "OK" and row["success"] and not row["collision"]
+    assert row["min_clearance"] > 0 and 0 < row["steps"] < row["max_steps"]
+    assert 2.9 - 0.2 <= row["path_length"] <= 1.2 * 2.9  # 29 cells door to door, 0.1 m each
+    assert row["motion_time"] == pytest.approx(row["steps"] * 0.1)
+    assert row["control_time_s"] > 0 and row["samples"] == 401
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    assert main([*argv, "--pipeline", "conventional", "--max-steps", "20"]) == 0
+    (row,) = _json_rows(capsys)  # too few steps to cross: a status, not an error
+    assert row["status"] == "TIMEOUT" and row["steps"] == 20 and not row["success"]
+
+
+@pytest.mark.parametrize(
+    "extra,fragment",
+    [
+        (["--start", "20,5"], "on an obstacle cell"),  # the wall at column 20
+        (["--start", "1,5"], "within the robot radius"),  # next to the border
+        (["--start", "5,18,nan"], "finite"),
+        (["--start", "5,18,0,1"], "X,Y or X,Y,YAW"),
+        (["--goal", "50,18"], "outside the 40x40 map"),
+        (["--max-steps", "0"], "positive integer"),
+    ],
+)
+def test_run_bad_input(tmp_path, extra, fragment, capsys):
+    room = _corridor_npy(tmp_path)
+    argv = ["run", str(room), "--resolution", "0.1", "--start", "5,18", "--goal", "34,18"]
+    assert main([*argv, "--robot-radius", "0.2", *extra]) == 2  # the last value of a flag wins
+    captured = capsys.readouterr()
+    assert captured.err.startswith("gapjax: error: ") and fragment in captured.err
+    assert captured.out == ""

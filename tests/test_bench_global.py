@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from helpers import run_script
 
 from gapjax.testing.bench import parse_variants, speed_goal_ratio, variant_config, variant_key
 
 
-def test_bench_global_quick(tmp_path):
+@pytest.mark.slow  # ~45 s: peers, three engines, a child process (make test-slow)
+def test_bench_global_quick_maps_part(tmp_path):
     variants = "full:2,relax:0,relax_tiled:4:8"
-    run_script("bench_global", "--quick", "--out", str(tmp_path), "--variants", variants)
+    args = ("--quick", "--out", str(tmp_path), "--variants", variants, "--part", "maps")
+    run_script("bench_global", *args)
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert {"maps", "planners", "gap", "variants", "wall_s"} <= set(report)
+    assert report["part"] == "maps" and report["gap"] == {}
     for row in report["maps"]:
         for key in ("scipy_s", "pyastar2d_s", "networkx_s", "pathfinding_s", "heapq_expanded"):
             assert row[key] > 0
@@ -35,6 +39,13 @@ def test_bench_global_quick(tmp_path):
         assert row["classical_max_err"] < 1e-6  # the CLI's classical settings are exact
         assert 1.0 - 1e-9 <= row["gap_length_ratio_median"] <= row["gap_length_ratio_max"]
         assert row["gap"]["s_per_query"] > 0 and row["classical"]["s_per_query"] > 0
+
+
+def test_bench_global_quick_gap_part(tmp_path):
+    run_script("bench_global", "--quick", "--out", str(tmp_path), "--part", "gap")
+    report = json.loads((tmp_path / "bench_global.json").read_text())
+    assert report["part"] == "gap" and report["maps"] == []
+    assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}
     gap = report["gap"]
     assert gap["classical"]["expanded_median"] > 0
     assert gap["default"] == "routed"
@@ -67,10 +78,3 @@ def test_speed_goal_ratio_by_size():
     assert ratio((32, 32)) == ratio((64, 64)) == 1.0
     assert ratio((256, 256)) == ratio((512, 512)) == 2.0
     assert ratio((81, 65)) is None and ratio((128, 128)) is None
-
-
-def test_bench_global_gap_part_only(tmp_path):
-    run_script("bench_global", "--quick", "--out", str(tmp_path), "--part", "gap")
-    report = json.loads((tmp_path / "bench_global.json").read_text())
-    assert report["part"] == "gap" and report["maps"] == []
-    assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}

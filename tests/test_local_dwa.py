@@ -19,6 +19,7 @@ from gapjax.local import (
     RobotConfig,
     RobotState,
     arc_table,
+    clearance_at,
     dwa_step,
     dynamic_window,
     local_world,
@@ -28,7 +29,7 @@ from gapjax.local import (
     window_samples,
 )
 from gapjax.maps import make_grid
-from gapjax.testing.local import loop_scores, reference_scores
+from gapjax.testing.local import clearance, loop_scores, reference_scores
 from gapjax.testing.traces import count_traces
 
 ROBOT = RobotConfig()
@@ -93,6 +94,16 @@ def _reference(states, goals, worlds, maps, weights, k, config):
     return reference_scores(ends, np.asarray(goals[k]), world, weights_k, ROBOT, config)
 
 
+@functools.partial(jax.jit, static_argnames="config")
+def _step_and_scores(states, goals, worlds, weights, config):
+    """A batch of `dwa_step` results and their `Scored` samples, in one compiled call."""
+
+    def one(*case):
+        return dwa_step(*case, ROBOT, config), score_samples(*case, ROBOT, config)
+
+    return jax.vmap(one)(states, goals, worlds, weights)
+
+
 @pytest.mark.parametrize("scorer", ["gap", "pythonrobotics"])
 def test_hard_choice_equals_numpy_reference_on_1000_cases(scorer):
     """Random states, maps, sub-goals and weights (1,500 cases, at least 1,000 of them with
@@ -104,11 +115,7 @@ def test_hard_choice_equals_numpy_reference_on_1000_cases(scorer):
     count = 1500
     states, goals, maps, weights = _random_cases(np.random.default_rng(2), count, 8)
     world_of = jax.tree.map(lambda x: x[maps], worlds)
-    step = jax.vmap(dwa_step, in_axes=(0, 0, 0, 0, None, None))
-    out = step(states, goals, world_of, weights, ROBOT, config)
-    scored = jax.vmap(score_samples, in_axes=(0, 0, 0, 0, None, None))(
-        states, goals, world_of, weights, ROBOT, config
-    )
+    out, scored = _step_and_scores(states, goals, world_of, weights, config)
     recoveries = 0
     for k in range(count):
         ref = _reference(states, goals, worlds, maps, weights, k, config)
@@ -317,3 +324,26 @@ def test_braking_admissibility_is_fox_rule():
     ends = (2.7, 3.0, 0.0, 0.5, 0.0)
     ref = reference_scores(ends, np.array([5.0, 3.0]), numpy_world, numpy_weights, ROBOT, braking)
     np.testing.assert_array_equal(np.asarray(fox.admissible), ref.admissible)
+
+
+def test_clearance_field_is_a_lower_bound_at_cell_centres():
+    """At every free cell centre, `clearance_m` <= the exact distance to the nearest obstacle
+    square (brute force), within sqrt(2) / 2 cells of it; off the map it reads -resolution;
+    between centres it is the bilinear interpolation (numpy reference)."""
+    rng = np.random.default_rng(7)
+    occ = rng.random((12, 15)) < 0.15
+    occ[0, 0] = True
+    world = local_world(make_grid(occ, RES, (1.0, -2.0)))
+    field = np.asarray(world.clearance_m)
+    squares = np.argwhere(occ)
+    for i, j in np.argwhere(~occ):
+        gap = np.maximum(np.abs(squares - (i, j)) - 0.5, 0.0)
+        exact = np.min(np.hypot(gap[:, 0], gap[:, 1])) * RES
+        assert field[i, j] <= exact + 1e-12
+        assert field[i, j] >= exact - np.sqrt(0.5) * RES - 1e-12
+    points = rng.uniform((0.5, -2.5), (5.5, 1.5), (200, 2))
+    expected = clearance(jax.tree.map(np.asarray, world), points[:, 0], points[:, 1])
+    looked_up = np.asarray(clearance_at(world, jnp.asarray(points)))
+    np.testing.assert_allclose(looked_up, expected, atol=1e-12)
+    far = clearance_at(world, jnp.asarray([[-5.0, 0.0], [1.5, 30.0]]))
+    np.testing.assert_allclose(np.asarray(far), -RES)

@@ -43,15 +43,30 @@ def test_distance_field_without_obstacles_is_finite():
     assert np.all(np.isfinite(field)) and np.all(field > 9)
 
 
-@pytest.mark.parametrize("radius", [0.0, 1.0, 1.5, 2.3])
-def test_inflate_matches_brute_force_disc(radius):
+@pytest.mark.parametrize("radius", [0.0, 0.3, 1.0, 1.5, 2.3])
+@pytest.mark.parametrize("reach", ["centres", "squares"])
+def test_inflate_matches_brute_force_disc(radius, reach):
     rng = np.random.default_rng(2)
     occupied = rng.random((15, 13)) < 0.08
     rows, cols = np.nonzero(occupied)
     ii, jj = np.indices(occupied.shape)
     d2 = (ii[..., None] - rows) ** 2 + (jj[..., None] - cols) ** 2
-    expected = (d2 <= radius**2 + 1e-9).any(axis=-1)
-    np.testing.assert_array_equal(np.asarray(inflate(occupied, radius)), expected)
+    reach_cells = radius + (np.sqrt(0.5) if reach == "squares" else 0.0)
+    expected = (d2 <= reach_cells**2 + 1e-9).any(axis=-1)
+    np.testing.assert_array_equal(np.asarray(inflate(occupied, radius, reach)), expected)
+
+
+def test_square_inflation_keeps_every_point_of_a_free_cell_centre_disc_off_obstacles():
+    # a disc of the radius at a free cell's centre never overlaps an obstacle square
+    rng = np.random.default_rng(5)
+    occupied = rng.random((12, 12)) < 0.1
+    radius = 0.8
+    free = ~np.asarray(inflate(occupied, radius))
+    rows, cols = np.nonzero(occupied)
+    for i, j in zip(*np.nonzero(free), strict=True):
+        dr = np.maximum(np.abs(i - rows) - 0.5, 0.0)
+        dc = np.maximum(np.abs(j - cols) - 0.5, 0.0)
+        assert np.all(np.hypot(dr, dc) > radius)
 
 
 @settings(max_examples=40, deadline=None)

@@ -32,7 +32,7 @@ def test_scenario_four_has_three_walls_with_one_narrow_gap_each():
 
 GENERATORS = [
     (sc.narrow_gap_walls, sc.NarrowGapConfig()),
-    (sc.narrow_gap_walls, sc.NarrowGapConfig(height=40, width=50, num_walls=5, gap_multiple=1.2)),
+    (sc.narrow_gap_walls, sc.NarrowGapConfig(height=40, width=50, num_walls=5, gap_multiple=1.5)),
     (sc.random_field, sc.RandomFieldConfig()),
     (sc.rooms_with_doors, sc.RoomsConfig()),
     (sc.rooms_with_doors, sc.RoomsConfig(height=41, width=33, rooms_y=3, rooms_x=2)),
@@ -51,9 +51,24 @@ def test_generators_are_deterministic_free_and_connected(generator, config):
     assert len({occupied[k].tobytes() for k in range(8)}) > 1  # different keys differ
     for k in range(8):
         start, goal = np.asarray(batch.start_ij[k]), np.asarray(batch.goal_ij[k])
-        assert bool(ok[k]) == _connected(occupied[k], start, goal)
-        if not isinstance(config, sc.RandomFieldConfig):
-            assert bool(ok[k])
+        blocked = occupied[k]
+        if isinstance(config, sc.NarrowGapConfig):  # ends and connection for the robot's disc
+            reach = config.robot_radius_m / config.resolution_m + np.sqrt(0.5)
+            blocked = ndi.distance_transform_edt(~occupied[k]) <= reach
+        assert bool(ok[k]) == _connected(blocked, start, goal)
+        if isinstance(config, sc.RoomsConfig | sc.MazeConfig):
+            assert bool(ok[k])  # by construction
+    if isinstance(config, sc.NarrowGapConfig):
+        assert np.mean(np.asarray(ok)) >= 0.5  # walls close together can block the disc
+
+
+def test_narrow_gap_too_narrow_for_the_robot_is_not_ok():
+    # 1.2 robot widths = 2 cells: no cell of the opening keeps the radius from both sides
+    config = sc.NarrowGapConfig(num_walls=1, gap_multiple=1.2)
+    _, ok = jax.vmap(lambda k: sc.narrow_gap_walls(k, config))(
+        jax.random.split(jax.random.key(1), 4)
+    )
+    assert not np.any(np.asarray(ok))
 
 
 def test_narrow_gap_width_is_a_multiple_of_the_robot_diameter():

@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
 from gapjax.maps.loaders import MapFormatError, load_map
 
 EXIT_BAD_INPUT = 2
@@ -80,9 +81,14 @@ def cmd_info(args) -> None:
 
 
 def _robot(args):
+    """The `RobotConfig` of the robot flags (the flags a command does not have keep their
+    defaults)."""
     from gapjax.local import RobotConfig
 
-    return RobotConfig(radius_m=args.robot_radius, v_max=args.v_max, a_max=args.a_max)
+    fields = {"radius_m": "robot_radius", "v_max": "v_max", "a_max": "a_max"}
+    fields.update({"w_max": "w_max", "alpha_max": "alpha_max", "dt": "dt"})
+    given = {field: getattr(args, flag) for field, flag in fields.items() if hasattr(args, flag)}
+    return RobotConfig(**given)
 
 
 def cmd_gaps(args) -> None:
@@ -240,7 +246,7 @@ def _position_m(grid, x: float, y: float, world: bool, flag: str) -> np.ndarray:
 def cmd_dwa(args) -> None:
     from gapjax.app.local_step import default_weights, dwa_report
     from gapjax.app.weights_file import load_weights
-    from gapjax.local import RobotConfig, RobotState
+    from gapjax.local import RobotState
     from gapjax.maps.grid import world_to_cell
 
     grid = _load(args)
@@ -258,7 +264,7 @@ def cmd_dwa(args) -> None:
             raise CliError(
                 f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
             )
-    robot = RobotConfig(radius_m=args.robot_radius, v_max=args.v_max, a_max=args.a_max)
+    robot = _robot(args)
     state = RobotState.make(xy, yaw, v, w)
     report = dwa_report(grid, state, subgoal, args.pipeline, weights, robot, args.samples)
     if args.plot is not None:
@@ -289,10 +295,83 @@ def _write_dwa_plot(path: pathlib.Path, grid, report, subgoal) -> None:
     tmp.replace(path)  # no partial figure on failure
 
 
+def _run_start(grid, text: str, world: bool) -> tuple[np.ndarray, float]:
+    """--start X,Y[,YAW] as (cell (row, col), yaw [rad]; 0 when not given)."""
+    from gapjax.maps.grid import world_to_cell
+
+    parts = text.split(",")
+    if len(parts) not in (2, 3):
+        raise CliError(f"--start: expected X,Y or X,Y,YAW, got {text!r}")
+    values = _parse_numbers(text, len(parts), "--start")
+    point = _position_m(grid, values[0], values[1], world, "--start")
+    yaw = values[2] if len(values) == 3 else 0.0
+    return np.asarray(world_to_cell(grid, point)), yaw
+
+
+def _run_goal(grid, text: str, world: bool) -> np.ndarray:
+    from gapjax.maps.grid import world_to_cell
+
+    x, y = _parse_numbers(text, 2, "--goal")
+    return np.asarray(world_to_cell(grid, _position_m(grid, x, y, world, "--goal")))
+
+
+def _check_room(grid, cell_ij, robot, flag: str, text: str) -> None:
+    """The robot fits at the cell: not on an obstacle, not within its radius of one."""
+    from gapjax.maps.grid import inflate
+
+    occupied = np.asarray(grid.occupied)
+    if occupied[tuple(cell_ij)]:
+        raise CliError(f"{flag} {text} is on an obstacle cell")
+    radius_cells = robot.radius_m / float(grid.resolution)
+    if np.asarray(inflate(occupied, radius_cells))[tuple(cell_ij)]:
+        raise CliError(
+            f"{flag} {text} is within the robot radius ({robot.radius_m:g} m) of an obstacle"
+        )
+
+
+def cmd_run(args) -> None:
+    from gapjax.app.episode_run import episode_config, run_report
+    from gapjax.app.local_step import default_weights
+    from gapjax.app.weights_file import load_weights
+
+    grid = _load(args)
+    robot = _robot(args)
+    start_ij, yaw = _run_start(grid, args.start, args.world)
+    goal_ij = _run_goal(grid, args.goal, args.world)
+    _check_room(grid, start_ij, robot, "--start", args.start)
+    _check_room(grid, goal_ij, robot, "--goal", args.goal)
+    weights = default_weights(args.pipeline)
+    if args.weights is not None:
+        pipeline, weights = load_weights(args.weights)
+        if pipeline != args.pipeline:
+            raise CliError(
+                f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
+            )
+    config = episode_config(robot, args.samples, args.max_steps)
+    report = run_report(
+        grid, start_ij, goal_ij, yaw, args.pipeline, weights, config, args.max_steps is None
+    )
+    if args.plot is not None:
+        from gapjax.plot.episode import episode_figure, save_figure
+
+        label = f"{args.pipeline}: {report.row['status']}"
+        figure = episode_figure(grid, {label: (report.prepared, report.episode)})
+        save_figure(figure, args.plot)
+    if args.gif is not None:
+        from gapjax.plot.episode import save_animation
+
+        save_animation(grid, report.prepared, report.episode, args.gif, robot.radius_m)
+    if args.json:
+        print(json.dumps(report.row))
+        return
+    for key, value in report.row.items():
+        print(f"{key:20s} {value}")
+
+
 def cmd_demo(args) -> None:
     from gapjax.app import demo
 
-    demo.run_demo(pathlib.Path(args.out))
+    demo.run_demo(pathlib.Path(args.out), args.samples)
 
 
 def _positive_int(text: str) -> int:
@@ -329,7 +408,8 @@ def _map_argument(parser) -> None:
     )
 
 
-def _robot_flags(parser, radius_default: float) -> None:
+def _robot_flags(parser, radius_default: float, rates: bool = False) -> None:
+    """--robot-radius, --v-max, --a-max; with ``rates`` also --w-max, --alpha-max, --dt."""
     from gapjax.local import RobotConfig
 
     robot = RobotConfig()
@@ -338,6 +418,12 @@ def _robot_flags(parser, radius_default: float) -> None:
         ("--v-max", robot.v_max, "speed limit [m/s]"),
         ("--a-max", robot.a_max, "acceleration limit [m/s^2]"),
     )
+    if rates:
+        flags += (
+            ("--w-max", robot.w_max, "yaw-rate limit [rad/s]"),
+            ("--alpha-max", robot.alpha_max, "yaw acceleration limit [rad/s^2]"),
+            ("--dt", robot.dt, "control period [s]"),
+        )
     for flag, default, text in flags:
         parser.add_argument(
             flag, type=_finite_float, default=default, help=f"{text} (default {default})"
@@ -402,8 +488,34 @@ def build_parser() -> argparse.ArgumentParser:
     dwa.add_argument("--plot", type=pathlib.Path, help="figure of the sample fan (PNG)")
     _robot_flags(dwa, radius_default=RobotConfig().radius_m)
     dwa.set_defaults(func=cmd_dwa)
+    run = sub.add_parser("run", help="one closed-loop episode (global plan, trajectory, DWA)")
+    _map_argument(run)
+    run.add_argument(
+        "--start", required=True, help="X,Y[,YAW]: start cell x,y (or metres with --world)"
+    )
+    run.add_argument("--goal", required=True, help="X,Y: goal cell (or metres with --world)")
+    run.add_argument("--world", action="store_true", help="--start/--goal positions are metres")
+    run.add_argument("--pipeline", choices=("gap", "conventional"), default="gap")
+    run.add_argument("--weights", type=pathlib.Path, help="weights file (JSON, see the README)")
+    run.add_argument(
+        "--samples", type=_positive_int, default=4097, help="DWA arcs per step (default 4097)"
+    )
+    run.add_argument(
+        "--max-steps",
+        type=_positive_int,
+        default=None,
+        help="control steps (default: 3x the reference at full speed, plus 200)",
+    )
+    run.add_argument("--json", action="store_true", help="one JSON object")
+    run.add_argument("--plot", type=pathlib.Path, help="figure of the episode (PNG)")
+    run.add_argument("--gif", type=pathlib.Path, help="animation of the episode (GIF)")
+    _robot_flags(run, radius_default=RobotConfig().radius_m, rates=True)
+    run.set_defaults(func=cmd_run)
     demo = sub.add_parser("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
+    demo.add_argument(
+        "--samples", type=_positive_int, default=4097, help="DWA arcs per step (default 4097)"
+    )
     demo.set_defaults(func=cmd_demo)
     return parser
 
@@ -419,6 +531,8 @@ def main(argv=None) -> int:
     jax.config.update("jax_enable_x64", True)
     try:
         args = build_parser().parse_args(argv)
+        if args.command in ("dwa", "run", "demo"):  # before JAX starts its backend
+            add_xla_flag(NO_YNN_FUSION)
         args.func(args)
     except (CliError, MapFormatError, ValueError) as err:
         print(f"gapjax: error: {err}", file=sys.stderr)

@@ -1,20 +1,24 @@
 """``gapjax demo``: the embedded default scenario, conventional vs gap pipeline, end to end.
 
-Prints one metrics table (a column per pipeline) and writes one figure: the map with its gap
-regions, both pruned global paths and both quintic trajectories.
+Each pipeline plans (gap map, A*, pruning, trajectory) and drives the closed-loop episode
+(guidance sub-goals, DWA). Prints one metrics table (a column per pipeline: the global plan's
+and the episode's metrics) and writes one figure: the map with its gap regions, each
+pipeline's waypoints, reference, sub-goals and driven path.
 """
 
 from __future__ import annotations
 
 import pathlib
 
-import numpy as np
 from tabulate import tabulate
 
+from gapjax.app.episode_run import RunReport, episode_config, run_report
+from gapjax.app.local_step import default_weights
 from gapjax.app.rows import global_plan_row
-from gapjax.episode import PIPELINES, GlobalPlan, PipelineConfig, plan_global
+from gapjax.local import RobotConfig
 from gapjax.maps.scenarios import default_scenario
 
+PIPELINES = ("conventional", "gap")
 METRICS = (
     ("status", "status"),
     ("grid path length [cells]", "length"),
@@ -24,9 +28,14 @@ METRICS = (
     ("planning time [ms]", "time_s"),
     ("trajectory status", "traj_status"),
     ("trajectory duration [s]", "traj_duration"),
-    ("max curvature [1/m]", "traj_max_curvature"),
-    ("min clearance [cells]", "traj_min_clearance"),
     ("QP time [ms]", "qp_time_s"),
+    ("episode status", "episode_status"),
+    ("motion time [s]", "motion_time"),
+    ("driven length [m]", "path_length"),
+    ("average curvature [1/m]", "avg_curvature"),
+    ("tracking error [m]", "tracking_error"),
+    ("min clearance [m]", "min_clearance"),
+    ("control step [ms]", "control_time_s"),
 )
 
 
@@ -38,62 +47,41 @@ def _cell(key: str, value):
     return f"{value:.3f}" if isinstance(value, float) else value
 
 
-def metrics_table(plans: dict[str, GlobalPlan]) -> str:
-    plan_rows = [global_plan_row(plan) for plan in plans.values()]
-    rows = [[label, *(_cell(key, row.get(key)) for row in plan_rows)] for label, key in METRICS]
-    return tabulate(rows, headers=["metric", *plans])
+def _row(report: RunReport) -> dict:
+    row = global_plan_row(report.prepared.plan)
+    episode = dict(report.row)
+    episode["episode_status"] = episode.pop("status")
+    return {**row, **episode}
 
 
-def _trajectory_cells(grid, plan: GlobalPlan) -> np.ndarray | None:
-    """Dense trajectory samples as (row, col) cell coordinates for plotting."""
-    from gapjax.maps.grid import world_to_cell_float
-    from gapjax.trajectory import evaluate, sample_times
-
-    if plan.trajectory is None:
-        return None
-    traj = plan.trajectory.trajectory
-    pos_world = evaluate(traj, sample_times(traj, 32))[0]
-    return np.asarray(world_to_cell_float(grid, pos_world))
+def metrics_table(reports: dict[str, RunReport]) -> str:
+    rows = [_row(report) for report in reports.values()]
+    table = [[label, *(_cell(key, row.get(key)) for row in rows)] for label, key in METRICS]
+    return tabulate(table, headers=["metric", *reports])
 
 
-def write_figure(scenario, plans: dict[str, GlobalPlan], gapmap, path: pathlib.Path) -> None:
-    import matplotlib
+def run_demo(out_dir: pathlib.Path, samples: int = 4097) -> pathlib.Path:
+    """Runs both pipelines on the embedded scenario (DWA of about ``samples`` arcs); prints
+    the table, returns the figure."""
+    from gapjax.plot.episode import episode_figure, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from gapjax.plot.gaps import plot_gap_map
-    from gapjax.plot.grid import plot_grid
-
-    fig, ax = plt.subplots(figsize=(7, 7))
-    title = "gapjax demo: paper scenario 4 (reconstruction)"
-    plot_grid(ax, scenario.grid.occupied, scenario.start_ij, scenario.goal_ij, title=title)
-    plot_gap_map(ax, scenario.grid.occupied, gapmap, annotate=False, arrows=False)
-    for (name, plan), color in zip(plans.items(), ("tab:blue", "tab:orange"), strict=True):
-        wp = plan.waypoints_ij()
-        ax.plot(wp[:, 1], wp[:, 0], "o--", color=color, ms=4, lw=1, label=f"{name}: waypoints")
-        dense = _trajectory_cells(scenario.grid, plan)
-        if dense is not None:
-            ax.plot(dense[:, 1], dense[:, 0], "-", color=color, lw=2, label=f"{name}: trajectory")
-    ax.legend(loc="lower left", fontsize=7)
-    fig.tight_layout()
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)  # no partial figure on failure
-
-
-def run_demo(out_dir: pathlib.Path) -> pathlib.Path:
-    """Runs both pipelines on the embedded scenario; prints the table, returns the figure."""
     scenario = default_scenario()
-    start, goal = scenario.start_ij, scenario.goal_ij
-    plans = {
-        name: plan_global(scenario.grid, start, goal, PipelineConfig(pipeline=name))
+    start, goal, yaw = scenario.start_ij, scenario.goal_ij, float(scenario.start_yaw)
+    config = episode_config(RobotConfig(), samples)
+    reports = {
+        name: run_report(
+            scenario.grid, start, goal, yaw, name, default_weights(name), config, timed_runs=1
+        )
         for name in PIPELINES
     }
-    print(metrics_table(plans))
+    print(metrics_table(reports))
     out_dir.mkdir(parents=True, exist_ok=True)
     figure = out_dir / "demo.png"
-    write_figure(scenario, plans, plans["gap"].gapmap, figure)
+    runs = {
+        f"{name}: {report.row['status']}": (report.prepared, report.episode)
+        for name, report in reports.items()
+    }
+    title = "gapjax demo: paper scenario 4 (reconstruction), closed loop"
+    save_figure(episode_figure(scenario.grid, runs, title), figure)
     print(f"figure: {figure}")
     return figure

@@ -11,7 +11,8 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.status import status_name
-from gapjax.episode import gap_config_for
+from gapjax.episode import gap_config_for, parts, pipeline_weights
+from gapjax.episode.pipelines import SCORERS
 from gapjax.gaps import gap_map
 from gapjax.local import (
     TERMS,
@@ -26,7 +27,6 @@ from gapjax.local import (
 )
 from gapjax.maps.grid import Grid
 
-SCORER = {"gap": "gap", "conventional": "pythonrobotics"}  # pipeline -> DWA scorer
 TIMED_CALLS = 21
 
 
@@ -49,8 +49,8 @@ def grid_size(samples: int) -> tuple[int, int]:
 
 
 def default_weights(pipeline: str) -> DWAWeights:
-    """The pipeline's DWA weights: `DWAWeights.paper` (gap) or `DWAWeights.pythonrobotics`."""
-    return DWAWeights.paper() if pipeline == "gap" else DWAWeights.pythonrobotics()
+    """The pipeline's DWA weights (`gapjax.episode.pipeline_weights`)."""
+    return pipeline_weights(pipeline)
 
 
 def dwa_report(
@@ -58,8 +58,9 @@ def dwa_report(
 ) -> StepReport:
     """Runs one step (compiled once, then timed over repeated calls) and its row."""
     num_v, num_w = grid_size(samples)
-    config = DWAConfig(num_v=num_v, num_w=num_w, scorer=SCORER[pipeline])
-    gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if pipeline == "gap" else None
+    local = parts(pipeline).local
+    config = DWAConfig(num_v=num_v, num_w=num_w, scorer=SCORERS[local])
+    gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if local == "gap" else None
     dtype = jnp.result_type(float)
     world = local_world(grid, gapmap, dtype)
     weights = DWAWeights(*(jnp.asarray(x, dtype) for x in weights))

@@ -25,6 +25,10 @@ class Status(enum.IntEnum):
       REGION_OVERFLOW: more gap regions than the static capacity (the extra ones unlabelled).
       NO_ADMISSIBLE: no DWA sample is admissible (all collide); the command is a recovery
         rotation toward the sub-goal.
+      TIMEOUT: a closed-loop episode used its step budget without arriving.
+      STUCK: a closed-loop episode stopped moving (less than its stuck distance over its stuck
+        window of steps).
+      RUNNING: a closed-loop episode has not ended yet (the per-step status of a trace).
     """
 
     OK = 0
@@ -37,6 +41,9 @@ class Status(enum.IntEnum):
     CORRIDOR_FAILED = 7
     REGION_OVERFLOW = 8
     NO_ADMISSIBLE = 9
+    TIMEOUT = 10
+    STUCK = 11
+    RUNNING = 12
 
 
 def status_name(code) -> str:

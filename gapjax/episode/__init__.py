@@ -1,7 +1,8 @@
-"""Episodes: the global half as arrays (`plan_global`), later the closed loop."""
+"""Episodes: the global half as arrays (`plan_global`), the reference and its sub-goals, the
+closed loop (`run_episode`, a `lax.scan`), its metrics, and batches of episodes."""
 
+from gapjax.episode.config import GUIDANCE, EpisodeConfig
 from gapjax.episode.global_half import (
-    PIPELINES,
     GlobalPath,
     GlobalPlan,
     PipelineConfig,
@@ -10,14 +11,45 @@ from gapjax.episode.global_half import (
     plan_global,
     plan_paths,
 )
+from gapjax.episode.metrics import Metrics, episode_metrics
+from gapjax.episode.pipelines import PIPELINES, Parts, parts, pipeline_weights
+from gapjax.episode.prepare import (
+    Prepared,
+    pad_world,
+    pipeline_config,
+    prepare_episode,
+    run_episodes,
+    stack_episodes,
+)
+from gapjax.episode.reference import Reference, make_reference
+from gapjax.episode.rollout import Episode, Trace, run_episode, start_state
 
 __all__ = [
+    "GUIDANCE",
     "PIPELINES",
+    "Episode",
+    "EpisodeConfig",
     "GlobalPath",
     "GlobalPlan",
+    "Metrics",
+    "Parts",
     "PipelineConfig",
+    "Prepared",
+    "Reference",
+    "Trace",
+    "episode_metrics",
     "fit_waypoints",
     "gap_config_for",
+    "make_reference",
+    "pad_world",
+    "parts",
+    "pipeline_config",
+    "pipeline_weights",
     "plan_global",
     "plan_paths",
+    "prepare_episode",
+    "run_episode",
+    "run_episodes",
+    "stack_episodes",
+    "start_state",
 ]

@@ -19,6 +19,7 @@ import numpy as np
 
 from gapjax.core import validate as check
 from gapjax.core.status import Status
+from gapjax.episode.pipelines import PIPELINES, parts
 from gapjax.gaps import GapConfig, GapMap, gap_map
 from gapjax.local.robot import RobotConfig
 from gapjax.maps.grid import Grid, cell_to_world, inflate
@@ -26,8 +27,6 @@ from gapjax.path import PruneConfig, PrunedPath, prune_path, simplify_line_of_si
 from gapjax.search import AStarConfig, AStarWeights, GapGuide, PlanResult, gap_rooms, plan
 from gapjax.search.defaults import default_config
 from gapjax.trajectory import TrajectoryConfig, TrajectoryResult, fit_trajectory
-
-PIPELINES = {"conventional": "classical", "gap": "gap"}  # pipeline -> planner
 
 
 class GlobalPath(NamedTuple):
@@ -44,10 +43,10 @@ class GlobalPath(NamedTuple):
     turning_points: jax.Array
 
 
-def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_config, planner):
+def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_config, pruning):
     """Search, prune (gap points or plain line of sight), count turning points."""
     result = plan(occ_inflated, start, goal, config, weights, guide, rooms)
-    if planner == "gap":
+    if pruning == "gap":
         pruned = prune_path(
             occ_inflated, result.path_ij, result.path_len, guide.gap_mask, prune_config
         )
@@ -56,7 +55,7 @@ def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_c
     return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
 
 
-@functools.partial(jax.jit, static_argnames=("config", "prune_config", "planner"))
+@functools.partial(jax.jit, static_argnames=("config", "prune_config", "planner", "pruning"))
 def plan_paths(
     occupied_inflated,
     starts_ij,
@@ -66,6 +65,7 @@ def plan_paths(
     config: AStarConfig,
     prune_config: PruneConfig,
     planner: str,
+    pruning: str | None = None,
 ) -> GlobalPath:
     """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
 
@@ -75,12 +75,15 @@ def plan_paths(
       weights: `AStarWeights` (traced).
       guide: `GapGuide` for the gap planner (traced), or None.
       config: `AStarConfig` (static); prune_config: `PruneConfig` (static).
-      planner: "classical" (line-of-sight pruning) or "gap" (gap-point pruning); static.
+      planner: "classical" or "gap" (static).
+      pruning: "sight" (line of sight) or "gap" (gap points, needs ``guide``); static; None =
+        "gap" for the gap planner, else "sight".
 
     Returns:
       `GlobalPath` with a leading axis of N. The gap route's room graph is computed once for
       the map and shared by the queries. Not differentiable (a discrete search).
     """
+    pruning = pruning or ("gap" if planner == "gap" else "sight")
     rooms = None
     if planner == "gap" and config.mode == "gap":
         rooms = gap_rooms(occupied_inflated, guide, config, jnp.result_type(float))
@@ -88,7 +91,7 @@ def plan_paths(
     def query(ends):
         start, goal = ends
         return _one_query(
-            occupied_inflated, start, goal, weights, guide, rooms, config, prune_config, planner
+            occupied_inflated, start, goal, weights, guide, rooms, config, prune_config, pruning
         )
 
     return jax.lax.map(query, (starts_ij, goals_ij))
@@ -99,8 +102,9 @@ class PipelineConfig:
     """Static settings of one episode's global half.
 
     Attributes:
-      pipeline: "conventional" (exact octile A*, line-of-sight pruning) or "gap" (the paper's
-        gap-weighted A* and gap-point pruning).
+      pipeline: a key of `gapjax.episode.PIPELINES`: "conventional" (exact octile A*,
+        line-of-sight pruning), "gap" (the paper's gap-weighted A* and gap-point pruning), or
+        an ablation of the gap pipeline; this stage reads its search and pruning parts.
       robot: the robot (its radius inflates the grid for search, pruning and corridors).
       trajectory: settings of the quintic trajectory stage (speed limits come from ``robot``
         unless set explicitly).
@@ -120,7 +124,17 @@ class PipelineConfig:
     @property
     def planner(self) -> str:
         """The global planner of the pipeline ("classical" or "gap")."""
-        return PIPELINES[self.pipeline]
+        return parts(self.pipeline).search
+
+    @property
+    def pruning(self) -> str:
+        """The pipeline's pruning ("gap" or "sight")."""
+        return parts(self.pipeline).pruning
+
+    @property
+    def uses_gaps(self) -> bool:
+        """Whether the global half needs the gap map (gap search or gap-point pruning)."""
+        return "gap" in (self.planner, self.pruning)
 
     def trajectory_config(self) -> TrajectoryConfig:
         return self.trajectory or TrajectoryConfig(v_max=self.robot.v_max, a_max=self.robot.a_max)
@@ -136,7 +150,8 @@ class GlobalPlan(NamedTuple):
       path: `GlobalPath` of the query (arrays, no query axis).
       trajectory: the fitted `TrajectoryResult` (its `Trajectory` holds the arrays), or None
         without a path or when start == goal.
-      gapmap: the `GapMap` that guided the search ("gap" pipeline), else None.
+      gapmap: the `GapMap` that guided the search or pruning (when the pipeline uses gaps),
+        else None.
       time_s: wall time of the search and pruning call [s] (compile excluded).
     """
 
@@ -172,13 +187,13 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     corridor QP is eager). Start and goal must be free cells inside the grid."""
     radius_cells = config.robot.radius_m / float(grid.resolution)
     gapmap = guide = None
-    if config.planner == "gap":
+    if config.uses_gaps:
         gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))
         guide = GapGuide.from_gapmap(gapmap)
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
     weights = AStarWeights.routed() if config.planner == "gap" else AStarWeights.classical()
     ends = (jnp.asarray(start_ij, jnp.int32)[None], jnp.asarray(goal_ij, jnp.int32)[None])
-    static = (config.search_config(grid.shape), config.prune, config.planner)
+    static = (config.search_config(grid.shape), config.prune, config.planner, config.pruning)
     jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))  # compile
     start = time.perf_counter()
     batch = jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))

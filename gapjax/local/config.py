@@ -1,4 +1,4 @@
-"""Static settings of the DWA local planner and its closed loop (Eq 7-16, Sec 2.2.2)."""
+"""Static settings of one DWA control step (Eq 7-16)."""
 
 from __future__ import annotations
 
@@ -10,11 +10,13 @@ SCORERS = ("gap", "pythonrobotics")
 ARCS = ("exact", "euler")
 ADMISSIBILITY = ("horizon", "braking")
 GAP_REWARDS = ("bounded", "reciprocal")
+NORMALIZE = ("window", "fixed")
 
 
 @dataclasses.dataclass(frozen=True)
 class DWAConfig:
-    """Static settings of the DWA local planner and its closed loop (Eq 7-16, Sec 2.2.2).
+    """Static settings of one DWA control step (Eq 7-16); the closed loop's are in
+    `gapjax.episode.EpisodeConfig`.
 
     Attributes:
       num_v, num_w: the regular grid of samples over the dynamic window (endpoints
@@ -27,6 +29,11 @@ class DWAConfig:
       scorer: "gap" (Eq 10: heading, clearance, velocity and the gap term, each normalized
         over the admissible samples, the highest total wins) or "pythonrobotics" (the
         conventional DWA: to-goal, speed and obstacle costs, the lowest total wins).
+      normalize: how scorer "gap" scales its terms to [0, 1]: "window" (each divided by its
+        largest value over the admissible samples, as Fox et al. do) or "fixed" (by its
+        largest possible value: clearance by ``clearance_cap_m``, speed by v_max, the
+        reciprocal gap reward by 1 / ``gap_eps``; heading and the bounded gap reward are in
+        [0, 1] already).
       admissibility: "horizon" (a sample whose arc comes within the robot radius of an
         obstacle anywhere on the horizon is out) or "braking" (Fox et al. 1997: out when the
         robot could not stop before the first such point, v > sqrt(2 a_max d)).
@@ -35,9 +42,6 @@ class DWAConfig:
       gap_reward: Eq 11's reward of a sample heading d away from the guidance angle:
         "bounded" ((pi - |d|) / pi) or "reciprocal" (the paper's 1 / (|d| + gap_eps)).
       gap_eps: guard of the reciprocal reward [rad].
-      max_steps: closed-loop steps of one episode (a ``lax.scan`` length).
-      subgoal_threshold_m: distance at which the guidance sub-goal switches to the next [m].
-      goal_tolerance_m: distance to the goal that counts as arrival [m].
     """
 
     num_v: int = 64
@@ -46,26 +50,22 @@ class DWAConfig:
     horizon_steps: int = 20
     arc: str = "exact"
     scorer: str = "gap"
+    normalize: str = "window"
     admissibility: str = "horizon"
     clearance_cap_m: float = 1.0
     sensor_range_m: float = 5.0
     gap_reward: str = "bounded"
     gap_eps: float = 0.1
-    max_steps: int = 400
-    subgoal_threshold_m: float = 0.5
-    goal_tolerance_m: float = 0.2
 
     def __post_init__(self):
         for name in ("num_v", "num_w"):
             check.integer(self, name, low=2)
-        for name in ("horizon_steps", "max_steps"):
-            check.integer(self, name, low=1)
+        check.integer(self, "horizon_steps", low=1)
         for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps"):
-            check.number(self, name, positive=True)
-        for name in ("subgoal_threshold_m", "goal_tolerance_m"):
             check.number(self, name, positive=True)
         check.one_of(self, "arc", ARCS)
         check.one_of(self, "scorer", SCORERS)
+        check.one_of(self, "normalize", NORMALIZE)
         check.one_of(self, "admissibility", ADMISSIBILITY)
         check.one_of(self, "gap_reward", GAP_REWARDS)
 

@@ -1,9 +1,10 @@
 """One DWA control step: score every sample of the dynamic window, then choose.
 
-``scorer="gap"`` (Eq 10): G = a heading + b clearance + c velocity + e gap, each term divided
-by its largest value over the admissible samples (so each lies in [0, 1], as Fox et al.
-normalize them); the highest G wins. ``scorer="pythonrobotics"`` (the conventional DWA, the
-semantics of PythonRobotics' ``dynamic_window_approach.py``): cost = a |heading error| +
+``scorer="gap"`` (Eq 10): G = a heading + b clearance + c velocity + e gap, each term scaled to
+[0, 1] (``normalize="window"``: divided by its largest value over the admissible samples, as
+Fox et al. normalize them; ``"fixed"``: by its largest possible value); the highest G wins.
+``scorer="pythonrobotics"`` (the semantics of PythonRobotics' ``dynamic_window_approach.py``):
+cost = a |heading error| +
 c (v_max - v) + b / (distance to the nearest obstacle), the lowest cost wins; its score is
 the negated cost. Either way an inadmissible sample never wins.
 
@@ -89,6 +90,12 @@ def _normalized(term: jax.Array, ok: jax.Array) -> jax.Array:
     return term / jnp.where(top > 0, top, 1.0)
 
 
+def _fixed_scales(robot: RobotConfig, config: DWAConfig) -> tuple[float, ...]:
+    """The largest possible value of each raw term (``normalize="fixed"``)."""
+    gap = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
+    return (1.0, config.clearance_cap_m, robot.v_max, gap)
+
+
 def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, soft: bool):
     angle, seen = guidance_angle(context, config.sensor_range_m, robot.radius_m, soft)
     raw = (
@@ -97,25 +104,30 @@ def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, sof
         velocity_term(context),
         gap_term(context, angle, seen, config.gap_reward, config.gap_eps),
     )
-    terms = jnp.stack([_normalized(term, ok) for term in raw], axis=-1)
+    if config.normalize == "window":
+        terms = [_normalized(term, ok) for term in raw]
+    else:
+        terms = [
+            term / scale for term, scale in zip(raw, _fixed_scales(robot, config), strict=True)
+        ]
     weights = context.weights
-    gains = jnp.stack([weights.heading, weights.clearance, weights.velocity, weights.gap])
-    return terms @ gains.astype(terms.dtype), terms, jnp.where(seen, angle, 0.0)
+    gains = (weights.heading, weights.clearance, weights.velocity, weights.gap)
+    score = sum(gain.astype(term.dtype) * term for gain, term in zip(gains, terms, strict=True))
+    return score, jnp.stack(terms, axis=-1), jnp.where(seen, angle, 0.0)
 
 
 def _pythonrobotics_scores(context: Context, robot: RobotConfig):
     distance = context.prediction.clearance_m + robot.radius_m
     obstacle = 1.0 / jnp.where(distance > 0, distance, 1.0)
     costs = (heading_error(context), robot.v_max - context.samples.v, obstacle)
-    terms = jnp.stack([*costs, jnp.zeros_like(obstacle)], axis=-1)
     weights = context.weights
-    gains = jnp.stack([weights.heading, weights.velocity, weights.clearance])
-    cost = terms[:, :3] @ gains.astype(terms.dtype)
+    gains = (weights.heading, weights.velocity, weights.clearance)
+    cost = sum(gain.astype(term.dtype) * term for gain, term in zip(gains, costs, strict=True))
+    terms = jnp.stack([*costs, jnp.zeros_like(obstacle)], axis=-1)
     return -cost, terms, jnp.zeros((), terms.dtype)
 
 
-@functools.partial(jax.jit, static_argnames=("robot", "config", "soft"))
-def score_samples(
+def _score(
     state: RobotState,
     subgoal_xy,
     world: LocalWorld,
@@ -124,8 +136,7 @@ def score_samples(
     config: DWAConfig,
     soft: bool = False,
 ) -> Scored:
-    """Samples, their predicted arcs, admissibility and scores for one step (``soft``: the
-    gap term's guidance angle from its soft twin)."""
+    """`score_samples`, not jitted (the kernels below trace it)."""
     samples = window_samples(state, robot, config)
     prediction = predict(state, samples, world, robot, config)
     ok = admissible(prediction, samples, robot, config)
@@ -177,6 +188,13 @@ def soft_choice(scored: Scored, temperature, state: RobotState, subgoal_xy, robo
     return v, jnp.where(any_ok, share @ scored.samples.w, w_rec)
 
 
+@functools.partial(jax.jit, static_argnames=("robot", "config", "soft"))
+def score_samples(state, subgoal_xy, world, weights, robot, config, soft: bool = False) -> Scored:
+    """Samples, their predicted arcs, admissibility and scores for one step (jitted; robot,
+    config and ``soft`` static; ``soft``: the gap term's guidance angle from its soft twin)."""
+    return _score(state, subgoal_xy, world, weights, robot, config, soft)
+
+
 @functools.partial(jax.jit, static_argnames=("robot", "config"))
 def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
     """One control step's command (`DWAResult`), the hard choice.
@@ -191,7 +209,7 @@ def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAC
     Returns:
       `DWAResult`. Batch over states, sub-goals, worlds or weights with `jax.vmap`.
     """
-    scored = score_samples(state, subgoal_xy, world, weights, robot, config)
+    scored = _score(state, subgoal_xy, world, weights, robot, config)
     return choose(scored, state, subgoal_xy, robot)
 
 
@@ -200,5 +218,5 @@ def soft_command(state, subgoal_xy, world, weights, robot: RobotConfig, config: 
     """The differentiable twin of `dwa_step`'s (v, w) (`soft_choice` with
     ``weights.temperature``, the gap term's soft guidance angle). Differentiable in the
     weights."""
-    scored = score_samples(state, subgoal_xy, world, weights, robot, config, soft=True)
+    scored = _score(state, subgoal_xy, world, weights, robot, config, soft=True)
     return soft_choice(scored, weights.temperature, state, subgoal_xy, robot)

@@ -50,8 +50,8 @@ class RobotState(NamedTuple):
 
 
 def wrap(angle):
-    """``angle`` wrapped to [-pi, pi] (differentiable: atan2 of its sine and cosine)."""
-    return jnp.arctan2(jnp.sin(angle), jnp.cos(angle))
+    """``angle`` wrapped to [-pi, pi] (``angle - 2 pi round(angle / 2 pi)``; derivative 1)."""
+    return angle - 2 * jnp.pi * jnp.round(angle / (2 * jnp.pi))
 
 
 def bearing(delta_xy):

@@ -1,5 +1,10 @@
 """Every sample's predicted arc, reduced to what the critics read: where it ends, its heading
-there, its smallest clearance and how far it runs before it first touches an obstacle."""
+there, its smallest clearance and how far it runs before it first touches an obstacle.
+
+The (K, T) lookups are one array expression with a minimum over T. In a process started with
+`gapjax.core.xla.NO_YNN_FUSION` (as ``gapjax dwa`` and ``gapjax run`` are) XLA:CPU fuses the
+gathers into the reduction instead of writing them out.
+"""
 
 from __future__ import annotations
 
@@ -21,6 +26,7 @@ class Prediction(NamedTuple):
     Attributes:
       end_xy: (K, 2) position [m] at the end of the horizon.
       end_yaw: (K,) heading [rad] there.
+      end_heading: (K, 2) its unit vector (cos, sin).
       clearance_m: (K,) smallest clearance [m] over the points, robot radius subtracted
         (<= 0: the arc touches an obstacle).
       hit_distance_m: (K,) arc length [m] to the first point with clearance <= 0; inf if
@@ -29,6 +35,7 @@ class Prediction(NamedTuple):
 
     end_xy: jax.Array
     end_yaw: jax.Array
+    end_heading: jax.Array
     clearance_m: jax.Array
     hit_distance_m: jax.Array
 
@@ -36,25 +43,26 @@ class Prediction(NamedTuple):
 def predict(
     state: RobotState, samples: Samples, world: LocalWorld, robot: RobotConfig, config: DWAConfig
 ) -> Prediction:
-    """The `Prediction` of every sample (a running minimum over the horizon, one step of the
-    loop per point: no (K, T) array of lookups is formed)."""
+    """The `Prediction` of every sample: all (K, T) points of the arcs at once, from the
+    per-yaw-rate `arc_table` (positions are linear in the speed). The first touching point
+    (``hit_distance_m``) is found only for ``admissibility="braking"`` (inf otherwise: the
+    other rule does not read it)."""
     table = arc_table(state.yaw, samples.w_table, config.step_s, config.horizon_steps, config.arc)
     speed = samples.v[:, None]
-    inf = jnp.asarray(jnp.inf, state.v.dtype)
-
-    def point(k, carry):
-        lowest, hit = carry
-        xy = state.xy + speed * table.unit[samples.w_index, k]
-        clear = clearance_at(world, xy) - robot.radius_m
-        travelled = samples.v * ((k + 1) * config.step_s)
-        hit = jnp.where(jnp.isinf(hit) & (clear <= 0), travelled, hit)
-        return jnp.minimum(lowest, clear), hit
-
-    start = (jnp.full(samples.v.shape, inf), jnp.full(samples.v.shape, inf))
-    lowest, hit = jax.lax.fori_loop(0, config.horizon_steps, point, start)
-    last = config.horizon_steps - 1
-    end_xy = state.xy + speed * table.unit[samples.w_index, last]
-    return Prediction(end_xy, table.yaw[samples.w_index, last], lowest, hit)
+    points = state.xy + speed[..., None] * table.unit[samples.w_index]  # (K, T, 2)
+    clear = clearance_at(world, points) - robot.radius_m  # (K, T)
+    hit = jnp.full(samples.v.shape, jnp.inf, clear.dtype)
+    if config.admissibility == "braking":
+        steps = jnp.arange(1, config.horizon_steps + 1)
+        first = jnp.min(jnp.where(clear <= 0, steps, config.horizon_steps + 1), axis=1)
+        reached = samples.v * (first * config.step_s)
+        hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
+    # the end point from its own small gather: slicing ``points`` would keep the (K, T) array
+    end_xy = state.xy + speed * table.unit[samples.w_index, -1]
+    yaw = table.yaw[:, -1]  # per yaw rate, then per sample
+    heading = jnp.stack([jnp.cos(yaw), jnp.sin(yaw)], axis=-1)[samples.w_index]
+    lowest = jnp.min(clear, axis=1)
+    return Prediction(end_xy, yaw[samples.w_index], heading, lowest, hit)
 
 
 def admissible(prediction: Prediction, samples: Samples, robot: RobotConfig, config: DWAConfig):

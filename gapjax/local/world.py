@@ -6,13 +6,12 @@ eagerly with `local_world`. Positions are world metres (x right, y up, as `gapja
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from gapjax.maps.grid import Grid, cell_to_world, distance_field
+from gapjax.maps.grid import SQUARE_REACH, Grid, cell_to_world, distance_field
 
 
 class LocalWorld(NamedTuple):
@@ -23,6 +22,10 @@ class LocalWorld(NamedTuple):
         nearest obstacle cell's square: (centre-to-centre distance - sqrt(2) / 2 cells) x
         resolution (a square's points lie within sqrt(2) / 2 cells of its centre); negative
         on obstacles.
+      corners: ((H + 1) * (W + 1), 4) float: the field with a ring of -resolution around it
+        (the outside of the map counts as an obstacle), and for each cell (i, j) of that
+        ring-padded field the values at (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1): one
+        gather per bilinear lookup instead of four.
       resolution: () float, metres per cell.
       origin_xy: (2,) float, world position [m] of the map's bottom-left corner.
       gap_center_xy: (K, 2) float, world position [m] of each gap region's middle point.
@@ -31,6 +34,7 @@ class LocalWorld(NamedTuple):
     """
 
     clearance_m: jax.Array
+    corners: jax.Array
     resolution: jax.Array
     origin_xy: jax.Array
     gap_center_xy: jax.Array
@@ -43,8 +47,7 @@ def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
     of that grid), or with no gap regions when ``gapmap`` is None."""
     dtype = dtype or jnp.result_type(float)
     res = jnp.asarray(grid.resolution, dtype)
-    centres = distance_field(grid.occupied).astype(dtype)
-    clearance = jnp.where(grid.occupied, -res, (centres - math.sqrt(0.5)) * res)
+    clearance, corners = _fields(jnp.asarray(grid.occupied, bool), res)
     if gapmap is None:
         gap_xy, width, valid = jnp.zeros((1, 2), dtype), jnp.zeros(1, dtype), jnp.zeros(1, bool)
     else:
@@ -52,28 +55,44 @@ def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
         width = jnp.asarray(gapmap.region_width, dtype) * res
         valid = jnp.asarray(gapmap.region_valid, bool)
     origin = jnp.asarray(grid.origin_xy, dtype)
-    return LocalWorld(clearance, res, origin, gap_xy, width, valid)
+    return LocalWorld(clearance, corners, res, origin, gap_xy, width, valid)
+
+
+@jax.jit
+def _fields(occupied, res):
+    """(`LocalWorld.clearance_m`, `LocalWorld.corners`) of a grid."""
+    centres = distance_field(occupied).astype(res.dtype)
+    clearance = jnp.where(occupied, -res, (centres - SQUARE_REACH) * res)
+    return clearance, corners_table(clearance, -res)
+
+
+def corners_table(field: jax.Array, outside) -> jax.Array:
+    """`LocalWorld.corners` of an (H, W) field: ((H + 1) * (W + 1), 4)."""
+    ring = jnp.pad(field, 1, constant_values=outside)  # (H + 2, W + 2)
+    quads = (ring[:-1, :-1], ring[:-1, 1:], ring[1:, :-1], ring[1:, 1:])
+    height, width = field.shape
+    return jnp.stack(quads, axis=-1).reshape((height + 1) * (width + 1), 4)
 
 
 def clearance_at(world: LocalWorld, xy: jax.Array) -> jax.Array:
     """Bilinear interpolation of ``world.clearance_m`` at world points ``xy`` (..., 2) [m].
 
-    The field's samples sit at cell centres; points off the map read -resolution (outside
-    the map counts as an obstacle). Differentiable in ``xy`` (piecewise bilinear).
+    The field's samples sit at cell centres, and a ring of -resolution surrounds them one cell
+    outside the map: points off the map read -resolution, and across the map's outer half
+    cell the value falls toward it. One gather of `LocalWorld.corners` per point.
+    Differentiable in ``xy`` (piecewise bilinear).
     """
     height, width = world.clearance_m.shape
-    col = (xy[..., 0] - world.origin_xy[0]) / world.resolution - 0.5
-    row = (height - 0.5) - (xy[..., 1] - world.origin_xy[1]) / world.resolution
-    inside = (row >= -0.5) & (row <= height - 0.5) & (col >= -0.5) & (col <= width - 0.5)
-    row = jnp.clip(row, 0.0, height - 1.0)
-    col = jnp.clip(col, 0.0, width - 1.0)
-    r0 = jnp.clip(jnp.floor(row), 0, max(height - 2, 0)).astype(jnp.int32)
-    c0 = jnp.clip(jnp.floor(col), 0, max(width - 2, 0)).astype(jnp.int32)
+    # continuous (row, col) in the ring-padded field: cell centres at integers, the map's
+    # cell (0, 0) at (1, 1)
+    col = (xy[..., 0] - world.origin_xy[0]) / world.resolution + 0.5
+    row = (height + 0.5) - (xy[..., 1] - world.origin_xy[1]) / world.resolution
+    row = jnp.clip(row, 0.0, height + 1.0)
+    col = jnp.clip(col, 0.0, width + 1.0)
+    r0 = jnp.minimum(jnp.floor(row), height).astype(jnp.int32)
+    c0 = jnp.minimum(jnp.floor(col), width).astype(jnp.int32)
     fr, fc = row - r0, col - c0  # in [0, 1]
-    r1 = jnp.minimum(r0 + 1, height - 1)
-    c1 = jnp.minimum(c0 + 1, width - 1)
-    field = jnp.asarray(world.clearance_m)
-    top = (1 - fc) * field[r0, c0] + fc * field[r0, c1]
-    bottom = (1 - fc) * field[r1, c0] + fc * field[r1, c1]
-    value = (1 - fr) * top + fr * bottom
-    return jnp.where(inside, value, -world.resolution)
+    quad = jnp.asarray(world.corners)[r0 * (width + 1) + c0]
+    top = (1 - fc) * quad[..., 0] + fc * quad[..., 1]
+    bottom = (1 - fc) * quad[..., 2] + fc * quad[..., 3]
+    return (1 - fr) * top + fr * bottom

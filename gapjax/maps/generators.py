@@ -2,9 +2,10 @@
 
 Same key, same scenario; ``jax.vmap`` over keys gives a batch. Each returns
 ``(scenario, ok)`` where ``ok`` says that start and goal are free and connected (4-connected,
-hence connected for every planner mode); by construction it is always True for walls, rooms
-and mazes, and False for a random field only when no free cell pair at the requested
-distance exists.
+hence connected for every planner mode); by construction it is always True for rooms and
+mazes, and False for a random field only when no free cell pair at the requested distance
+exists. Narrow-gap walls judge it for the robot's disc (on the grid inflated by its radius):
+False when a gap is too narrow for it or two walls stand too close to turn between them.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gapjax.maps.grid import Grid, reachable
+from gapjax.maps.grid import Grid, inflate, reachable
 from gapjax.maps.scenarios import PAPER_RESOLUTION_M, Scenario
 
 
@@ -128,7 +129,9 @@ def _connected(occupied, start_ij, goal_ij) -> jax.Array:
 
 def narrow_gap_walls(key, config: NarrowGapConfig) -> tuple[Scenario, jax.Array]:
     """Vertical walls, each with one gap at a random height (offset gaps); start left of the
-    first wall, goal right of the last. Jit-able; ``config`` is static."""
+    first wall, goal right of the last, both free for the robot (outside the obstacles
+    inflated by its radius, `gapjax.maps.grid.inflate`); ``ok`` says they are connected for
+    it. Jit-able; ``config`` is static."""
     shape, n = (config.height, config.width), config.num_walls
     k_jitter, k_gap, k_start, k_goal = jax.random.split(key, 4)
     spacing = (config.width - 2) / (n + 1)
@@ -141,12 +144,13 @@ def narrow_gap_walls(key, config: NarrowGapConfig) -> tuple[Scenario, jax.Array]
         wall = _box(shape, 0, config.height, cols[w], cols[w] + config.wall_thickness)
         hole = _box(shape, gap_rows[w], gap_rows[w] + gap, 0, config.width)
         occupied = occupied | (wall & ~hole)
-    left = _box(shape, 1, config.height - 1, 1, cols[0]) & ~occupied
+    blocked = inflate(occupied, config.robot_radius_m / config.resolution_m)  # the robot's
+    left = _box(shape, 1, config.height - 1, 1, cols[0]) & ~blocked
     right_edge = cols[-1] + config.wall_thickness
-    right = _box(shape, 1, config.height - 1, right_edge, config.width - 1) & ~occupied
+    right = _box(shape, 1, config.height - 1, right_edge, config.width - 1) & ~blocked
     start, goal = _sample_cell(k_start, left), _sample_cell(k_goal, right)
     scenario = _make(occupied, config.resolution_m, start, goal)
-    return scenario, _connected(occupied, start, goal)
+    return scenario, _connected(blocked, start, goal)
 
 
 def random_field(key, config: RandomFieldConfig) -> tuple[Scenario, jax.Array]:
@@ -226,3 +230,33 @@ def corridor_maze(key, config: MazeConfig) -> tuple[Scenario, jax.Array]:
     start, goal = _sample_cell(k_start, start_box), _sample_cell(k_goal, goal_box)
     scenario = _make(occupied, config.resolution_m, start, goal)
     return scenario, _connected(occupied, start, goal)
+
+
+def narrow_gap_scenarios(
+    seed: int,
+    count: int,
+    gap_multiples: tuple[float, float] = (1.5, 4.0),
+    walls: tuple[int, int] = (1, 4),
+    **config,
+) -> list[Scenario]:
+    """``count`` connected `narrow_gap_walls` scenarios, eagerly: each draws its gap width
+    (robot diameters, uniform in ``gap_multiples``) and wall count (uniform in ``walls``,
+    inclusive) from ``numpy.random.default_rng(seed)``; ``config``: the other
+    `NarrowGapConfig` fields. Same seed, same list (a longer list starts with the shorter)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(100 * count):
+        if len(out) == count:
+            break
+        gap = float(rng.uniform(*gap_multiples))
+        settings = NarrowGapConfig(
+            gap_multiple=gap, num_walls=int(rng.integers(walls[0], walls[1] + 1)), **config
+        )
+        key = jax.random.key(int(rng.integers(1 << 30)))
+        scenario, ok = _narrow_gap_walls_jit(key, settings)
+        if bool(ok):
+            out.append(scenario)
+    return out
+
+
+_narrow_gap_walls_jit = jax.jit(narrow_gap_walls, static_argnums=1)

@@ -13,6 +13,7 @@ All functions here are written for one grid and are `jit`/`vmap` friendly.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import jax
@@ -152,16 +153,31 @@ def distance_field(occupied: jax.Array) -> jax.Array:
     return jnp.sqrt(jax.lax.map(row_min, col_dist))
 
 
-def inflate(occupied: jax.Array, radius_cells) -> jax.Array:
-    """Occupancy grown by a robot radius: cells whose centre lies within ``radius_cells`` of
-    an obstacle cell centre become occupied (configuration-space obstacles for a disc robot).
+SQUARE_REACH = math.sqrt(0.5)  # a cell square's farthest point from its centre [cells]
+
+
+def inflate(occupied: jax.Array, radius_cells, reach: str = "squares") -> jax.Array:
+    """Occupancy grown by a robot radius (configuration-space obstacles for a disc robot).
+
+    ``reach="squares"`` (the default): a cell becomes occupied when a disc of ``radius_cells``
+    at its centre may touch an obstacle cell's square: centre-to-centre distance
+    <= radius + sqrt(2) / 2 (a square's points lie within sqrt(2) / 2 of its centre). This is
+    conservative by at most 0.21 cells, and it is the clearance bound that
+    `gapjax.local.LocalWorld` uses, so the global and local halves agree on what is free.
+    ``reach="centres"``: centre-to-centre distance <= radius (obstacles as points; a radius
+    below one cell inflates nothing).
 
     Args:
       occupied: (H, W) bool.
-      radius_cells: scalar (may be traced), radius in cells; 0 returns ``occupied``.
+      radius_cells: scalar (may be traced), radius in cells; with "centres", 0 returns
+        ``occupied``.
+      reach: "squares" or "centres" (static).
     """
     occupied = jnp.asarray(occupied, dtype=bool)
-    return occupied | (distance_field(occupied) <= radius_cells)
+    if reach not in ("squares", "centres"):
+        raise ValueError(f"reach must be 'squares' or 'centres', got {reach!r}")
+    reach_cells = radius_cells + (SQUARE_REACH if reach == "squares" else 0.0)
+    return occupied | (distance_field(occupied) <= reach_cells)
 
 
 def reachable(free: jax.Array, seed_ij: jax.Array) -> jax.Array:

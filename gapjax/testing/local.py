@@ -52,24 +52,28 @@ def samples(state, robot, config):
     return np.append(vs.ravel(), v), np.append(ws.ravel(), w)
 
 
-def clearance(world, x, y):
-    """Bilinear interpolation of ``world.clearance_m`` at points (x, y); -resolution off
-    the map."""
-    field = np.asarray(world.clearance_m)
-    height, width = field.shape
+def ringed_field(world) -> np.ndarray:
+    """``world.clearance_m`` surrounded by a ring of -resolution (the outside of the map)."""
     res = float(world.resolution)
-    col = (x - float(world.origin_xy[0])) / res - 0.5
-    row = height - 0.5 - (y - float(world.origin_xy[1])) / res
-    inside = (row >= -0.5) & (row <= height - 0.5) & (col >= -0.5) & (col <= width - 0.5)
+    return np.pad(np.asarray(world.clearance_m, float), 1, constant_values=-res)
+
+
+def clearance(world, x, y, field=None):
+    """Bilinear interpolation of ``world.clearance_m`` at points (x, y), the field surrounded
+    by a ring of -resolution one cell outside the map (off the map: -resolution); ``field``
+    is `ringed_field` when the caller has it already."""
+    res = float(world.resolution)
+    field = ringed_field(world) if field is None else field
+    height, width = field.shape  # the map's size + 2
+    col = (x - float(world.origin_xy[0])) / res + 0.5
+    row = (height - 1.5) - (y - float(world.origin_xy[1])) / res
     row, col = np.clip(row, 0, height - 1), np.clip(col, 0, width - 1)
-    r0 = np.clip(np.floor(row), 0, max(height - 2, 0)).astype(int)
-    c0 = np.clip(np.floor(col), 0, max(width - 2, 0)).astype(int)
-    r1, c1 = np.minimum(r0 + 1, height - 1), np.minimum(c0 + 1, width - 1)
+    r0 = np.minimum(np.floor(row), height - 2).astype(int)
+    c0 = np.minimum(np.floor(col), width - 2).astype(int)
     fr, fc = row - r0, col - c0
-    value = (1 - fr) * ((1 - fc) * field[r0, c0] + fc * field[r0, c1]) + fr * (
-        (1 - fc) * field[r1, c0] + fc * field[r1, c1]
-    )
-    return np.where(inside, value, -res)
+    top = (1 - fc) * field[r0, c0] + fc * field[r0, c0 + 1]
+    bottom = (1 - fc) * field[r0 + 1, c0] + fc * field[r0 + 1, c0 + 1]
+    return (1 - fr) * top + fr * bottom
 
 
 def _arc_point(state, v, w, t, step_s, k, arc):
@@ -148,7 +152,13 @@ def reference_scores(state, subgoal, world, weights, robot, config) -> Reference
             reward if seen else np.zeros_like(v),
         ]
         gains = (weights.heading, weights.clearance, weights.velocity, weights.gap)
-        score = sum(g * _normalize(t, ok) for g, t in zip(gains, terms, strict=True))
+        if config.normalize == "window":
+            scaled = [_normalize(t, ok) for t in terms]
+        else:
+            top = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
+            scales = (1.0, config.clearance_cap_m, robot.v_max, top)
+            scaled = [t / s for t, s in zip(terms, scales, strict=True)]
+        score = sum(g * t for g, t in zip(gains, scaled, strict=True))
     choice = int(np.argmax(np.where(ok, score, -np.inf))) if ok.any() else -1
     return ReferenceScores(v, w, score, ok, choice)
 
@@ -160,6 +170,7 @@ def loop_scores(state, subgoal, world, weights, robot, config) -> ReferenceScore
     state = np.asarray(state, float)
     vs, ws = samples(state, robot, config)
     step_s = config.horizon_s / config.horizon_steps
+    field = ringed_field(world)
     scores, ok = np.empty(vs.shape), np.empty(vs.shape, bool)
     for s, (v, w) in enumerate(zip(vs, ws, strict=True)):
         x, y, yaw = state[:3]
@@ -175,9 +186,8 @@ def loop_scores(state, subgoal, world, weights, robot, config) -> ReferenceScore
                 x = state[0] + v * scale * math.cos(state[2] + half)
                 y = state[1] + v * scale * math.sin(state[2] + half)
                 yaw = state[2] + w * k * step_s
-            lowest = min(
-                lowest, float(clearance(world, np.float64(x), np.float64(y))) - robot.radius_m
-            )
+            here = float(clearance(world, np.float64(x), np.float64(y), field))
+            lowest = min(lowest, here - robot.radius_m)
         ok[s] = lowest > 0
         error = math.atan2(subgoal[1] - y, subgoal[0] - x) - yaw
         miss = abs(math.atan2(math.sin(error), math.cos(error)))

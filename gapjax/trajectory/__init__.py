@@ -15,9 +15,14 @@ from gapjax.trajectory.evaluate import (
 from gapjax.trajectory.fit import fit_trajectory, solve_corridor_qp, trajectory_summary
 from gapjax.trajectory.guidance import (
     GuidanceConfig,
+    clear_subgoals,
     current_subgoal,
+    distance_to_polyline,
+    equal_arc_subgoals,
     guidance_subgoals,
     next_subgoal_index,
+    path_progress,
+    resample_polyline,
 )
 from gapjax.trajectory.timing import allocate_times
 from gapjax.trajectory.vjp import corridor_control_points
@@ -29,10 +34,13 @@ __all__ = [
     "TrajectoryResult",
     "allocate_times",
     "block_thomas",
+    "clear_subgoals",
     "corridor_control_points",
     "current_subgoal",
     "curvature",
+    "distance_to_polyline",
     "duration",
+    "equal_arc_subgoals",
     "evaluate",
     "evaluate_segments",
     "fit_trajectory",
@@ -42,6 +50,8 @@ __all__ = [
     "jerk_cost_matrix",
     "min_jerk_banded",
     "next_subgoal_index",
+    "path_progress",
+    "resample_polyline",
     "sample_times",
     "solve_corridor_qp",
     "trajectory_summary",

@@ -1,0 +1,120 @@
+"""One closed-loop episode on a map, eagerly, for ``gapjax run`` and ``gapjax demo``: the
+global half, the episode (compiled once, then timed), its JSON row."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import statistics
+import time
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.app.local_step import grid_size
+from gapjax.core.status import status_name
+from gapjax.episode import Episode, EpisodeConfig, Prepared, prepare_episode, run_episode
+from gapjax.local import DWAConfig, DWAWeights, RobotConfig
+from gapjax.maps.grid import Grid
+
+TIMED_RUNS = 3
+SLACK_STEPS = 200  # steps added to the automatic budget
+
+
+class RunReport(NamedTuple):
+    """An episode's JSON row, its inputs and the episode itself."""
+
+    row: dict
+    prepared: Prepared
+    episode: Episode
+
+
+def episode_config(robot: RobotConfig, samples: int, max_steps: int | None = None):
+    """The `EpisodeConfig` of a run: the DWA's grid of about ``samples`` arcs, and the step
+    budget (None: set later from the reference, `step_budget`)."""
+    num_v, num_w = grid_size(samples)
+    config = EpisodeConfig(robot=robot, dwa=DWAConfig(num_v=num_v, num_w=num_w))
+    return config if max_steps is None else dataclasses.replace(config, max_steps=max_steps)
+
+
+def step_budget(length_m: float, config: EpisodeConfig) -> int:
+    """Steps to drive ``length_m`` three times over at full speed, plus `SLACK_STEPS`, rounded
+    up to whole chunks (so that similar queries share a compiled program)."""
+    steps = 3 * length_m / (config.robot.v_max * config.robot.dt) + SLACK_STEPS
+    chunk = config.chunk_steps
+    return int(math.ceil(steps / chunk) * chunk)
+
+
+def _row(prepared: Prepared, episode: Episode, step_s: float, pipeline: str) -> dict:
+    m = episode.metrics
+    return {
+        "status": status_name(episode.status),
+        "success": bool(m.success),
+        "collision": bool(m.collision),
+        "motion_time": float(m.motion_time_s),
+        "path_length": float(m.path_length_m),
+        "avg_curvature": float(m.avg_curvature),
+        "max_curvature": float(m.max_curvature),
+        "tracking_error": float(m.tracking_error_m),
+        "max_tracking_error": float(m.max_tracking_error_m),
+        "iae": float(m.iae),
+        "itae": float(m.itae),
+        "ise": float(m.ise),
+        "itse": float(m.itse),
+        "min_clearance": float(m.min_clearance_m),
+        "steps": int(m.steps),
+        "max_steps": prepared.config.max_steps,
+        "control_time_s": step_s,
+        "global_time_s": prepared.global_s,
+        "qp_time_s": prepared.qp_s,
+        "reference_status": status_name(prepared.reference.status),
+        "subgoals": int(prepared.reference.subgoal_count),
+        "pipeline": pipeline,
+        "samples": prepared.config.dwa.num_samples,
+    }
+
+
+def _steps_run(steps: int, config: EpisodeConfig) -> int:
+    """Steps the episode loop ran: whole chunks up to the end, and the step after it."""
+    chunk = min(config.chunk_steps, config.max_steps)
+    return min(config.max_steps, max(1, math.ceil(steps / chunk)) * chunk) + 1
+
+
+def run_report(
+    grid: Grid,
+    start_ij,
+    goal_ij,
+    start_yaw: float,
+    pipeline: str,
+    weights: DWAWeights,
+    config: EpisodeConfig,
+    auto_budget: bool = True,
+    timed_runs: int = TIMED_RUNS,
+) -> RunReport:
+    """Plans, runs the episode (compiled once, then timed) and makes its row.
+
+    ``control_time_s`` is the median over ``timed_runs`` runs of the episode's wall time
+    divided by the steps its loop ran. With ``auto_budget`` the step budget comes from the
+    reference's length (`step_budget`).
+    """
+    prepared = prepare_episode(grid, start_ij, goal_ij, start_yaw, pipeline, config)
+    if auto_budget:
+        length = float(prepared.reference.arc_m[-1])
+        budget = dataclasses.replace(prepared.config, max_steps=step_budget(length, config))
+        prepared = prepared._replace(config=budget)
+    dtype = prepared.reference.path_xy.dtype
+    weights = DWAWeights(*(jnp.asarray(x, dtype) for x in weights))
+    args = (prepared.world, prepared.reference, prepared.config, weights)
+    episode = jax.block_until_ready(run_episode(*args))
+    times = []
+    for _ in range(max(1, timed_runs)):
+        start = time.perf_counter()
+        jax.block_until_ready(run_episode(*args))
+        times.append(time.perf_counter() - start)
+    step_s = statistics.median(times) / _steps_run(int(episode.metrics.steps), prepared.config)
+    row = _row(prepared, episode, step_s, pipeline)
+    if not all(np.isfinite(v) for v in row.values() if isinstance(v, float)):
+        raise RuntimeError(f"non-finite metric in {row}")  # never expected: a bug
+    return RunReport(row, prepared, episode)

@@ -1,0 +1,73 @@
+"""Static settings of a closed-loop episode (Sec 2.2.2, Sec 3.2)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from gapjax.core import validate as check
+from gapjax.local.config import DWAConfig
+from gapjax.local.robot import RobotConfig
+
+GUIDANCE = ("clear", "equal_arc", "waypoints")
+
+
+@dataclasses.dataclass(frozen=True)
+class EpisodeConfig:
+    """Static settings of one closed-loop episode (hashable; a static argument).
+
+    Attributes:
+      robot: the robot (size, limits, control period ``dt``).
+      dwa: the DWA step's settings.
+      max_steps: control steps of the episode (the ``lax.scan`` length).
+      goal_tolerance_m: distance to the goal that counts as arrival [m].
+      subgoal_threshold_m: distance at which the guidance sub-goal switches to the next [m].
+      guidance: how sub-goals are placed on the reference: "clear" (about every
+        ``subgoal_spacing_m``, each moved into clearance; `gapjax.trajectory.clear_subgoals`),
+        "equal_arc" (``num_subgoals`` at equal arc length) or "waypoints" (the pruned
+        waypoints themselves, as the conventional pipeline tracks them).
+      subgoal_spacing_m: nominal spacing of "clear" sub-goals [m].
+      subgoal_margin_m: clearance beyond the robot radius that a "clear" sub-goal needs [m].
+      num_subgoals: number of "equal_arc" sub-goals.
+      max_subgoals: sub-goal slots of the padded reference (a static capacity).
+      reference_points: points of the resampled reference polyline (a static size).
+      progress_window_m: how far ahead along the reference the robot's progress may jump in
+        one step [m] (a window, so that a path that folds back on itself is not skipped).
+      stuck_steps, stuck_distance_m: an episode whose robot moved less than
+        ``stuck_distance_m`` over ``stuck_steps`` steps ends as STUCK.
+      soft: drive with the DWA's soft (differentiable) choice instead of the hard one.
+      chunk_steps: with the hard choice, steps run between checks for the end of the episode
+        (the loop stops after the chunk in which every episode ended).
+    """
+
+    robot: RobotConfig = RobotConfig()
+    dwa: DWAConfig = DWAConfig()
+    max_steps: int = 1000
+    goal_tolerance_m: float = 0.2
+    subgoal_threshold_m: float = 0.5
+    guidance: str = "clear"
+    subgoal_spacing_m: float = 1.0
+    subgoal_margin_m: float = 0.1
+    num_subgoals: int = 10
+    max_subgoals: int = 64
+    reference_points: int = 256
+    progress_window_m: float = 1.5
+    stuck_steps: int = 60
+    stuck_distance_m: float = 0.1
+    soft: bool = False
+    chunk_steps: int = 50
+
+    def __post_init__(self):
+        for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
+            check.integer(self, name, low=1)
+        check.integer(self, "max_subgoals", low=self.num_subgoals)
+        check.integer(self, "reference_points", low=2)
+        for name in ("goal_tolerance_m", "subgoal_threshold_m", "subgoal_spacing_m"):
+            check.number(self, name, positive=True)
+        for name in ("subgoal_margin_m", "progress_window_m", "stuck_distance_m"):
+            check.number(self, name, low=0)
+        check.one_of(self, "guidance", GUIDANCE)
+
+    @property
+    def duration_s(self) -> float:
+        """The episode's time budget [s]."""
+        return self.max_steps * self.robot.dt

@@ -1,0 +1,67 @@
+"""The hybrid pipelines (Sec 3.2) and their ablations, each a choice of four parts."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax.numpy as jnp
+
+from gapjax.local.weights import DWAWeights
+
+
+class Parts(NamedTuple):
+    """What a pipeline uses at each stage.
+
+    Attributes:
+      search: "gap" (the gap-weighted A*) or "classical" (exact octile A*).
+      pruning: "gap" (gap-point path optimization) or "sight" (line-of-sight pruning).
+      reference: "trajectory" (the quintic through the waypoints) or "waypoints" (the
+        pruned polyline itself).
+      local: "gap" (Eq 10 with the gap term, `DWAWeights.paper`), "classical" (Eq 10 without
+        it, `DWAWeights.classical`) or "pythonrobotics" (the conventional DWA's costs,
+        `DWAWeights.pythonrobotics`).
+      guidance: sub-goal placement override ("waypoints": the pruned waypoints), or None
+        for `gapjax.episode.EpisodeConfig.guidance`.
+    """
+
+    search: str
+    pruning: str
+    reference: str
+    local: str
+    guidance: str | None = None
+
+
+PIPELINES = {
+    "gap": Parts("gap", "gap", "trajectory", "gap"),
+    # the paper's baseline: classical A*, its line-of-sight waypoints tracked by a classical
+    # (Fox et al.) DWA
+    "conventional": Parts("classical", "sight", "waypoints", "classical", "waypoints"),
+    # the same with PythonRobotics' DWA costs
+    "conventional_pythonrobotics": Parts(
+        "classical", "sight", "waypoints", "pythonrobotics", "waypoints"
+    ),
+    # the gap pipeline with one gap part switched off
+    "no_gap_search": Parts("classical", "gap", "trajectory", "gap"),
+    "no_gap_pruning": Parts("gap", "sight", "trajectory", "gap"),
+    "no_trajectory": Parts("gap", "gap", "waypoints", "gap"),
+    "no_gap_dwa": Parts("gap", "gap", "trajectory", "classical"),
+}
+
+SCORERS = {"gap": "gap", "classical": "gap", "pythonrobotics": "pythonrobotics"}
+
+
+def parts(pipeline: str) -> Parts:
+    """The `Parts` of a pipeline name (a key of `PIPELINES`)."""
+    if pipeline not in PIPELINES:
+        raise ValueError(f"pipeline must be one of {tuple(PIPELINES)}, got {pipeline!r}")
+    return PIPELINES[pipeline]
+
+
+def pipeline_weights(pipeline: str, dtype=jnp.float32) -> DWAWeights:
+    """The default `DWAWeights` of a pipeline's local part."""
+    local = parts(pipeline).local
+    if local == "gap":
+        return DWAWeights.paper(dtype)
+    if local == "classical":
+        return DWAWeights.classical(dtype)
+    return DWAWeights.pythonrobotics(dtype)

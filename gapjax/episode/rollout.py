@@ -1,0 +1,233 @@
+"""One closed-loop episode as a `lax.scan` over control steps (Sec 2.2.2, Sec 3.2).
+
+Each step: the current guidance sub-goal -> one DWA step (hard choice, or its soft twin) ->
+the unicycle advances one control period -> collision, arrival, progress along the reference,
+sub-goal switch, stuck and time-out checks. Once an episode has ended its state is frozen
+(done-masking), so every episode of a batch runs the same number of steps and `jax.vmap`
+batches them.
+
+With the soft choice (``EpisodeConfig.soft``, for gradients) the loop is one `lax.scan` over
+the whole step budget, its step wrapped in `jax.checkpoint` so that gradients through long
+rollouts store one carry per step instead of every intermediate. With the hard choice the
+scan runs in chunks of ``EpisodeConfig.chunk_steps`` inside a `lax.while_loop` that stops
+once every episode (of a vmapped batch: all of them) has ended: the same trace, without the
+steps after the end.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from gapjax.core.status import Status
+from gapjax.episode.config import EpisodeConfig
+from gapjax.episode.metrics import Metrics, episode_metrics
+from gapjax.episode.reference import Reference
+from gapjax.local.dwa import dwa_step, soft_command
+from gapjax.local.model import RobotState, advance
+from gapjax.local.weights import DWAWeights
+from gapjax.local.world import LocalWorld, clearance_at
+from gapjax.trajectory.guidance import distance_to_polyline, next_subgoal_index, path_progress
+
+
+class Trace(NamedTuple):
+    """Per control step (a leading axis of ``max_steps``): what happened in that step.
+
+    Attributes:
+      xy: (T, 2) position after the step [m]; yaw: (T,) heading after it [rad].
+      v, w: (T,) the command of the step [m/s], [rad/s] (0 once the episode has ended).
+      subgoal: (T,) int32 index of the sub-goal the step steered to.
+      dwa_status: (T,) int32 the DWA's status (OK or NO_ADMISSIBLE; OK in soft mode).
+      status: (T,) int32 the episode's status after the step (RUNNING until it ends).
+      active: (T,) bool, whether the step ran (the episode had not ended before it).
+      tracking_error_m: (T,) distance from the position to the reference polyline [m].
+      clearance_m: (T,) clearance of the position, robot radius subtracted [m].
+    """
+
+    xy: jax.Array
+    yaw: jax.Array
+    v: jax.Array
+    w: jax.Array
+    subgoal: jax.Array
+    dwa_status: jax.Array
+    status: jax.Array
+    active: jax.Array
+    tracking_error_m: jax.Array
+    clearance_m: jax.Array
+
+
+class Episode(NamedTuple):
+    """A finished episode: its trace, its metrics and its final status (int32)."""
+
+    trace: Trace
+    metrics: Metrics
+    status: jax.Array
+
+
+class _Carry(NamedTuple):
+    robot: RobotState
+    subgoal: jax.Array
+    progress_m: jax.Array
+    status: jax.Array
+    step: jax.Array
+    anchor_xy: jax.Array
+    anchor_step: jax.Array
+
+
+def start_state(reference: Reference) -> RobotState:
+    """The robot at the reference's start pose, at rest."""
+    dtype = reference.path_xy.dtype
+    zero = jnp.zeros((), dtype)
+    return RobotState(reference.start_xy, reference.start_yaw.astype(dtype), zero, zero)
+
+
+def _initial_status(reference: Reference, start_clearance_m):
+    """RUNNING, the global half's failure, or COLLISION for a start in collision."""
+    clear = start_clearance_m
+    status = jnp.where(clear <= 0, Status.COLLISION, Status.RUNNING)
+    return jnp.where(reference.status != Status.OK, reference.status, status).astype(jnp.int32)
+
+
+def _command(state, subgoal_xy, world, weights, config: EpisodeConfig):
+    """(v, w, DWA status) of one step: the hard choice, or the soft twin's mean command."""
+    if config.soft:
+        v, w = soft_command(state, subgoal_xy, world, weights, config.robot, config.dwa)
+        return v, w, jnp.int32(Status.OK)
+    result = dwa_step(state, subgoal_xy, world, weights, config.robot, config.dwa)
+    return result.v, result.w, result.status
+
+
+def _end_status(carry: _Carry, moved_xy, clear, reference: Reference, config: EpisodeConfig):
+    """The episode's status after a step: collision, arrival, stuck, time-out or running."""
+    arrived = jnp.linalg.norm(moved_xy - reference.goal_xy) <= config.goal_tolerance_m
+    window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
+    still = jnp.linalg.norm(moved_xy - carry.anchor_xy) < config.stuck_distance_m
+    status = jnp.where(carry.step + 1 >= config.max_steps, Status.TIMEOUT, Status.RUNNING)
+    status = jnp.where(window_over & still, Status.STUCK, status)
+    status = jnp.where(arrived, Status.OK, status)
+    return jnp.where(clear <= 0, Status.COLLISION, status).astype(jnp.int32)
+
+
+def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeConfig):
+    """One control step (the body of the scan): the new carry and the step's trace row."""
+    robot = config.robot
+    subgoal_xy = reference.subgoals_xy[carry.subgoal]
+    v, w, dwa_status = _command(carry.robot, subgoal_xy, world, weights, config)
+    moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
+    clear = clearance_at(world, moved.xy) - robot.radius_m
+    progress = path_progress(
+        reference.path_xy, reference.arc_m, moved.xy, carry.progress_m, config.progress_window_m
+    )
+    index = next_subgoal_index(
+        reference.subgoals_xy,
+        carry.subgoal,
+        moved.xy,
+        config.subgoal_threshold_m,
+        reference.subgoal_count,
+        reference.subgoal_arc_m,
+        progress,
+    )
+    status = _end_status(carry, moved.xy, clear, reference, config)
+    window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
+    new = _Carry(
+        robot=moved,
+        subgoal=index,
+        progress_m=progress,
+        status=status,
+        step=carry.step + 1,
+        anchor_xy=jnp.where(window_over, moved.xy, carry.anchor_xy),
+        anchor_step=jnp.where(window_over, carry.step + 1, carry.anchor_step),
+    )
+    active = carry.status == Status.RUNNING
+    kept = jax.tree.map(lambda a, b: jnp.where(active, a, b), new, carry)
+    zero = jnp.zeros_like(v)
+    row = Trace(
+        xy=kept.robot.xy,
+        yaw=kept.robot.yaw,
+        v=jnp.where(active, v, zero),
+        w=jnp.where(active, w, zero),
+        subgoal=carry.subgoal,
+        dwa_status=jnp.where(active, dwa_status, Status.OK).astype(jnp.int32),
+        status=kept.status,
+        active=active,
+        tracking_error_m=distance_to_polyline(reference.path_xy, kept.robot.xy),
+        clearance_m=clearance_at(world, kept.robot.xy) - robot.radius_m,
+    )
+    return kept, row
+
+
+def _chunked_scan(step, carry: _Carry, config: EpisodeConfig):
+    """``lax.scan(step, carry, length=max_steps)`` in chunks, stopping after the chunk in
+    which the episode ended (the rest of the trace repeats the final state, as the scan's
+    done-masked steps would)."""
+    chunk = min(config.chunk_steps, config.max_steps)
+    chunks = -(-config.max_steps // chunk)
+    _, row = jax.eval_shape(step, carry, None)
+    buffer = jax.tree.map(lambda x: jnp.zeros((chunks * chunk, *x.shape), x.dtype), row)
+
+    def running(state):
+        index, carry, _ = state
+        return (index < chunks) & (carry.status == Status.RUNNING)
+
+    def body(state):
+        index, carry, buffer = state
+        carry, rows = jax.lax.scan(step, carry, None, length=chunk)
+        buffer = jax.tree.map(
+            lambda b, r: jax.lax.dynamic_update_slice_in_dim(b, r, index * chunk, axis=0),
+            buffer,
+            rows,
+        )
+        return index + 1, carry, buffer
+
+    filled, final, buffer = jax.lax.while_loop(running, body, (jnp.int32(0), carry, buffer))
+    # the unrun chunks: what the done-masked steps would have written (one such step)
+    _, frozen = step(final, None)
+    unrun = jnp.arange(chunks * chunk) >= filled * chunk
+    trace = jax.tree.map(
+        lambda b, f: jnp.where(unrun.reshape((-1,) + (1,) * (b.ndim - 1)), f, b), buffer, frozen
+    )
+    return final, jax.tree.map(lambda x: x[: config.max_steps], trace)
+
+
+@functools.partial(jax.jit, static_argnames=("config",))
+def run_episode(
+    world: LocalWorld, reference: Reference, config: EpisodeConfig, weights: DWAWeights
+) -> Episode:
+    """Runs one closed-loop episode: ``config.max_steps`` DWA steps with done-masking.
+
+    Args:
+      world: the `LocalWorld` (clearance field and gap regions; traced).
+      reference: the `Reference` from the global half (traced).
+      config: static `EpisodeConfig` (one compile per shape and config).
+      weights: `DWAWeights` (traced: new values do not recompile).
+
+    Returns:
+      `Episode` (trace, metrics, final status). An episode whose reference has a failure
+      status, or whose start is in collision, does not move and ends with that status (or
+      COLLISION) at step 0. Batch with `jax.vmap` over worlds, references and weights of one
+      shape (`gapjax.episode.stack_episodes` pads them). With ``config.soft`` it is
+      differentiable in the weights.
+    """
+    dtype = reference.path_xy.dtype
+    start = start_state(reference)
+    start_clearance = clearance_at(world, start.xy) - config.robot.radius_m
+    carry = _Carry(
+        robot=start,
+        subgoal=jnp.int32(0),
+        progress_m=jnp.zeros((), dtype),
+        status=_initial_status(reference, start_clearance),
+        step=jnp.int32(0),
+        anchor_xy=start.xy,
+        anchor_step=jnp.int32(0),
+    )
+    step = jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config))
+    if config.soft:
+        final, trace = jax.lax.scan(step, carry, None, length=config.max_steps)
+    else:
+        final, trace = _chunked_scan(step, carry, config)
+    status = jnp.where(final.status == Status.RUNNING, Status.TIMEOUT, final.status)
+    metrics = episode_metrics(start, start_clearance, trace, status, reference, config)
+    return Episode(trace, metrics, status.astype(jnp.int32))

@@ -1,0 +1,121 @@
+"""Figures of closed-loop episodes: map, gaps, global path, reference, sub-goals, driven path;
+and an animation of one episode. Cell coordinates (x = column, y = row, row 0 at the top)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gapjax.maps.grid import world_to_cell_float
+from gapjax.plot.gaps import plot_gap_map
+from gapjax.plot.grid import plot_grid
+
+
+def _cells(grid, world_xy) -> np.ndarray:
+    """(N, 2) (row, col) float cell coordinates of world points [m]."""
+    return np.asarray(world_to_cell_float(grid, np.asarray(world_xy, float)))
+
+
+def plot_map(ax, grid, reference, gapmap=None):
+    """The map with the reference's start and goal, and the gap regions of ``gapmap``."""
+    start = _cells(grid, np.asarray(reference.start_xy)[None])[0]
+    goal = _cells(grid, np.asarray(reference.goal_xy)[None])[0]
+    plot_grid(ax, grid.occupied, start, goal)
+    if gapmap is not None:
+        plot_gap_map(ax, grid.occupied, gapmap, annotate=False, arrows=False)
+
+
+def plot_episode(ax, grid, prepared, episode, label: str, color: str, draw_map: bool = True):
+    """Draws one episode on ``ax``: (with ``draw_map``) the map and gap regions, then the
+    pruned waypoints, the reference, the sub-goals and the driven path in ``color``."""
+    reference = prepared.reference
+    if draw_map:
+        plot_map(ax, grid, reference, prepared.plan.gapmap)
+    waypoints = prepared.plan.waypoints_ij()
+    if len(waypoints):
+        ax.plot(waypoints[:, 1], waypoints[:, 0], "o", color=color, ms=3, alpha=0.6)
+    path = _cells(grid, reference.path_xy)
+    ax.plot(path[:, 1], path[:, 0], ":", color=color, lw=1.2, label=f"{label}: reference")
+    count = int(reference.subgoal_count)
+    subgoals = _cells(grid, np.asarray(reference.subgoals_xy)[:count])
+    ax.plot(subgoals[:, 1], subgoals[:, 0], "x", color=color, ms=5, label=f"{label}: sub-goals")
+    steps = int(episode.metrics.steps)
+    driven = np.concatenate(
+        [[np.asarray(reference.start_xy)], np.asarray(episode.trace.xy)[:steps]]
+    )
+    driven = _cells(grid, driven)
+    ax.plot(driven[:, 1], driven[:, 0], "-", color=color, lw=2, label=f"{label}: driven")
+    return ax
+
+
+def save_figure(fig, path) -> None:
+    """Writes ``fig`` to ``path`` through a temporary file (no partial file on failure)."""
+    import pathlib
+
+    import matplotlib.pyplot as plt
+
+    path = pathlib.Path(path)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def episode_figure(grid, runs: dict, title: str | None = None):
+    """A figure of one or more episodes on one map: ``runs`` maps a label to
+    (`gapjax.episode.Prepared`, `gapjax.episode.Episode`)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 7))
+    gapmaps = [prepared.plan.gapmap for prepared, _ in runs.values()]
+    first = next(iter(runs.values()))[0]
+    plot_map(ax, grid, first.reference, next((g for g in gapmaps if g is not None), None))
+    colors = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+    for k, (label, (prepared, episode)) in enumerate(runs.items()):
+        plot_episode(ax, grid, prepared, episode, label, colors[k % len(colors)], draw_map=False)
+    ax.legend(loc="lower left", fontsize=7)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_animation(grid, prepared, episode, path, robot_radius_m: float, frames: int = 60) -> None:
+    """Writes a GIF of the episode (the robot's disc and heading, at most ``frames`` frames
+    evenly spread over its steps; Pillow writer) to ``path`` through a temporary file."""
+    import pathlib
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    plot_episode(ax, grid, prepared, episode, "episode", "tab:blue")
+    steps = max(1, int(episode.metrics.steps))
+    xy = _cells(grid, np.asarray(episode.trace.xy)[:steps])
+    yaw = np.asarray(episode.trace.yaw)[:steps]
+    radius = robot_radius_m / float(grid.resolution)
+    disc = plt.Circle((xy[0, 1], xy[0, 0]), radius, color="tab:red", alpha=0.6)
+    ax.add_patch(disc)
+    (heading,) = ax.plot([], [], "-", color="black", lw=1.5)
+
+    def draw(k):
+        row, col = xy[k]
+        disc.center = (col, row)
+        # the world's +y is up, the figure's rows grow downward
+        heading.set_data(
+            [col, col + 2 * radius * np.cos(yaw[k])], [row, row - 2 * radius * np.sin(yaw[k])]
+        )
+        return disc, heading
+
+    shown = np.unique(np.linspace(0, steps - 1, min(frames, steps)).astype(int))
+    animation = FuncAnimation(fig, draw, frames=shown, blit=True)
+    path = pathlib.Path(path)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    animation.save(tmp, writer=PillowWriter(fps=10))
+    plt.close(fig)
+    tmp.replace(path)

@@ -1,0 +1,242 @@
+"""Benchmark of closed-loop episodes (issue 14): the local loop's throughput, and whole
+episodes (global half included) per minute on 30 x 30 scenarios.
+
+Part 1 (loop): one generated narrow-gap scenario, 300 control steps x 4,097 samples x 20
+horizon steps (``chunk_steps = max_steps``: every step runs, none skipped after the end),
+float32. Timed: one episode (`gapjax.episode.run_episode`), a vmapped batch of 8
+(`run_episodes`), and two processes at once, one per core, each running batches of 8
+(episodes per second over both). The peer: the vectorized numpy DWA scorer
+(`gapjax.testing.local.reference_scores`) for one step, times 300 (scoring only: an estimate
+of a numpy loop's episode from below).
+
+Part 2 (pipeline): 32 generated scenarios with the default `EpisodeConfig` (step budget 1,000,
+episodes end when they arrive, collide or stall), the gap pipeline: the global half per
+scenario (gap map, A*, pruning, trajectory QP: `prepare_episode`) and the episodes in
+vmapped batches of 16, in two processes at once (16 scenarios each). Reported: episodes per
+minute and the cost split (global half, of which QP, local loop), and compile times.
+
+Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`) and one
+XLA thread pool per process. Writes ``sweeps/results/bench_episode.json``.
+
+Usage: python sweeps/bench_episode.py [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import time
+
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+
+add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from gapjax.episode import (  # noqa: E402
+    EpisodeConfig,
+    pipeline_weights,
+    prepare_episode,
+    run_episode,
+    run_episodes,
+    stack_episodes,
+)
+from gapjax.local import DWAConfig  # noqa: E402
+from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
+from gapjax.testing.bench import machine  # noqa: E402
+from gapjax.testing.local import reference_scores  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GOAL_LOOP_EPISODES_PER_S = 20.0  # issue 14: 300 x 4,096 x 20 episodes, both cores
+GOAL_PIPELINE_EPISODES_PER_MIN = 1000.0  # issue 14: 30 x 30 scenarios, global half included
+GOAL_SUCCESS = 0.95  # issue 14: gap pipeline on generated narrow gaps, zero collisions
+BATCH_LOOP, BATCH_PIPELINE = 8, 16
+
+
+def loop_config(quick: bool) -> EpisodeConfig:
+    steps = 40 if quick else 300
+    dwa = DWAConfig(num_v=16, num_w=16) if quick else DWAConfig(num_v=64, num_w=64)
+    return EpisodeConfig(dwa=dwa, max_steps=steps, chunk_steps=steps)
+
+
+def _prepared(count: int, seed: int, config: EpisodeConfig, part: slice = slice(None)):
+    """The gap pipeline's prepared episodes of scenarios ``part`` of ``count`` generated."""
+    out = []
+    for s in narrow_gap_scenarios(seed, count)[part]:
+        start, goal, yaw = np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw)
+        out.append(prepare_episode(s.grid, start, goal, yaw, "gap", config))
+    return out
+
+
+def _timed(fn, repeats: int) -> float:
+    jax.block_until_ready(fn())
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn())
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def loop_part(quick: bool) -> dict:
+    """One episode, a batch of 8, and the numpy scorer's estimate, in this process."""
+    config = loop_config(quick)
+    (one,) = _prepared(1, 3, config)
+    weights = pipeline_weights("gap", jnp.float32)
+    t0 = time.perf_counter()
+    run_episode.lower(one.world, one.reference, one.config, weights).compile()
+    compile_one = time.perf_counter() - t0
+    single = _timed(lambda: run_episode(one.world, one.reference, one.config, weights), 3)
+    worlds, refs = stack_episodes([one] * BATCH_LOOP)
+    t0 = time.perf_counter()
+    run_episodes.lower(worlds, refs, one.config, weights).compile()
+    compile_batch = time.perf_counter() - t0
+    batch = _timed(lambda: run_episodes(worlds, refs, one.config, weights), 2)
+    # the numpy peer: one scoring step at the start state, times the episode's steps
+    world = jax.tree.map(np.asarray, one.world)
+    state = np.array([*np.asarray(one.reference.start_xy), float(one.reference.start_yaw), 0, 0])
+    subgoal = np.asarray(one.reference.subgoals_xy[0], float)
+    numpy_weights = type(weights)(*(float(x) for x in weights))
+    t0 = time.perf_counter()
+    for _ in range(3):
+        reference_scores(state, subgoal, world, numpy_weights, one.config.robot, one.config.dwa)
+    numpy_step = (time.perf_counter() - t0) / 3
+    return {
+        "steps": config.max_steps,
+        "samples": config.dwa.num_samples,
+        "horizon_steps": config.dwa.horizon_steps,
+        "compile_single_s": compile_one,
+        "compile_batch_s": compile_batch,
+        "single_s": single,
+        "batch8_s_per_episode": batch / BATCH_LOOP,
+        "numpy_step_s": numpy_step,
+        "numpy_episode_s_estimate": numpy_step * config.max_steps,
+        "ratio_numpy_vs_single": numpy_step * config.max_steps / single,
+    }
+
+
+def loop_child(quick: bool, batches: int) -> dict:
+    """A child's share of the two-process run: ``batches`` batches of 8, timed together."""
+    config = loop_config(quick)
+    prepared = _prepared(BATCH_LOOP, 3, config)
+    worlds, refs = stack_episodes(prepared)
+    weights = pipeline_weights("gap", jnp.float32)
+    jax.block_until_ready(run_episodes(worlds, refs, prepared[0].config, weights))
+    t0 = time.perf_counter()
+    for _ in range(batches):
+        jax.block_until_ready(run_episodes(worlds, refs, prepared[0].config, weights))
+    return {"episodes": batches * BATCH_LOOP, "s": time.perf_counter() - t0}
+
+
+def pipeline_child(quick: bool, share: int) -> dict:
+    """A child's share of part 2: ``share`` scenarios, global half then batched episodes."""
+    config = EpisodeConfig(dwa=DWAConfig(num_v=16, num_w=16)) if quick else EpisodeConfig()
+    weights = pipeline_weights("gap", jnp.float32)
+    warm = _prepared(2 * BATCH_PIPELINE, 5, config)[:BATCH_PIPELINE]  # compiles (other scenarios)
+    worlds, refs = stack_episodes(warm)
+    t0 = time.perf_counter()
+    jax.block_until_ready(run_episodes(worlds, refs, warm[0].config, weights))
+    compile_s = time.perf_counter() - t0
+    offset = int(os.environ.get("GAPJAX_BENCH_SHARE", "0"))
+    t0 = time.perf_counter()
+    prepared = _prepared(2 * share, 4, config, slice(offset * share, (offset + 1) * share))
+    global_wall = time.perf_counter() - t0
+    local_s, success = 0.0, 0
+    for begin in range(0, share, BATCH_PIPELINE):
+        chunk = prepared[begin : begin + BATCH_PIPELINE]
+        worlds, refs = stack_episodes(chunk)
+        t1 = time.perf_counter()
+        episodes = jax.block_until_ready(run_episodes(worlds, refs, chunk[0].config, weights))
+        local_s += time.perf_counter() - t1
+        success += int(np.sum(np.asarray(episodes.metrics.success)))
+    return {
+        "episodes": share,
+        "s": time.perf_counter() - t0,
+        "global_wall_s": global_wall,
+        "global_s": sum(p.global_s for p in prepared),
+        "qp_s": sum(p.qp_s for p in prepared),
+        "local_s": local_s,
+        "warm_batch_s": compile_s,
+        "success": success,
+    }
+
+
+def two_processes(mode: str, quick: bool, amount: int) -> dict:
+    """Runs two children at once (one per core); episodes per second over both."""
+    env = dict(os.environ)
+    children = []
+    t0 = time.perf_counter()
+    for share in range(2):
+        env_k = dict(env, GAPJAX_BENCH_SHARE=str(share))
+        args = [sys.executable, __file__, f"--{mode}-child", str(amount)]
+        args += ["--quick"] if quick else []
+        children.append(subprocess.Popen(args, env=env_k, stdout=subprocess.PIPE, text=True))
+    results = [json.loads(c.communicate()[0].splitlines()[-1]) for c in children]
+    wall = time.perf_counter() - t0
+    if any(c.returncode for c in children):
+        raise RuntimeError(f"a {mode} child failed")
+    episodes = sum(r["episodes"] for r in results)
+    slowest = max(r["s"] for r in results)  # the timed parts ran at the same time
+    return {
+        "children": results,
+        "episodes": episodes,
+        "wall_s": wall,
+        "timed_s": slowest,
+        "episodes_per_s": episodes / slowest,
+    }
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smoke size")
+    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument("--loop-child", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--pipeline-child", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.loop_child:
+        print(json.dumps(loop_child(args.quick, args.loop_child)))
+        return {}
+    if args.pipeline_child:
+        print(json.dumps(pipeline_child(args.quick, args.pipeline_child)))
+        return {}
+    t0 = time.perf_counter()
+    report = {"quick": args.quick, "machine": machine()}
+    report["loop"] = loop_part(args.quick)
+    report["loop_two_processes"] = two_processes("loop", args.quick, 1 if args.quick else 4)
+    pipeline = two_processes("pipeline", args.quick, 2 if args.quick else 16)
+    per_min = 60 * pipeline["episodes_per_s"]
+    pipeline["episodes_per_min"] = per_min
+    report["pipeline_two_processes"] = pipeline
+    hybrid = ROOT / "sweeps" / "results" / "paper_hybrid.json"
+    success = None
+    if hybrid.exists():
+        summary = json.loads(hybrid.read_text())["summary"]["gap"]
+        success = {"rate": summary["success_rate"], "collisions": summary["collisions"]}
+    loop_rate = report["loop_two_processes"]["episodes_per_s"]
+    report["goals"] = {
+        "loop_episodes_per_s": loop_rate,
+        "loop_goal_met": loop_rate >= GOAL_LOOP_EPISODES_PER_S,
+        "pipeline_episodes_per_min": per_min,
+        "pipeline_goal_met": per_min >= GOAL_PIPELINE_EPISODES_PER_MIN,
+        "success_from_paper_hybrid": success,
+        "success_goal_met": None
+        if success is None
+        else success["rate"] >= GOAL_SUCCESS and success["collisions"] == 0,
+    }
+    report["wall_s"] = time.perf_counter() - t0
+    print(json.dumps({k: report[k] for k in ("loop", "goals")}, indent=1))
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "bench_episode.json").write_text(json.dumps(report, indent=1))
+    return report
+
+
+if __name__ == "__main__":
+    main()

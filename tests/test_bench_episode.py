@@ -1,0 +1,38 @@
+"""Smoke runs of sweeps/bench_episode.py and sweeps/paper_hybrid.py (quick sizes), slow."""
+
+import json
+
+import pytest
+from helpers import run_script
+
+
+@pytest.mark.slow  # ~150 s: four child processes compiling every stage (make test-slow)
+def test_bench_episode_quick(tmp_path):
+    run_script("bench_episode", "--quick", "--out", str(tmp_path))
+    report = json.loads((tmp_path / "bench_episode.json").read_text())
+    assert {"machine", "loop", "loop_two_processes", "pipeline_two_processes", "goals"} <= set(
+        report
+    )
+    loop = report["loop"]
+    assert loop["single_s"] > 0 and loop["numpy_episode_s_estimate"] > 0
+    assert report["loop_two_processes"]["episodes"] == 16
+    pipeline = report["pipeline_two_processes"]
+    assert pipeline["episodes"] == 4 and pipeline["episodes_per_min"] > 0
+    for child in pipeline["children"]:
+        assert child["global_s"] > 0 and child["local_s"] > 0
+    assert report["goals"]["loop_goal_met"] == (report["goals"]["loop_episodes_per_s"] >= 20)
+
+
+@pytest.mark.slow  # ~60 s: seven pipelines on four scenarios (make test-slow)
+def test_paper_hybrid_quick(tmp_path):
+    run_script("paper_hybrid", "--quick", "--out", str(tmp_path))
+    report = json.loads((tmp_path / "paper_hybrid.json").read_text())
+    summary = report["summary"]
+    assert {"gap", "conventional", "no_gap_search", "no_gap_dwa"} <= set(summary)
+    for name, row in summary.items():
+        assert row["scenarios"] == 2 and 0 <= row["success_rate"] <= 1
+        lo, hi = row["success_ci95"]
+        assert lo <= row["success_rate"] <= hi
+        assert ("motion_time_s_diff" in row) == (name != "conventional")
+    assert set(report["paper"]["gap"][0]) >= {"status", "motion_time_s", "success"}
+    assert len(report["rows"]["gap"]) == 4  # paper 3, paper 4, two generated

@@ -1,0 +1,217 @@
+"""Closed-loop episodes: determinism, batching, done-masking, statuses, metrics, gradients."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import run_python
+
+from gapjax.core.status import Status
+from gapjax.episode import (
+    EpisodeConfig,
+    Trace,
+    episode_metrics,
+    make_reference,
+    pipeline_weights,
+    prepare_episode,
+    run_episode,
+    run_episodes,
+    stack_episodes,
+    start_state,
+)
+from gapjax.local import DWAConfig, DWAWeights, RobotConfig, local_world
+from gapjax.maps.grid import cell_to_world, make_grid
+from gapjax.maps.scenarios import paper_scenario
+
+SMALL = EpisodeConfig(
+    dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=10), max_steps=200, chunk_steps=25
+)
+
+
+def _corridor(length=40, height=9):
+    occupied = np.zeros((height, length), bool)
+    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    return make_grid(occupied, 0.2)
+
+
+def _prepared(scenario, pipeline="gap", config=SMALL):
+    start, goal = np.asarray(scenario.start_ij), np.asarray(scenario.goal_ij)
+    return prepare_episode(scenario.grid, start, goal, float(scenario.start_yaw), pipeline, config)
+
+
+def _run(prepared, weights=None):
+    weights = weights or pipeline_weights("gap", jnp.float64)
+    return run_episode(prepared.world, prepared.reference, prepared.config, weights)
+
+
+@pytest.fixture(scope="module")
+def corridor_episode():
+    grid = _corridor()
+    config = dataclasses.replace(SMALL, max_steps=300)
+    prepared = prepare_episode(grid, (4, 3), (4, 36), 0.0, "gap", config)
+    return grid, prepared, _run(prepared)
+
+
+def test_straight_corridor_arrives_without_collision(corridor_episode):
+    grid, prepared, episode = corridor_episode
+    m = episode.metrics
+    assert int(episode.status) == Status.OK and bool(m.success) and not bool(m.collision)
+    assert float(m.min_clearance_m) > 0
+    straight = 33 * 0.2  # cell centres (4, 3) -> (4, 36), 0.2 m per cell
+    tolerance = SMALL.goal_tolerance_m
+    assert straight - tolerance - 1e-9 <= float(m.path_length_m) <= 1.05 * straight
+    assert float(m.tracking_error_m) < 0.05 and float(m.max_curvature) < 1.0
+    assert 0 < int(m.steps) < prepared.config.max_steps
+    # the last position is within the tolerance of the goal, the one before it is not
+    xy = np.asarray(episode.trace.xy)
+    goal = np.asarray(cell_to_world(grid, np.array([4.0, 36.0])))
+    steps = int(m.steps)
+    assert np.linalg.norm(xy[steps - 1] - goal) <= tolerance
+    assert np.linalg.norm(xy[steps - 2] - goal) > tolerance
+
+
+def test_done_masking_freezes_the_state(corridor_episode):
+    _, _, episode = corridor_episode
+    trace, steps = episode.trace, int(episode.metrics.steps)
+    assert np.all(np.asarray(trace.active)[:steps]) and not np.any(trace.active[steps:])
+    after = slice(steps, None)
+    xy, yaw = np.asarray(trace.xy), np.asarray(trace.yaw)
+    np.testing.assert_array_equal(xy[after], np.broadcast_to(xy[steps - 1], xy[after].shape))
+    np.testing.assert_array_equal(yaw[after], np.full(yaw[after].shape, yaw[steps - 1]))
+    assert not np.any(trace.v[after]) and not np.any(trace.w[after])
+    assert np.all(np.asarray(trace.status)[after] == Status.OK)
+    assert np.all(np.asarray(trace.status)[: steps - 1] == Status.RUNNING)
+
+
+def test_episodes_are_deterministic_and_chunks_equal_one_scan():
+    prepared = _prepared(paper_scenario(3))
+    first, second = _run(prepared), _run(prepared)
+    one_scan = dataclasses.replace(prepared.config, chunk_steps=prepared.config.max_steps)
+    third = _run(prepared._replace(config=one_scan))
+    leaves = (jax.tree.leaves(x) for x in (first, second, third))
+    for a, b, c in zip(*leaves, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(c))
+
+
+def test_vmap_over_padded_maps_equals_loop(corridor_episode):
+    grid, corridor, _ = corridor_episode
+    prepared = [_prepared(paper_scenario(3)), corridor, _prepared(paper_scenario(4))]
+    worlds, references = stack_episodes(prepared)
+    weights = pipeline_weights("gap", jnp.float64)
+    batch = run_episodes(worlds, references, SMALL, weights)
+    for k, one in enumerate(prepared):
+        single = _run(one._replace(config=SMALL), weights)
+        for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(batch), strict=True):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b)[k], rtol=1e-9, atol=1e-9)
+    # weights per episode: the batch with one set each equals the shared-weights batch
+    stacked = jax.tree.map(lambda x: jnp.stack([x] * 3), weights)
+    per_episode = run_episodes(worlds, references, SMALL, stacked, batched_weights=True)
+    np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
+
+
+def test_unreachable_goal_is_a_status_not_nan():
+    occupied = np.zeros((12, 20), bool)
+    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    occupied[:, 10] = True  # a wall with no door
+    grid = make_grid(occupied, 0.2)
+    prepared = prepare_episode(grid, (5, 3), (5, 16), 0.0, "gap", SMALL)
+    episode = _run(prepared)
+    assert int(prepared.reference.status) == Status.NO_PATH
+    assert int(episode.status) == Status.NO_PATH and int(episode.metrics.steps) == 0
+    assert not bool(episode.metrics.success)
+    for leaf in jax.tree.leaves(episode.metrics):
+        assert np.all(np.isfinite(np.asarray(leaf, float)))
+
+
+def test_start_in_collision_is_a_collision_at_step_zero():
+    grid = _corridor()
+    world = local_world(grid, None)
+    points = cell_to_world(grid, np.array([[0.6, 3.0], [4.0, 20.0]]))  # starts on the wall
+    reference = make_reference(points, 2, 0.0, Status.OK, world, SMALL)
+    episode = run_episode(world, reference, SMALL, DWAWeights.classical(jnp.float64))
+    assert int(episode.status) == Status.COLLISION and int(episode.metrics.steps) == 0
+    assert bool(episode.metrics.collision) and float(episode.metrics.min_clearance_m) <= 0
+    np.testing.assert_array_equal(np.asarray(episode.trace.xy), np.tile(points[0], (200, 1)))
+
+
+def test_metrics_on_a_scripted_trace():
+    config = EpisodeConfig(robot=RobotConfig(dt=0.5), max_steps=4)
+    start = start_state(_line_reference())._replace(xy=jnp.array([0.0, 0.0]))
+    trace = Trace(
+        xy=jnp.array([[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 1.0]]),
+        yaw=jnp.array([0.0, 0.0, jnp.pi / 2, jnp.pi / 2]),
+        v=jnp.array([2.0, 2.0, 0.04, 0.0]),
+        w=jnp.array([0.0, 1.0, 3.0, 0.0]),
+        subgoal=jnp.zeros(4, jnp.int32),
+        dwa_status=jnp.zeros(4, jnp.int32),
+        status=jnp.array([Status.RUNNING, Status.RUNNING, Status.OK, Status.OK]),
+        active=jnp.array([True, True, True, False]),
+        tracking_error_m=jnp.array([0.0, 0.5, 1.0, 1.0]),
+        clearance_m=jnp.array([0.4, 0.3, 0.2, 0.2]),
+    )
+    m = episode_metrics(start, 0.5, trace, jnp.int32(Status.OK), _line_reference(), config)
+    assert bool(m.success) and int(m.steps) == 3 and float(m.motion_time_s) == 1.5
+    assert float(m.path_length_m) == pytest.approx(3.0)
+    assert float(m.avg_curvature) == pytest.approx((np.pi / 2) / 3.0)
+    assert float(m.max_curvature) == pytest.approx(0.5)  # 1 / 2; the 0.04 m/s arc is too slow
+    assert float(m.tracking_error_m) == pytest.approx(0.5)
+    assert float(m.max_tracking_error_m) == pytest.approx(1.0)
+    dt, t = 0.5, np.array([0.5, 1.0, 1.5])
+    e = np.array([0.0, 0.5, 1.0])
+    assert float(m.iae) == pytest.approx(np.sum(e) * dt)
+    assert float(m.itae) == pytest.approx(np.sum(t * e) * dt)
+    assert float(m.ise) == pytest.approx(np.sum(e**2) * dt)
+    assert float(m.itse) == pytest.approx(np.sum(t * e**2) * dt)
+    assert float(m.min_clearance_m) == pytest.approx(0.2)
+    goal = np.array([4.0, 0.0])
+    expected_progress = np.linalg.norm(goal) - np.linalg.norm(np.array([2.0, 1.0]) - goal)
+    assert float(m.progress_m) == pytest.approx(expected_progress)
+
+
+def _line_reference():
+    grid = _corridor()
+    world = local_world(grid, None)
+    points = jnp.array([[0.0, 0.0], [4.0, 0.0]])
+    return make_reference(points, 2, 0.0, Status.OK, world, EpisodeConfig(max_steps=4))
+
+
+def soft_gradient_check():
+    """Gradients of a 20-step soft episode's progress against central finite differences."""
+    jax.config.update("jax_enable_x64", True)
+    config = dataclasses.replace(SMALL, max_steps=20, soft=True)
+    prepared = _prepared(paper_scenario(4), "gap", config)
+    weights = DWAWeights.paper(jnp.float64)._replace(temperature=jnp.float64(0.2))
+
+    @jax.jit
+    def progress(w):
+        return run_episode(prepared.world, prepared.reference, config, w).metrics.progress_m
+
+    grads = jax.grad(progress)(weights)
+    assert float(progress(weights)) > 0
+    for name in weights._fields:
+        g = float(getattr(grads, name))
+        assert np.isfinite(g), name
+        h = 1e-5
+        up = progress(weights._replace(**{name: getattr(weights, name) + h}))
+        down = progress(weights._replace(**{name: getattr(weights, name) - h}))
+        fd = (float(up) - float(down)) / (2 * h)
+        assert g == pytest.approx(fd, rel=1e-3, abs=1e-6), name
+    assert any(abs(float(g)) > 1e-4 for g in grads)  # the weights move the robot
+
+
+def test_soft_episode_gradients_match_finite_differences():
+    # In a child process with XLA's default optimisation: the test session compiles at level
+    # 0 (conftest.py), where this program's gradient comes out NaN although it is finite
+    # op by op and at the default level (docs/decisions.md, "NaN at -O0").
+    run_python("import test_episode; test_episode.soft_gradient_check()", xla_flags="")
+
+
+def test_gap_pipeline_arrives_on_paper_scenario_4():
+    config = EpisodeConfig(dwa=DWAConfig(num_v=21, num_w=31, horizon_steps=20))
+    prepared = _prepared(paper_scenario(4), "gap", config)
+    episode = _run(prepared)
+    assert int(episode.status) == Status.OK, int(episode.status)
+    assert float(episode.metrics.min_clearance_m) > 0
