@@ -11,9 +11,24 @@ short ones users import.
 
 from gapjax.app import plan_queries
 from gapjax.core import Status, label_components, status_name, validate_weights
-from gapjax.episode import GlobalPath, GlobalPlan, PipelineConfig, plan_global, plan_paths
+from gapjax.episode import (
+    PIPELINES,
+    Episode,
+    EpisodeConfig,
+    GlobalPath,
+    GlobalPlan,
+    Metrics,
+    PipelineConfig,
+    Reference,
+    plan_global,
+    plan_paths,
+    prepare_episode,
+    run_episode,
+    run_episodes,
+    stack_episodes,
+)
 from gapjax.gaps import GapConfig, GapMap, gap_map, obstacle_labels
-from gapjax.local import DWAConfig, DWAWeights, RobotConfig
+from gapjax.local import DWAConfig, DWAWeights, LocalWorld, RobotConfig, local_world
 from gapjax.maps import (
     Grid,
     MapFormatError,
@@ -53,6 +68,17 @@ from gapjax.trajectory import (
 )
 
 __all__ = [
+    "local_world",
+    "LocalWorld",
+    "stack_episodes",
+    "run_episodes",
+    "run_episode",
+    "prepare_episode",
+    "Reference",
+    "Metrics",
+    "EpisodeConfig",
+    "Episode",
+    "PIPELINES",
     "AStarConfig",
     "AStarWeights",
     "DWAConfig",

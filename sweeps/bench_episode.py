@@ -15,8 +15,8 @@ scenario (gap map, A*, pruning, trajectory QP: `prepare_episode`) and the episod
 vmapped batches of 16, in two processes at once (16 scenarios each). Reported: episodes per
 minute and the cost split (global half, of which QP, local loop), and compile times.
 
-Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`) and one
-XLA thread pool per process. Writes ``sweeps/results/bench_episode.json``.
+Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`) and XLA's
+default threading. Writes ``sweeps/results/bench_episode.json``.
 
 Usage: python sweeps/bench_episode.py [--quick] [--out DIR]
 """

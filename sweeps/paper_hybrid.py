@@ -16,16 +16,20 @@ pipeline to "conventional" on the scenarios both solve (mean, 95% bootstrap inte
 relative %). Writes
 ``sweeps/results/paper_hybrid.json``.
 
+Each pipeline runs in a child process, ``--jobs`` (2) at a time.
+
 Usage: python sweeps/paper_hybrid.py [--count N] [--seed S] [--pipelines A,B] [--name NAME]
-       [--float32] [--quick] [--out DIR]
+       [--jobs J] [--float32] [--quick] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import concurrent.futures
 import json
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -97,6 +101,24 @@ def run_pipeline(named: dict, pipeline: str, config: EpisodeConfig) -> tuple[dic
     return rows, timing
 
 
+def _child_args(args, pipeline: str) -> list[str]:
+    argv = [sys.executable, __file__, "--child", pipeline, "--count", str(args.count)]
+    argv += ["--seed", str(args.seed)]
+    return argv + [
+        flag for flag, on in (("--quick", args.quick), ("--float32", args.float32)) if on
+    ]
+
+
+def run_in_child(args, pipeline: str) -> tuple[dict, dict]:
+    """`run_pipeline` in a fresh child process (each compiles its own programs: one process
+    accumulating every pipeline's programs ran out of memory maps), its rows and timing."""
+    child = subprocess.run(_child_args(args, pipeline), capture_output=True, text=True)
+    if child.returncode != 0:
+        raise RuntimeError(f"{pipeline} failed:\n{child.stderr[-3000:]}")
+    result = json.loads(child.stdout.splitlines()[-1])
+    return result["rows"], result["timing"]
+
+
 def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
     """95% percentile bootstrap interval of the mean."""
     if len(values) == 0:
@@ -165,22 +187,28 @@ def main(argv=None) -> dict:
     )
     parser.add_argument("--name", default="paper_hybrid", help="results file name (no .json)")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument("--jobs", type=int, default=2, help="pipelines run at once (processes)")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", not args.float32)
     config = EpisodeConfig()
-    count = args.count
     if args.quick:
-        count = 2
+        args.count = 2
         config = EpisodeConfig(dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=10))
+    count = args.count
+    if args.child:
+        rows, timing = run_pipeline(scenarios(count, args.seed), args.child, config)
+        print(json.dumps({"rows": rows, "timing": timing}))
+        return {}
     t0 = time.perf_counter()
-    named = scenarios(count, args.seed)
-    rows, timing = {}, {}
     pipelines = args.pipelines.split(",")
     if "conventional" not in pipelines:
         raise SystemExit("--pipelines must include conventional (the paired baseline)")
-    for pipeline in ["conventional"] + [p for p in pipelines if p != "conventional"]:
-        rows[pipeline], timing[pipeline] = run_pipeline(named, pipeline, config)
-        print(f"{pipeline}: {timing[pipeline]}", file=sys.stderr, flush=True)
+    order = ["conventional"] + [p for p in pipelines if p != "conventional"]
+    with concurrent.futures.ThreadPoolExecutor(max(1, args.jobs)) as pool:
+        results = dict(zip(order, pool.map(lambda p: run_in_child(args, p), order), strict=True))
+    rows = {name: result[0] for name, result in results.items()}
+    timing = {name: result[1] for name, result in results.items()}
     rng = np.random.default_rng(0)
     summary = {
         name: summarize(r, None if name == "conventional" else rows["conventional"], rng)

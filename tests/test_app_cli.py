@@ -37,6 +37,7 @@ def test_parse_cell_is_x_then_y():
     assert parse_cell("3,15") == (15, 3)
 
 
+@pytest.mark.slow  # ~28 s from a cold cache: both pipelines' programs (make test-slow)
 def test_demo_writes_figure_and_table(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path), "--samples", "401"]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -242,12 +243,12 @@ RUN_FIELDS = {
 }
 
 
-def test_run_json_fields_plot_and_gif(tmp_path, capsys):
+def test_run_json_fields_and_plot(tmp_path, capsys):
     room = _corridor_npy(tmp_path)  # 40 x 40 at 0.1 m: a wall with a 7-cell door
-    figure, gif = tmp_path / "run.png", tmp_path / "run.gif"
+    figure = tmp_path / "run.png"
     argv = ["run", str(room), "--resolution", "0.1", "--start", "5,18,0", "--goal", "34,18"]
     argv += ["--samples", "401", "--robot-radius", "0.1", "--json"]
-    assert main([*argv, "--plot", str(figure), "--gif", str(gif)]) == 0
+    assert main([*argv, "--plot", str(figure)]) == 0
     (row,) = _json_rows(capsys)
     assert RUN_FIELDS <= set(row)
     assert row["status"] == "OK" and row["success"] and not row["collision"]
@@ -256,10 +257,15 @@ def test_run_json_fields_plot_and_gif(tmp_path, capsys):
     assert row["motion_time"] == pytest.approx(row["steps"] * 0.1)
     assert row["control_time_s"] > 0 and row["samples"] == 401
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.slow  # ~10 s of matplotlib frames (make test-slow)
+def test_run_gif(tmp_path):
+    room = _corridor_npy(tmp_path)
+    gif = tmp_path / "run.gif"
+    argv = ["run", str(room), "--resolution", "0.1", "--start", "5,18,0", "--goal", "34,18"]
+    assert main([*argv, "--samples", "401", "--robot-radius", "0.1", "--gif", str(gif)]) == 0
     assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
-    assert main([*argv, "--pipeline", "conventional", "--max-steps", "20"]) == 0
-    (row,) = _json_rows(capsys)  # too few steps to cross: a status, not an error
-    assert row["status"] == "TIMEOUT" and row["steps"] == 20 and not row["success"]
 
 
 @pytest.mark.parametrize(

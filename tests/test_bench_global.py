@@ -41,6 +41,7 @@ def test_bench_global_quick_maps_part(tmp_path):
         assert row["gap"]["s_per_query"] > 0 and row["classical"]["s_per_query"] > 0
 
 
+@pytest.mark.slow  # ~12 s (make test-slow)
 def test_bench_global_quick_gap_part(tmp_path):
     run_script("bench_global", "--quick", "--out", str(tmp_path), "--part", "gap")
     report = json.loads((tmp_path / "bench_global.json").read_text())

@@ -30,7 +30,7 @@ SMALL = EpisodeConfig(
 )
 
 
-def _corridor(length=40, height=9):
+def _corridor(length=30, height=9):
     occupied = np.zeros((height, length), bool)
     occupied[[0, -1], :] = occupied[:, [0, -1]] = True
     return make_grid(occupied, 0.2)
@@ -49,8 +49,7 @@ def _run(prepared, weights=None):
 @pytest.fixture(scope="module")
 def corridor_episode():
     grid = _corridor()
-    config = dataclasses.replace(SMALL, max_steps=300)
-    prepared = prepare_episode(grid, (4, 3), (4, 36), 0.0, "gap", config)
+    prepared = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", SMALL)
     return grid, prepared, _run(prepared)
 
 
@@ -59,14 +58,14 @@ def test_straight_corridor_arrives_without_collision(corridor_episode):
     m = episode.metrics
     assert int(episode.status) == Status.OK and bool(m.success) and not bool(m.collision)
     assert float(m.min_clearance_m) > 0
-    straight = 33 * 0.2  # cell centres (4, 3) -> (4, 36), 0.2 m per cell
+    straight = 23 * 0.2  # cell centres (4, 3) -> (4, 26), 0.2 m per cell
     tolerance = SMALL.goal_tolerance_m
     assert straight - tolerance - 1e-9 <= float(m.path_length_m) <= 1.05 * straight
     assert float(m.tracking_error_m) < 0.05 and float(m.max_curvature) < 1.0
     assert 0 < int(m.steps) < prepared.config.max_steps
     # the last position is within the tolerance of the goal, the one before it is not
     xy = np.asarray(episode.trace.xy)
-    goal = np.asarray(cell_to_world(grid, np.array([4.0, 36.0])))
+    goal = np.asarray(cell_to_world(grid, np.array([4.0, 26.0])))
     steps = int(m.steps)
     assert np.linalg.norm(xy[steps - 1] - goal) <= tolerance
     assert np.linalg.norm(xy[steps - 2] - goal) > tolerance
@@ -85,9 +84,9 @@ def test_done_masking_freezes_the_state(corridor_episode):
     assert np.all(np.asarray(trace.status)[: steps - 1] == Status.RUNNING)
 
 
-def test_episodes_are_deterministic_and_chunks_equal_one_scan():
-    prepared = _prepared(paper_scenario(3))
-    first, second = _run(prepared), _run(prepared)
+def test_episodes_are_deterministic_and_chunks_equal_one_scan(corridor_episode):
+    _, prepared, first = corridor_episode
+    second = _run(prepared)
     one_scan = dataclasses.replace(prepared.config, chunk_steps=prepared.config.max_steps)
     third = _run(prepared._replace(config=one_scan))
     leaves = (jax.tree.leaves(x) for x in (first, second, third))
@@ -103,7 +102,7 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     weights = pipeline_weights("gap", jnp.float64)
     batch = run_episodes(worlds, references, SMALL, weights)
     for k, one in enumerate(prepared):
-        single = _run(one._replace(config=SMALL), weights)
+        single = _run(one, weights)
         for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(batch), strict=True):
             np.testing.assert_allclose(np.asarray(a), np.asarray(b)[k], rtol=1e-9, atol=1e-9)
     # weights per episode: the batch with one set each equals the shared-weights batch
@@ -112,12 +111,22 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
 
 
+def test_a_budget_too_small_is_a_timeout(corridor_episode):
+    _, prepared, episode = corridor_episode
+    short = dataclasses.replace(prepared.config, max_steps=int(episode.metrics.steps) - 1)
+    timed_out = _run(prepared._replace(config=short))
+    assert int(timed_out.status) == Status.TIMEOUT and bool(timed_out.metrics.timeout)
+    assert int(timed_out.metrics.steps) == short.max_steps
+    steps = short.max_steps  # the same steps as the episode that arrived, one fewer
+    np.testing.assert_array_equal(timed_out.trace.xy, episode.trace.xy[:steps])
+
+
 def test_unreachable_goal_is_a_status_not_nan():
-    occupied = np.zeros((12, 20), bool)
-    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
-    occupied[:, 10] = True  # a wall with no door
+    grid = _corridor()  # the corridor's shape: its programs are compiled already
+    occupied = np.asarray(grid.occupied).copy()
+    occupied[:, 15] = True  # a wall with no door
     grid = make_grid(occupied, 0.2)
-    prepared = prepare_episode(grid, (5, 3), (5, 16), 0.0, "gap", SMALL)
+    prepared = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", SMALL)
     episode = _run(prepared)
     assert int(prepared.reference.status) == Status.NO_PATH
     assert int(episode.status) == Status.NO_PATH and int(episode.metrics.steps) == 0
@@ -202,6 +211,7 @@ def soft_gradient_check():
     assert any(abs(float(g)) > 1e-4 for g in grads)  # the weights move the robot
 
 
+@pytest.mark.slow  # ~30 s from a cold cache: a child process compiling at -O2 (make test-slow)
 def test_soft_episode_gradients_match_finite_differences():
     # In a child process with XLA's default optimisation: the test session compiles at level
     # 0 (conftest.py), where this program's gradient comes out NaN although it is finite

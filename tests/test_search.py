@@ -263,7 +263,10 @@ def test_check_query_and_config_errors():
 
 
 # ---------------------------------------------------------------- batching and tracing
-@pytest.mark.parametrize("engine", ["full", "tiled", "relax", "relax_tiled"])
+@pytest.mark.parametrize(
+    "engine",  # relax_tiled: ~17 s cold; test_search_relax checks its vmap over maps too
+    ["full", "tiled", "relax", pytest.param("relax_tiled", marks=pytest.mark.slow)],
+)
 def test_vmap_equals_loop_and_jit_equals_eager(engine):
     rng = np.random.default_rng(3)
     occ = random_grid(rng, (16, 16), 0.25)

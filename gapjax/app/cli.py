@@ -243,9 +243,23 @@ def _position_m(grid, x: float, y: float, world: bool, flag: str) -> np.ndarray:
     return np.asarray(point, float)
 
 
-def cmd_dwa(args) -> None:
-    from gapjax.app.local_step import default_weights, dwa_report
+def _weights(args):
+    """The pipeline's default `DWAWeights`, or those of ``--weights`` (for that pipeline)."""
+    from gapjax.app.local_step import default_weights
     from gapjax.app.weights_file import load_weights
+
+    if args.weights is None:
+        return default_weights(args.pipeline)
+    pipeline, weights = load_weights(args.weights)
+    if pipeline != args.pipeline:
+        raise CliError(
+            f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
+        )
+    return weights
+
+
+def cmd_dwa(args) -> None:
+    from gapjax.app.local_step import dwa_report
     from gapjax.local import RobotState
     from gapjax.maps.grid import world_to_cell
 
@@ -257,13 +271,7 @@ def cmd_dwa(args) -> None:
     subgoal = _position_m(grid, sx, sy, args.world, "--subgoal")
     if bool(np.asarray(grid.occupied)[tuple(np.asarray(world_to_cell(grid, xy)))]):
         raise CliError(f"--pose {x:g},{y:g} is on an obstacle cell")
-    weights = default_weights(args.pipeline)
-    if args.weights is not None:
-        pipeline, weights = load_weights(args.weights)
-        if pipeline != args.pipeline:
-            raise CliError(
-                f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
-            )
+    weights = _weights(args)
     robot = _robot(args)
     state = RobotState.make(xy, yaw, v, w)
     report = dwa_report(grid, state, subgoal, args.pipeline, weights, robot, args.samples)
@@ -331,8 +339,6 @@ def _check_room(grid, cell_ij, robot, flag: str, text: str) -> None:
 
 def cmd_run(args) -> None:
     from gapjax.app.episode_run import episode_config, run_report
-    from gapjax.app.local_step import default_weights
-    from gapjax.app.weights_file import load_weights
 
     grid = _load(args)
     robot = _robot(args)
@@ -340,13 +346,7 @@ def cmd_run(args) -> None:
     goal_ij = _run_goal(grid, args.goal, args.world)
     _check_room(grid, start_ij, robot, "--start", args.start)
     _check_room(grid, goal_ij, robot, "--goal", args.goal)
-    weights = default_weights(args.pipeline)
-    if args.weights is not None:
-        pipeline, weights = load_weights(args.weights)
-        if pipeline != args.pipeline:
-            raise CliError(
-                f"{args.weights} holds {pipeline!r} weights, --pipeline is {args.pipeline!r}"
-            )
+    weights = _weights(args)
     config = episode_config(robot, args.samples, args.max_steps)
     report = run_report(
         grid, start_ij, goal_ij, yaw, args.pipeline, weights, config, args.max_steps is None

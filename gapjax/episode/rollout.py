@@ -100,10 +100,10 @@ def _command(state, subgoal_xy, world, weights, config: EpisodeConfig):
     return result.v, result.w, result.status
 
 
-def _end_status(carry: _Carry, moved_xy, clear, reference: Reference, config: EpisodeConfig):
-    """The episode's status after a step: collision, arrival, stuck, time-out or running."""
+def _end_status(carry: _Carry, moved_xy, clear, window_over, reference, config: EpisodeConfig):
+    """The episode's status after a step: collision, arrival, stuck (moved less than the stuck
+    distance over a window that is over), time-out or running."""
     arrived = jnp.linalg.norm(moved_xy - reference.goal_xy) <= config.goal_tolerance_m
-    window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
     still = jnp.linalg.norm(moved_xy - carry.anchor_xy) < config.stuck_distance_m
     status = jnp.where(carry.step + 1 >= config.max_steps, Status.TIMEOUT, Status.RUNNING)
     status = jnp.where(window_over & still, Status.STUCK, status)
@@ -130,8 +130,8 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         reference.subgoal_arc_m,
         progress,
     )
-    status = _end_status(carry, moved.xy, clear, reference, config)
     window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
+    status = _end_status(carry, moved.xy, clear, window_over, reference, config)
     new = _Carry(
         robot=moved,
         subgoal=index,
