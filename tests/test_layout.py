@@ -41,16 +41,16 @@ def _modules() -> dict[str, pathlib.Path]:
 def _imports(path: pathlib.Path, modules) -> set[str]:
     """The gapjax modules a file imports, anywhere in it (function-level imports too).
 
-    ``from pkg import name`` depends on ``pkg.name`` when that is a module, else on ``pkg``.
+    ``from pkg import name`` depends on ``pkg`` (Python runs its ``__init__`` first) and on
+    ``pkg.name`` when that is a module.
     """
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            for alias in node.names:
-                full = f"{node.module}.{alias.name}"
-                found.add(full if full in modules else node.module)
+            found.add(node.module)
+            found.update(f"{node.module}.{alias.name}" for alias in node.names)
     return {name for name in found if name in modules}
 
 

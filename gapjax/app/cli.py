@@ -291,16 +291,14 @@ def _write_dwa_plot(path: pathlib.Path, grid, report, subgoal) -> None:
     import matplotlib.pyplot as plt
 
     from gapjax.plot.dwa import plot_dwa_step
+    from gapjax.plot.grid import save_figure
 
     chosen = int(report.result.index) if report.row["status"] == "OK" else None
     fig, ax = plt.subplots(figsize=(7, 7))
     title = f"DWA step: v = {report.row['v']:.2f} m/s, w = {report.row['w']:.2f} rad/s"
     plot_dwa_step(ax, grid, report, subgoal, chosen, title=title)
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)  # no partial figure on failure
+    save_figure(fig, path, dpi=110)
 
 
 def _run_start(grid, text: str, world: bool) -> tuple[np.ndarray, float]:
@@ -352,7 +350,8 @@ def cmd_run(args) -> None:
         grid, start_ij, goal_ij, yaw, args.pipeline, weights, config, args.max_steps is None
     )
     if args.plot is not None:
-        from gapjax.plot.episode import episode_figure, save_figure
+        from gapjax.plot.episode import episode_figure
+        from gapjax.plot.grid import save_figure
 
         label = f"{args.pipeline}: {report.row['status']}"
         figure = episode_figure(grid, {label: (report.prepared, report.episode)})

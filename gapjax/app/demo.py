@@ -63,7 +63,8 @@ def metrics_table(reports: dict[str, RunReport]) -> str:
 def run_demo(out_dir: pathlib.Path, samples: int = 4097) -> pathlib.Path:
     """Runs both pipelines on the embedded scenario (DWA of about ``samples`` arcs); prints
     the table, returns the figure."""
-    from gapjax.plot.episode import episode_figure, save_figure
+    from gapjax.plot.episode import episode_figure
+    from gapjax.plot.grid import save_figure
 
     scenario = default_scenario()
     start, goal, yaw = scenario.start_ij, scenario.goal_ij, float(scenario.start_yaw)

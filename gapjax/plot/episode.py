@@ -47,19 +47,6 @@ def plot_episode(ax, grid, prepared, episode, label: str, color: str, draw_map: 
     return ax
 
 
-def save_figure(fig, path) -> None:
-    """Writes ``fig`` to ``path`` through a temporary file (no partial file on failure)."""
-    import pathlib
-
-    import matplotlib.pyplot as plt
-
-    path = pathlib.Path(path)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(path)
-
-
 def episode_figure(grid, runs: dict, title: str | None = None):
     """A figure of one or more episodes on one map: ``runs`` maps a label to
     (`gapjax.episode.Prepared`, `gapjax.episode.Episode`)."""

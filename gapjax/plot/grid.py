@@ -32,3 +32,16 @@ def plot_grid(ax, occupied, start_ij=None, goal_ij=None, title: str | None = Non
     if title:
         ax.set_title(title)
     return ax
+
+
+def save_figure(fig, path, dpi: int = 120) -> None:
+    """Writes ``fig`` to ``path`` through a temporary file (no partial file on failure)."""
+    import pathlib
+
+    import matplotlib.pyplot as plt
+
+    path = pathlib.Path(path)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    tmp.replace(path)

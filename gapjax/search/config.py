@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core import validate as check
-from gapjax.search import registry
+from gapjax.search.registry import check_support
 
 KEY_LIMIT = 2**29  # relaxation engines: int32 cost keys stay below this (no overflow in a sum)
 
@@ -75,7 +75,7 @@ class AStarConfig:
         check.integer(self, "key_limit", low=2**16)
         if self.key_limit > KEY_LIMIT:
             raise ValueError(f"AStarConfig.key_limit must be <= 2**29, got {self.key_limit}")
-        registry.check_support(self)
+        check_support(self)
 
     def iterations_for(self, shape: tuple[int, int]) -> int:
         """The iteration budget for a grid of ``shape``."""

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+import gapjax.search.dispatch  # noqa: F401  (registers the engines first)
 from gapjax.gaps import GapConfig, gap_map
-from gapjax.search import dispatch as _dispatch  # noqa: F401  (registers the engines first)
 from gapjax.search.config import AStarConfig, GapGuide
 
 PLANNERS = ("classical", "gap")

@@ -12,15 +12,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+import gapjax.search.relax  # noqa: F401  (registers "relax")
+import gapjax.search.relax_tiled  # noqa: F401  (registers "relax_tiled")
+import gapjax.search.wavefront  # noqa: F401  (registers "full")
+import gapjax.search.wavefront_tiled  # noqa: F401  (registers "tiled")
 from gapjax.core.grid_ops import SQRT2
 from gapjax.core.status import Status
-from gapjax.search import registry
-from gapjax.search import relax as _relax  # noqa: F401  (registers "relax")
-from gapjax.search import relax_tiled as _relax_tiled  # noqa: F401  (registers "relax_tiled")
-from gapjax.search import wavefront as _wavefront  # noqa: F401  (registers "full")
-from gapjax.search import wavefront_tiled as _wavefront_tiled  # noqa: F401  (registers "tiled")
 from gapjax.search.base import PlanResult, SearchProblem, extract_path
 from gapjax.search.config import AStarConfig, AStarWeights, GapGuide
+from gapjax.search.registry import get as get_engine
 from gapjax.search.route import RoomGraph
 
 
@@ -46,7 +46,7 @@ def plan(
       rooms: `gapjax.search.route.gap_rooms` of (occupied, guide) (traced): pass it to share
         that work between the queries on one map; None computes it per query.
 
-    Engines without Eq 6 (``registry.Engine.eq6``) ignore ``weights.dynamic`` (w = 1);
+    Engines without Eq 6 (`gapjax.search.registry.Engine.eq6`) ignore ``weights.dynamic`` (w = 1);
     `gapjax.app.plan_queries` rejects a nonzero value with them eagerly.
 
     Returns:
@@ -59,7 +59,7 @@ def plan(
     dtype = jnp.result_type(float)
     tol = 16 * float(jnp.finfo(dtype).eps) * (shape[0] + shape[1])
     problem = SearchProblem(occupied, start_ij, goal_ij, weights, guide, rooms)
-    outcome = registry.get(config.engine).search(problem, config, dtype, tol)
+    outcome = get_engine(config.engine).search(problem, config, dtype, tol)
     path = extract_path(
         outcome.parent, start_ij, goal_ij, outcome.found, config.capacity_for(shape)
     )

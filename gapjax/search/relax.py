@@ -28,10 +28,10 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.grid_ops import DIRECTIONS, shift
-from gapjax.search import registry
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
 from gapjax.search.keys import CARDINAL_KEY, finish, query_heuristic_keys, step_keys
+from gapjax.search.registry import Engine, register
 
 CHECK_EVERY = 4
 
@@ -163,6 +163,4 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     return finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config)
 
 
-registry.register(
-    registry.Engine("relax", search, modes=("classical",), direction_pruning=False, eq6=False)
-)
+register(Engine("relax", search, modes=("classical",), direction_pruning=False, eq6=False))

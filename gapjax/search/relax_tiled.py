@@ -37,10 +37,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from gapjax.core.grid_ops import DIRECTIONS, shift
-from gapjax.search import registry
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
 from gapjax.search.keys import CARDINAL_KEY, DIAGONAL_KEY, finish, query_heuristic_keys, step_keys
+from gapjax.search.registry import Engine, register
 from gapjax.search.tiles import TileLayout
 
 # Halo cells of a window that belong to the neighbour tile in DIRECTIONS[d]: (row, col)
@@ -275,6 +275,4 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     return finish(g, final.settled, final.iterations, steps, h_keys, start_ij, goal_ij, config)
 
 
-registry.register(
-    registry.Engine("relax_tiled", search, modes=("classical",), direction_pruning=False, eq6=False)
-)
+register(Engine("relax_tiled", search, modes=("classical",), direction_pruning=False, eq6=False))

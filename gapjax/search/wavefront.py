@@ -19,10 +19,10 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from gapjax.search import registry
 from gapjax.search.base import SearchOutcome, SearchProblem, move_masks, relax_moves
 from gapjax.search.config import AStarConfig
 from gapjax.search.gap_terms import Priority, dynamic_weight, priority
+from gapjax.search.registry import Engine, register
 
 
 class _Search(NamedTuple):
@@ -119,6 +119,4 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
     return SearchOutcome(state.parent, state.expanded, state.iterations, state.done, state.found)
 
 
-registry.register(
-    registry.Engine("full", search, modes=("classical", "gap"), direction_pruning=True, eq6=True)
-)
+register(Engine("full", search, modes=("classical", "gap"), direction_pruning=True, eq6=True))

@@ -21,10 +21,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gapjax.search import registry
 from gapjax.search.base import SearchOutcome, SearchProblem, move_masks, relax_moves
 from gapjax.search.config import AStarConfig
 from gapjax.search.gap_terms import priority
+from gapjax.search.registry import Engine, register
 from gapjax.search.tiles import TileLayout
 
 
@@ -222,6 +222,4 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
     return SearchOutcome(parent, final.expanded, final.iterations, final.done, final.found)
 
 
-registry.register(
-    registry.Engine("tiled", search, modes=("classical", "gap"), direction_pruning=False, eq6=False)
-)
+register(Engine("tiled", search, modes=("classical", "gap"), direction_pruning=False, eq6=False))
