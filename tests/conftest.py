@@ -3,7 +3,8 @@
 * float64 everywhere (exact path lengths, tight QP tolerances);
 * JAX's persistent compilation cache in the virtual environment (``GAPJAX_TEST_JAX_CACHE``
   overrides the folder, an empty value turns it off), so that the test processes of one run
-  and later runs load the programs another one compiled;
+  and later runs load the programs another one compiled (the command line, called in these
+  processes, uses the same folder: ``GAPJAX_JAX_CACHE``);
 * XLA's CPU backend at optimisation level 0 unless ``XLA_FLAGS`` is set (``make test-slow``
   sets it empty): the same programs, compiled by LLVM without its optimisation passes, in
   about 0.75x the time (compiling is most of the suite's time; see docs/decisions.md).
@@ -22,6 +23,7 @@ DATA = ROOT / "tests" / "data"
 CACHE = os.environ.get("GAPJAX_TEST_JAX_CACHE", str(ROOT / ".venv" / "jax-cache"))
 
 jax.config.update("jax_enable_x64", True)
+os.environ["GAPJAX_JAX_CACHE"] = CACHE  # the command line's cache: the same folder, or off
 if CACHE:
     os.environ["GAPJAX_TEST_JAX_CACHE"] = CACHE  # the benchmark scripts' child processes too
     jax.config.update("jax_compilation_cache_dir", CACHE)

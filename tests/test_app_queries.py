@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import jax
 import numpy as np
 import pytest
 
@@ -92,3 +93,38 @@ def test_plan_queries_rejects_nan_weights_by_name():
     weights = AStarWeights.paper_static()._replace(h_cheb=np.asarray(np.nan))
     with pytest.raises(ValueError, match=r"AStarWeights\.h_cheb"):
         plan_queries(np.zeros((6, 6), bool), [[0, 0]], [[5, 5]], "gap", weights=weights)
+
+
+def test_bucket_sides():
+    from gapjax.app.queries import bucket_shape
+
+    sides = [1, 16, 17, 21, 33, 37, 41, 64, 65, 81, 129, 257, 513]
+    assert [bucket_shape((s, s))[0] for s in sides] == [
+        16, 16, 20, 24, 40, 40, 48, 64, 80, 96, 160, 320, 640
+    ]  # fmt: skip
+    for side in range(1, 700):
+        padded = bucket_shape((side, 1))[0]
+        assert side <= padded <= max(16, 1.25 * side)
+
+
+def test_bucket_padding_leaves_every_result_unchanged(data_dir):
+    """A 37 x 41 crop of den312d searched on its 40 x 48 bucket by the gap planner with a
+    robot radius (padded grid and gap guide): the same results. (Both planners on five
+    full-size maps: sweeps/bench_cli.py, in make test-slow.)"""
+    from gapjax.app.queries import solve_queries
+    from gapjax.maps import load_map
+
+    occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)[20:57, 10:51]
+    free = np.argwhere(~occ)
+    rng = np.random.default_rng(3)
+    starts, goals = (free[rng.choice(len(free), 6)][:, ::-1] for _ in range(2))
+    for planner, radius in (("gap", 0.6),):
+        plain, _ = solve_queries(occ, starts, goals, planner, inflate_cells=radius)
+        padded, _ = solve_queries(occ, starts, goals, planner, inflate_cells=radius, bucket=True)
+        assert np.asarray(plain.search.status).tolist().count(0) >= 3  # mostly found
+        for a, b in zip(jax.tree.leaves(plain), jax.tree.leaves(padded), strict=True):
+            a, b = np.asarray(a), np.asarray(b)
+            if a.ndim == 3:  # path buffers: the padded grid's is longer
+                assert np.all(b[:, a.shape[1] :] == b[:, -1:]) or b.shape == a.shape
+                b = b[:, : a.shape[1]]
+            np.testing.assert_array_equal(a, b)

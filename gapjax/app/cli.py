@@ -7,12 +7,16 @@ partial output file.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import pathlib
 import sys
 
 import numpy as np
 
+from gapjax.app.compile_cache import CACHE_ENV, default_cache_dir, enable_compilation_cache
+from gapjax.app.profile import Profile
+from gapjax.core import programs
 from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
 from gapjax.maps.loaders import MapFormatError, load_map
 
@@ -42,15 +46,16 @@ def parse_cell(text: str) -> tuple[int, int]:
 
 def _load(args):
     """The map of ``args.map``, with ``--resolution`` applied (not to ROS maps: their YAML
-    carries the resolution)."""
+    carries the resolution); its time counts as ``--profile``'s load time."""
     from gapjax.maps.grid import make_grid
 
-    grid = load_map(args.map)
-    if args.resolution is None:
-        return grid
-    if args.map.suffix.lower() in (".yaml", ".yml"):
-        raise CliError(f"--resolution does not apply to ROS maps ({args.map} carries its own)")
-    return make_grid(grid.occupied, args.resolution, np.asarray(grid.origin_xy))
+    with args.profiler.phase():
+        grid = load_map(args.map)
+        if args.resolution is None:
+            return grid
+        if args.map.suffix.lower() in (".yaml", ".yml"):
+            raise CliError(f"--resolution does not apply to ROS maps ({args.map} carries its own)")
+        return make_grid(grid.occupied, args.resolution, np.asarray(grid.origin_xy))
 
 
 def _map_stats(occupied: np.ndarray) -> dict:
@@ -173,7 +178,7 @@ def _check_free(grid, starts_xy, goals_xy) -> None:
 def cmd_plan(args) -> None:
     import jax
 
-    from gapjax.app.queries import solve_queries
+    from gapjax.app.queries import BUCKET_MAX_QUERIES, solve_queries
     from gapjax.app.rows import path_row, trajectory_row
     from gapjax.episode import PipelineConfig, fit_waypoints
 
@@ -182,7 +187,12 @@ def cmd_plan(args) -> None:
     _check_free(grid, starts, goals)
     radius_cells = args.robot_radius / float(grid.resolution)
     paths, per_query = solve_queries(
-        grid.occupied, starts, goals, args.planner, inflate_cells=radius_cells
+        grid.occupied,
+        starts,
+        goals,
+        args.planner,
+        inflate_cells=radius_cells,
+        bucket=len(starts) <= BUCKET_MAX_QUERIES,
     )
     config = PipelineConfig(robot=_robot(args))
     rows = []
@@ -429,16 +439,35 @@ def _robot_flags(parser, radius_default: float, rates: bool = False) -> None:
         )
 
 
+def _common_flags() -> argparse.ArgumentParser:
+    """--profile and --no-cache, which every command takes."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--profile",
+        action="store_true",
+        help="print the time split (import, load, compile, run) to stderr",
+    )
+    common.add_argument(
+        "--no-cache",
+        action="store_true",
+        help=f"do not use JAX's persistent compilation cache (folder: ${CACHE_ENV}, "
+        "default ~/.cache/gapjax/jax)",
+    )
+    return common
+
+
 def build_parser() -> argparse.ArgumentParser:
     from gapjax.local import RobotConfig
 
     parser = _Parser(prog="gapjax", description="Gap-feature path planning (Wang et al. 2025).")
+    common = _common_flags()
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    info = sub.add_parser("info", help="map size, free fraction, connected components")
+    command = functools.partial(sub.add_parser, parents=[common])
+    info = command("info", help="map size, free fraction, connected components")
     _map_argument(info)
     info.add_argument("--json", action="store_true")
     info.set_defaults(func=cmd_info)
-    gaps = sub.add_parser("gaps", help="gap regions of a map (Sec 2.1)")
+    gaps = command("gaps", help="gap regions of a map (Sec 2.1)")
     _map_argument(gaps)
     gaps.add_argument("--json", action="store_true", help="one JSON object per region")
     gaps.add_argument("--robot-radius", type=float, default=0.25, help="[m] (default 0.25)")
@@ -454,7 +483,7 @@ def build_parser() -> argparse.ArgumentParser:
     gaps.add_argument("--reading", choices=("passage", "literal"), default="passage")
     gaps.add_argument("--max-regions", type=int, default=256)
     gaps.set_defaults(func=cmd_gaps)
-    plan = sub.add_parser("plan", help="global plans: A*, pruning, optional trajectory")
+    plan = command("plan", help="global plans: A*, pruning, optional trajectory")
     _map_argument(plan)
     plan.add_argument("--start", help="start cell X,Y (x = column, y = row from the top)")
     plan.add_argument("--goal", help="goal cell X,Y")
@@ -466,7 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--trajectory", action="store_true", help="fit the quintic trajectory")
     _robot_flags(plan, radius_default=0.0)
     plan.set_defaults(func=cmd_plan)
-    dwa = sub.add_parser("dwa", help="one DWA control step (Sec 2.2, Eq 7-16)")
+    dwa = command("dwa", help="one DWA control step (Sec 2.2, Eq 7-16)")
     _map_argument(dwa)
     dwa.add_argument(
         "--pose", required=True, help="X,Y,YAW: cell x,y (or metres with --world), yaw [rad]"
@@ -487,7 +516,7 @@ def build_parser() -> argparse.ArgumentParser:
     dwa.add_argument("--plot", type=pathlib.Path, help="figure of the sample fan (PNG)")
     _robot_flags(dwa, radius_default=RobotConfig().radius_m)
     dwa.set_defaults(func=cmd_dwa)
-    run = sub.add_parser("run", help="one closed-loop episode (global plan, trajectory, DWA)")
+    run = command("run", help="one closed-loop episode (global plan, trajectory, DWA)")
     _map_argument(run)
     run.add_argument(
         "--start", required=True, help="X,Y[,YAW]: start cell x,y (or metres with --world)"
@@ -510,7 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gif", type=pathlib.Path, help="animation of the episode (GIF)")
     _robot_flags(run, radius_default=RobotConfig().radius_m, rates=True)
     run.set_defaults(func=cmd_run)
-    demo = sub.add_parser("demo", help="the embedded narrow-gap scenario end to end")
+    demo = command("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
     demo.add_argument(
         "--samples", type=_positive_int, default=4097, help="DWA arcs per step (default 4097)"
@@ -523,19 +552,31 @@ def main(argv=None) -> int:
     """Entry point of the ``gapjax`` command; returns the exit status.
 
     The command computes in float64 (exact path lengths; the library itself leaves the
-    ``jax_enable_x64`` flag to its user).
+    ``jax_enable_x64`` flag to its user) and keeps its compiled programs in JAX's persistent
+    compilation cache (`gapjax.app.compile_cache`) unless ``--no-cache`` is given.
     """
     import jax
 
+    profiler = Profile()
+    profiler.start()
     jax.config.update("jax_enable_x64", True)
     try:
         args = build_parser().parse_args(argv)
+        args.profiler = profiler
         if args.command in ("dwa", "run", "demo"):  # before JAX starts its backend
             add_xla_flag(NO_YNN_FUSION)
+        folder = None if args.no_cache else default_cache_dir()
+        if folder is not None:  # before the first compile
+            enable_compilation_cache(folder)
+            programs.open_store(folder / "programs")
         args.func(args)
     except (CliError, MapFormatError, ValueError) as err:
         print(f"gapjax: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    finally:
+        programs.open_store(None)  # a caller of main() in this process gets plain jax.jit
+    if args.profile:
+        profiler.report()
     return 0
 
 

@@ -10,7 +10,6 @@ import time
 from typing import NamedTuple
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from gapjax.app.local_step import grid_size
@@ -101,17 +100,16 @@ def run_report(
     """
     prepared = prepare_episode(grid, start_ij, goal_ij, start_yaw, pipeline, config)
     if auto_budget:
-        length = float(prepared.reference.arc_m[-1])
+        length = float(np.asarray(prepared.reference.arc_m)[-1])
         budget = dataclasses.replace(prepared.config, max_steps=step_budget(length, config))
         prepared = prepared._replace(config=budget)
     dtype = prepared.reference.path_xy.dtype
-    weights = DWAWeights(*(jnp.asarray(x, dtype) for x in weights))
-    args = (prepared.world, prepared.reference, prepared.config, weights)
-    episode = jax.block_until_ready(run_episode(*args))
-    times = []
+    weights = DWAWeights(*(np.asarray(x, dtype) for x in weights))
+    compiled = run_episode.precompile(prepared.world, prepared.reference, prepared.config, weights)
+    times, episode = [], None
     for _ in range(max(1, timed_runs)):
         start = time.perf_counter()
-        jax.block_until_ready(run_episode(*args))
+        episode = jax.block_until_ready(compiled(prepared.world, prepared.reference, weights))
         times.append(time.perf_counter() - start)
     step_s = statistics.median(times) / _steps_run(int(episode.metrics.steps), prepared.config)
     row = _row(prepared, episode, step_s, pipeline)

@@ -12,7 +12,6 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from gapjax.app.rows import path_row
@@ -62,6 +61,44 @@ def _run_in_threads(run_share, n_queries: int, threads: int):
     return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs), wall
 
 
+BUCKET_STEPS = 4  # bucket sides per doubling: 16, 20, 24, 28, 32, 40, ...
+# ``gapjax plan`` pads to a bucket for at most this many queries: a padded search took
+# 0.8-2.6x the time per query (sweeps/results/bench_cli.json), which a batch this small repays
+# by sharing compiled programs (a compile is 2-5 s).
+BUCKET_MAX_QUERIES = 64
+
+
+def bucket_shape(shape: tuple[int, int]) -> tuple[int, int]:
+    """The padded (H, W) `solve_queries` searches on with ``bucket=True``: each side rounded
+    up to the next of 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, ... (four sizes per
+    doubling: at most 25% more per side)."""
+    return tuple(_bucket_side(side) for side in shape)
+
+
+def _bucket_side(side: int) -> int:
+    if side <= 16:
+        return 16
+    octave = 2 ** (int(side - 1).bit_length() - 1)  # the largest power of 2 below side
+    step = octave // BUCKET_STEPS
+    return -(-side // step) * step
+
+
+def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]):
+    """(grid, guide) padded to ``shape`` at the bottom and right: obstacle cells, no gap."""
+    rows = shape[0] - occ_inflated.shape[0]
+    cols = shape[1] - occ_inflated.shape[1]
+    if rows == 0 and cols == 0:
+        return occ_inflated, guide
+    padding = ((0, rows), (0, cols))  # numpy: an eager jnp.pad compiles per shape
+    occ_inflated = np.pad(np.asarray(occ_inflated), padding, constant_values=True)
+    if guide is not None:
+        guide = guide._replace(
+            gap_mask=np.pad(np.asarray(guide.gap_mask), padding, constant_values=False),
+            region_label=np.pad(np.asarray(guide.region_label), padding, constant_values=-1),
+        )
+    return jax.device_put(occ_inflated), guide
+
+
 def plan_queries(occupied, starts_xy, goals_xy, planner: str = "classical", **options):
     """Plans N queries on one map (eager; validates its input): one row per query.
 
@@ -90,6 +127,7 @@ def solve_queries(
     inflate_cells: float = 0.0,
     prune_config: PruneConfig | None = None,
     threads: int | None = None,
+    bucket: bool = False,
 ) -> tuple[GlobalPath, float]:
     """Plans N queries on one map with one compiled function (eager; validates its input).
 
@@ -115,6 +153,10 @@ def solve_queries(
       threads: the queries are split into this many interleaved shares that run side by
         side on Python threads, one compiled call each; default min(2, CPU count). Results
         do not depend on it.
+      bucket: search on the grid padded with obstacle cells (bottom and right) to
+        `bucket_shape`, so that maps of similar sizes share one compiled program (what
+        ``gapjax plan`` does). The settings, the gap map and the results are those of the
+        unpadded grid (``iterations`` of the tiled engines aside).
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
@@ -130,7 +172,7 @@ def solve_queries(
         raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occ.shape}")
     if not np.isfinite(inflate_cells) or inflate_cells < 0:
         raise ValueError(f"inflate_cells must be a finite number >= 0, got {inflate_cells}")
-    occ = jnp.asarray(occ != 0)
+    occ = jax.device_put(occ != 0)  # (jnp.asarray would compile a copy program)
     starts = _cells_ij("start", starts_xy, occ.shape)
     goals = _cells_ij("goal", goals_xy, occ.shape)
     if starts.shape != goals.shape:
@@ -153,10 +195,12 @@ def solve_queries(
         raise ValueError(f"threads must be a positive int, got {threads!r}")
     threads = min(threads, len(starts))
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
+    if bucket:
+        occ_inflated, guide = pad_search_grid(occ_inflated, guide, bucket_shape(occ.shape))
     static = (config, prune_config or PruneConfig(), planner)
     share = _interleaved_parts(len(starts), threads)[0]
-    shares = (jnp.asarray(starts[share]), jnp.asarray(goals[share]))
-    compiled = plan_paths.lower(occ_inflated, *shares, weights, guide, *static).compile()
+    shares = (starts[share], goals[share])
+    compiled = plan_paths.precompile(occ_inflated, *shares, weights, guide, *static)
 
     def run_share(index):
         out = compiled(occ_inflated, starts[index], goals[index], weights, guide)

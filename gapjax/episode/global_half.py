@@ -9,7 +9,6 @@ eager (ProxQP). Nothing here formats rows: `gapjax.app` does that.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import time
 from typing import NamedTuple
 
@@ -17,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
 from gapjax.core import validate as check
 from gapjax.core.status import Status
 from gapjax.episode.pipelines import PIPELINES, parts
@@ -55,7 +55,7 @@ def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_c
     return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
 
 
-@functools.partial(jax.jit, static_argnames=("config", "prune_config", "planner", "pruning"))
+@programs.jit(static_argnames=("config", "prune_config", "planner", "pruning"))
 def plan_paths(
     occupied_inflated,
     starts_ij,
@@ -192,13 +192,13 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
         guide = GapGuide.from_gapmap(gapmap)
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
     weights = AStarWeights.routed() if config.planner == "gap" else AStarWeights.classical()
-    ends = (jnp.asarray(start_ij, jnp.int32)[None], jnp.asarray(goal_ij, jnp.int32)[None])
+    ends = (np.asarray(start_ij, np.int32)[None], np.asarray(goal_ij, np.int32)[None])
     static = (config.search_config(grid.shape), config.prune, config.planner, config.pruning)
-    jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))  # compile
+    compiled = plan_paths.precompile(occupied, *ends, weights, guide, *static)
     start = time.perf_counter()
-    batch = jax.block_until_ready(plan_paths(occupied, *ends, weights, guide, *static))
+    batch = jax.block_until_ready(compiled(occupied, *ends, weights, guide))
     plan_time = time.perf_counter() - start
-    path = jax.tree.map(lambda x: x[0], batch)
+    path = jax.tree.map(lambda x: np.asarray(x)[0], batch)
     trajectory = None
     if int(path.search.status) == Status.OK:
         count = int(path.pruned.count)

@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.global_half import GlobalPlan, PipelineConfig, plan_global
@@ -108,11 +109,11 @@ def prepare_episode(
     padded = np.zeros((_bucket(len(points)), 2))
     padded[: len(points)] = points
     padded[len(points) :] = points[-1]
-    reference = make_reference(
-        jnp.asarray(padded, dtype),
-        jnp.int32(len(points)),
-        jnp.asarray(start_yaw, dtype),
-        jnp.int32(status),
+    reference = make_reference(  # numpy arguments: no eager conversion programs
+        padded.astype(dtype),
+        np.int32(len(points)),
+        np.asarray(start_yaw, dtype),
+        np.int32(status),
         world,
         config,
         part.guidance,
@@ -155,7 +156,7 @@ def stack_episodes(prepared) -> tuple[LocalWorld, Reference]:
     return stack(*worlds), stack(*(p.reference for p in prepared))
 
 
-@functools.partial(jax.jit, static_argnames=("config", "batched_weights"))
+@programs.jit(static_argnames=("config", "batched_weights"))
 def run_episodes(
     worlds, references, config: EpisodeConfig, weights, batched_weights: bool = False
 ) -> Episode:

@@ -10,12 +10,12 @@ samples, or the pruned waypoints.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import programs
 from gapjax.episode.config import EpisodeConfig
 from gapjax.local.world import LocalWorld, clearance_at
 from gapjax.trajectory.guidance import clear_subgoals, equal_arc_subgoals, resample_polyline
@@ -62,7 +62,7 @@ def _vertex_subgoals(points_xy, count, capacity: int):
     return points_xy[vertex], arc[vertex], used.astype(jnp.int32)
 
 
-@functools.partial(jax.jit, static_argnames=("config", "guidance"))
+@programs.jit(static_argnames=("config", "guidance"))
 def make_reference(
     points_xy, count, start_yaw, status, world: LocalWorld, config: EpisodeConfig, guidance=None
 ) -> Reference:

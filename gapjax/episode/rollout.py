@@ -16,12 +16,12 @@ steps after the end.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.metrics import Metrics, episode_metrics
@@ -192,7 +192,7 @@ def _chunked_scan(step, carry: _Carry, config: EpisodeConfig):
     return final, jax.tree.map(lambda x: x[: config.max_steps], trace)
 
 
-@functools.partial(jax.jit, static_argnames=("config",))
+@programs.jit(static_argnames=("config",))
 def run_episode(
     world: LocalWorld, reference: Reference, config: EpisodeConfig, weights: DWAWeights
 ) -> Episode:

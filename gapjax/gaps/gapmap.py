@@ -8,13 +8,13 @@ are disjoint, so one labelling loop serves both.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
 from gapjax.core.components import label_components, label_disjoint
 from gapjax.core.status import Status
 from gapjax.gaps.cells import doubling_rounds, gap_cells, measure_runs
@@ -96,7 +96,7 @@ def _crop(x: jax.Array, border: str) -> jax.Array:
     return x if border == "open" else x[..., 1:-1, 1:-1]
 
 
-@functools.partial(jax.jit, static_argnames="config")
+@programs.jit(static_argnames="config")
 def gap_map(occupied: jax.Array, config: GapConfig) -> GapMap:
     """Gap cells, obstacle labels and gap regions of one grid (Sec 2.1, Fig 1b).
 

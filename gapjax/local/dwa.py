@@ -22,6 +22,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.local.config import DWAConfig
 from gapjax.local.critics import (
@@ -195,7 +196,7 @@ def score_samples(state, subgoal_xy, world, weights, robot, config, soft: bool =
     return _score(state, subgoal_xy, world, weights, robot, config, soft)
 
 
-@functools.partial(jax.jit, static_argnames=("robot", "config"))
+@programs.jit(static_argnames=("robot", "config"))
 def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
     """One control step's command (`DWAResult`), the hard choice.
 

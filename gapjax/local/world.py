@@ -10,7 +10,9 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from gapjax.core import programs
 from gapjax.maps.grid import SQUARE_REACH, Grid, cell_to_world, distance_field
 
 
@@ -46,19 +48,21 @@ def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
     """The `LocalWorld` of ``grid`` with the gap regions of ``gapmap`` (a `gapjax.gaps.GapMap`
     of that grid), or with no gap regions when ``gapmap`` is None."""
     dtype = dtype or jnp.result_type(float)
-    res = jnp.asarray(grid.resolution, dtype)
-    clearance, corners = _fields(jnp.asarray(grid.occupied, bool), res)
+    res = np.asarray(grid.resolution).astype(dtype)  # numpy: eager jnp ops compile each
+    clearance, corners = _fields(jnp.asarray(grid.occupied, bool), jnp.asarray(res))
     if gapmap is None:
-        gap_xy, width, valid = jnp.zeros((1, 2), dtype), jnp.zeros(1, dtype), jnp.zeros(1, bool)
+        gap_xy, width, valid = np.zeros((1, 2), dtype), np.zeros(1, dtype), np.zeros(1, bool)
     else:
-        gap_xy = cell_to_world(grid, jnp.asarray(gapmap.region_center_ij, dtype)).astype(dtype)
-        width = jnp.asarray(gapmap.region_width, dtype) * res
-        valid = jnp.asarray(gapmap.region_valid, bool)
-    origin = jnp.asarray(grid.origin_xy, dtype)
-    return LocalWorld(clearance, corners, res, origin, gap_xy, width, valid)
+        center_ij = np.asarray(gapmap.region_center_ij, float)
+        gap_xy = cell_to_world(grid, center_ij).astype(dtype)
+        width = (np.asarray(gapmap.region_width, float) * res).astype(dtype)
+        valid = np.asarray(gapmap.region_valid, bool)
+    origin = np.asarray(grid.origin_xy).astype(dtype)
+    arrays = (res, origin, gap_xy, width, valid)
+    return LocalWorld(clearance, corners, *(jax.device_put(a) for a in arrays))
 
 
-@jax.jit
+@programs.jit
 def _fields(occupied, res):
     """(`LocalWorld.clearance_m`, `LocalWorld.corners`) of a grid."""
     centres = distance_field(occupied).astype(res.dtype)

@@ -20,6 +20,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
+
 
 class Grid(NamedTuple):
     """An occupancy grid (a pytree).
@@ -53,10 +55,10 @@ def make_grid(occupied, resolution: float = 1.0, origin_xy=(0.0, 0.0)) -> Grid:
     origin = np.asarray(origin_xy, dtype=float)
     if origin.shape != (2,) or not np.all(np.isfinite(origin)):
         raise ValueError(f"origin_xy must be two finite numbers, got {origin_xy}")
-    return Grid(
-        occupied=jnp.asarray(occ != 0),
-        resolution=jnp.asarray(resolution, dtype=jnp.float32),
-        origin_xy=jnp.asarray(origin, dtype=jnp.float32),
+    return Grid(  # device_put: jnp.asarray compiles a small program per shape and dtype
+        occupied=jax.device_put(occ != 0),
+        resolution=jax.device_put(np.float32(resolution)),
+        origin_xy=jax.device_put(origin.astype(np.float32)),
     )
 
 
@@ -125,6 +127,7 @@ def _column_distance(occupied: jax.Array) -> jax.Array:
     return jnp.minimum(rows - last_above, next_below - rows)
 
 
+@programs.jit
 def distance_field(occupied: jax.Array) -> jax.Array:
     """Exact Euclidean distance [cells] from each cell centre to the nearest obstacle centre.
 
@@ -173,9 +176,14 @@ def inflate(occupied: jax.Array, radius_cells, reach: str = "squares") -> jax.Ar
         ``occupied``.
       reach: "squares" or "centres" (static).
     """
-    occupied = jnp.asarray(occupied, dtype=bool)
     if reach not in ("squares", "centres"):
         raise ValueError(f"reach must be 'squares' or 'centres', got {reach!r}")
+    return _inflate(occupied, radius_cells, reach)
+
+
+@programs.jit(static_argnames="reach")
+def _inflate(occupied, radius_cells, reach: str):
+    occupied = jnp.asarray(occupied, dtype=bool)
     reach_cells = radius_cells + (SQUARE_REACH if reach == "squares" else 0.0)
     return occupied | (distance_field(occupied) <= reach_cells)
 

@@ -52,9 +52,9 @@ def _paper_scenario(rects, start_ij, goal_ij, start_yaw=0.0) -> Scenario:
     occupied = _rect_map((PAPER_MAP_CELLS, PAPER_MAP_CELLS), rects)
     return Scenario(
         grid=make_grid(occupied, PAPER_RESOLUTION_M),
-        start_ij=jnp.asarray(start_ij, dtype=jnp.int32),
-        goal_ij=jnp.asarray(goal_ij, dtype=jnp.int32),
-        start_yaw=jnp.asarray(start_yaw, dtype=jnp.float32),
+        start_ij=jax.device_put(np.asarray(start_ij, np.int32)),
+        goal_ij=jax.device_put(np.asarray(goal_ij, np.int32)),
+        start_yaw=jax.device_put(np.float32(start_yaw)),
     )
 
 

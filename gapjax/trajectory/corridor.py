@@ -19,13 +19,13 @@ grown side by side, one cell per side per round, while they stay free.
 
 from __future__ import annotations
 
-import functools
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
 from gapjax.maps.grid import Grid, cell_to_world
 
 
@@ -200,7 +200,7 @@ def grow_boxes(blocked, boxes, max_growth: int):
     return np.asarray(grow_boxes_jit(blocked, padded, max_growth))[:count]
 
 
-@functools.partial(jax.jit, static_argnums=2)
+@programs.jit(static_argnums=2)
 def grow_boxes_jit(blocked, boxes, max_growth: int):
     """Grows each free box by up to ``max_growth`` cells per side while it stays free.
 

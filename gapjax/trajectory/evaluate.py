@@ -9,6 +9,7 @@ import math
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import programs
 from gapjax.trajectory.bernstein import DEGREE, bernstein_to_monomial
 from gapjax.trajectory.config import Trajectory
 
@@ -38,7 +39,7 @@ def _derivatives(traj: Trajectory, t, orders: int):
     return out
 
 
-@jax.jit
+@programs.jit
 def evaluate(traj: Trajectory, t):
     """Position, velocity and acceleration at times ``t`` (any shape; clamped to the span).
 
@@ -91,6 +92,7 @@ def evaluate_segments(traj: Trajectory, s) -> jax.Array:
     return jnp.einsum("si,nid->nsd", basis, traj.control_points)
 
 
+@programs.jit(static_argnames="per_segment")
 def sample_times(traj: Trajectory, per_segment: int) -> jax.Array:
     """(N * per_segment,) times, ``per_segment`` evenly spaced per segment incl. both ends."""
     starts = jnp.concatenate([jnp.zeros((1,), traj.durations.dtype), jnp.cumsum(traj.durations)])

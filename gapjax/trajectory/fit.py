@@ -8,7 +8,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from typing import NamedTuple
@@ -17,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.maps.grid import cell_to_world, distance_field, world_to_cell_float
 from gapjax.trajectory.assemble import build_hermite_qp, build_qp, control_points_from_qp
@@ -101,7 +101,7 @@ class _GridFields(NamedTuple):
     radius_cells: float
 
 
-@jax.jit
+@programs.jit
 def _distance_and_blocked(occupied, radius_cells):
     distance = distance_field(occupied)
     return distance, occupied | (distance <= radius_cells)
@@ -130,12 +130,14 @@ def _padded(traj: Trajectory, config: TrajectoryConfig):
     times = (starts[:-1, None] + durations[:, None] * frac[None, :]).reshape(-1)
     times = np.concatenate([times, np.full((bucket - count) * frac.size, starts[-1])])
     pad = bucket - count
-    cps = jnp.concatenate([traj.control_points, jnp.repeat(traj.control_points[-1:], pad, 0)])
-    durs = jnp.concatenate([traj.durations, jnp.repeat(traj.durations[-1:], pad, 0)])
-    return Trajectory(cps, durs), jnp.asarray(times, dtype=traj.durations.dtype)
+    control_points = np.asarray(traj.control_points)  # numpy: eager jnp ops compile each
+    cps = np.concatenate([control_points, np.repeat(control_points[-1:], pad, 0)])
+    durs = np.concatenate([durations, np.repeat(durations[-1:], pad, 0)])
+    dtype = traj.durations.dtype
+    return Trajectory(cps, durs.astype(dtype)), times.astype(dtype)
 
 
-@functools.partial(jax.jit, static_argnums=4)
+@programs.jit(static_argnums=4)
 def _sample_checks(traj: Trajectory, times, grid, distance, config: TrajectoryConfig):
     """(min distance field [cells] of the cells holding the samples, max curvature, max
     speed) at the sample ``times``."""
@@ -156,7 +158,7 @@ def _allocate_padded(points: np.ndarray, config: TrajectoryConfig) -> jax.Array:
     """`allocate_times` on points padded (repeating the last one) to a power-of-two count."""
     count = points.shape[0] - 1
     pad = np.repeat(points[-1:], _bucket(count) - count, axis=0)
-    return allocate_times(jnp.asarray(np.concatenate([points, pad])), config)[:count]
+    return np.asarray(allocate_times(np.concatenate([points, pad]), config))[:count]
 
 
 def _corridor_inputs(points, fields: _GridFields, config: TrajectoryConfig):
@@ -202,7 +204,7 @@ def _banded(points, config, v0):
     return traj, time.perf_counter() - start
 
 
-@functools.partial(jax.jit, static_argnums=2)
+@programs.jit(static_argnums=2)
 def _banded_fit(points, v0, config):
     return min_jerk_banded(points, allocate_times(points, config), v0)
 

@@ -19,7 +19,6 @@ import time
 from typing import NamedTuple
 
 import numpy as np
-import qpsolvers
 import scipy.sparse as sp
 from proxsuite import proxqp
 
@@ -189,8 +188,10 @@ def one_sided(problem: QPProblem):
     return g, np.concatenate([problem.u[upper], -problem.l[lower]])
 
 
-def to_qpsolvers(problem: QPProblem) -> qpsolvers.Problem:
+def to_qpsolvers(problem: QPProblem) -> qpsolvers.Problem:  # noqa: F821 (imported below)
     """The same QP as a `qpsolvers.Problem` (for peers and `solve_qp`)."""
+    import qpsolvers  # here, not at the top: it costs ~0.15 s to import (the CLI's start-up)
+
     g, h = one_sided(problem)
     return qpsolvers.Problem(
         sp.csc_matrix(problem.P),
@@ -205,6 +206,8 @@ def to_qpsolvers(problem: QPProblem) -> qpsolvers.Problem:
 
 
 def _solve_once(problem: QPProblem, config: QPConfig):
+    import qpsolvers
+
     qp = to_qpsolvers(problem)
     return qpsolvers.solve_problem(
         qp,

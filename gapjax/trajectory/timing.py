@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import functools
-
 import jax
 import jax.numpy as jnp
 
+from gapjax.core import programs
 from gapjax.trajectory.config import TrajectoryConfig
 
 
@@ -26,7 +25,7 @@ def _trapezoid_time(s, length, v_max, a_max):
     return jnp.where(s <= ramp, accel, jnp.where(s >= length - ramp, decel, cruise))
 
 
-@functools.partial(jax.jit, static_argnums=1)
+@programs.jit(static_argnums=1)
 def allocate_times(waypoints_world, config: TrajectoryConfig) -> jax.Array:
     """Segment durations from a trapezoidal speed profile (v_max, a_max, time_scale).
 
