@@ -12,6 +12,13 @@ For N segments (default 10, 50, 200) on the same random zig-zag waypoints, times
 
 Prints median milliseconds, ratios to the banded LAPACK / gapjax proxqp rows and the max
 control-point difference to the reference solution; writes ``<out>/bench_qp.json``.
+
+City part (issue 15): the 12 longest queries of MovingAI's Boston_0_256 scen (1 m per cell,
+point robot), planned by the classical planner and fitted by `gapjax.episode.fit_waypoints`
+(the command line's trajectory stage); each corridor QP it solves is recorded (the
+`gapjax.trajectory.fit.solve_qp` it calls, wrapped here) and solved again by the qpsolvers
+peers. Reported per query: pieces, variables, gapjax's status, iterations and QP time, each
+peer's time and its objective relative to the best one found.
 """
 
 from __future__ import annotations
@@ -330,6 +337,82 @@ def goal_checks(rows) -> dict:
     }
 
 
+BOSTON = pathlib.Path(__file__).resolve().parents[1] / "tests/data/movingai/single/Boston_0_256.map"
+
+
+def _objective(problem: qp.QPProblem, x) -> float:
+    return float(0.5 * x @ (problem.P @ x) + problem.q @ x)
+
+
+def _feasible(problem: qp.QPProblem, x, tol: float = 1e-6) -> bool:
+    rows, low, up = qp._inequality_rows(problem)  # noqa: SLF001 (the solver's own rows)
+    values = rows @ x
+    return bool(np.all(values >= low - tol) and np.all(values <= up + tol))
+
+
+def city_part(quick: bool) -> dict:
+    """The corridor QPs of long city-map queries (module docstring)."""
+    from gapjax.app.queries import solve_queries
+    from gapjax.episode import PipelineConfig, fit_waypoints
+    from gapjax.local import RobotConfig
+    from gapjax.maps import load_map, load_scen
+    from gapjax.trajectory import fit
+
+    grid = load_map(BOSTON)
+    scen = load_scen(BOSTON.with_suffix(".map.scen"), grid.shape)
+    longest = np.argsort(scen.optimal)[::-1][: 1 if quick else 12]
+    paths, _ = solve_queries(grid.occupied, scen.start_xy[longest], scen.goal_xy[longest])
+    recorded = []
+    solve = fit.solve_qp
+
+    def recording(problem, config):
+        result = solve(problem, config)
+        recorded.append((problem, result))
+        return result
+
+    fit.solve_qp = recording
+    rows = []
+    try:
+        for k in range(len(longest)):
+            count = int(paths.pruned.count[k])
+            waypoints = np.asarray(paths.pruned.waypoints_ij[k])[:count]
+            recorded.clear()
+            fitted = fit_waypoints(grid, waypoints, PipelineConfig(robot=RobotConfig(radius_m=0.0)))
+            ((problem, result),) = recorded
+            row = {
+                "query": int(longest[k]),
+                "optimal": float(scen.optimal[longest[k]]),
+                "waypoints": count,
+                "variables": int(problem.q.shape[0]),
+                "status": int(fitted.status),
+                "message": fitted.message,
+                "iterations": int(result.iterations),
+                "gapjax_ms": fitted.qp_time_s * 1e3,
+            }
+            objectives = {"gapjax": _objective(problem, result.x) if result.status == 0 else None}
+            for solver in PEERS:
+                start = time.perf_counter()
+                solution = qpsolvers.solve_problem(qp.to_qpsolvers(problem), solver=solver)
+                row[f"{solver}_ms"] = (time.perf_counter() - start) * 1e3
+                ok = solution.found and solution.x is not None and _feasible(problem, solution.x)
+                objectives[solver] = _objective(problem, solution.x) if ok else None
+            best = min(v for v in objectives.values() if v is not None)
+            scale = max(abs(best), 1e-300)
+            for name, value in objectives.items():
+                row[f"{name}_excess"] = None if value is None else (value - best) / scale
+            rows.append(row)
+    finally:
+        fit.solve_qp = solve
+    converged = sum(r["status"] == 0 for r in rows)
+    summary = {
+        "queries": len(rows),
+        "converged": converged,
+        "median_gapjax_ms": statistics.median(r["gapjax_ms"] for r in rows),
+        **{f"median_{s}_ms": statistics.median(r[f"{s}_ms"] for r in rows) for s in PEERS},
+    }
+    return {"rows": rows, "summary": summary}
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
@@ -338,6 +421,7 @@ def main(argv=None):
     parser.add_argument("--batch", type=int, default=1000, help="vmap batch size")
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--margin", type=float, default=0.1, help="box margin [m]")
+    parser.add_argument("--no-city", action="store_true", help="skip the city-map part")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     sizes = [10] if args.quick else [int(s) for s in args.sizes.split(",")]
@@ -352,6 +436,14 @@ def main(argv=None):
     print_table(rows)
     print("compile / first call [s]:", {k: round(v, 3) for k, v in compile_s.items()})
     print("goals:", goal_checks(rows))
+    city = {"rows": [], "summary": None} if args.no_city else city_part(args.quick)
+    print("city map (Boston_0_256, longest queries):", json.dumps(city["summary"]))
+    for r in city["rows"]:
+        print(
+            f"  q{r['query']:<5} {r['variables']:4d} vars  status {r['status']}  "
+            f"{r['iterations']:4d} it  gapjax {r['gapjax_ms']:7.1f} ms  "
+            + "  ".join(f"{s} {r[f'{s}_ms']:6.1f} ms" for s in PEERS)
+        )
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     payload = {
@@ -364,6 +456,7 @@ def main(argv=None):
         "compile_s": compile_s,
         "rows": rows,
         "goals": goal_checks(rows),
+        "city": city,
     }
     (out / "bench_qp.json").write_text(json.dumps(payload, indent=2))
     return payload

@@ -128,3 +128,27 @@ def test_bucket_padding_leaves_every_result_unchanged(data_dir):
                 assert np.all(b[:, a.shape[1] :] == b[:, -1:]) or b.shape == a.shape
                 b = b[:, : a.shape[1]]
             np.testing.assert_array_equal(a, b)
+
+
+def test_a_path_longer_than_the_default_buffer_comes_out_whole(data_dir):
+    """maze-128-128-2's longest scen query (1458.1 octile, about 1,200 cells) overflows the
+    default 4 (H + W) = 1,024-cell buffer; the query is planned again with a whole-path
+    buffer: status OK, MovingAI's optimal length, a connected path start -> goal."""
+    from gapjax.app.queries import solve_queries
+    from gapjax.maps import load_map, load_scen
+
+    grid = load_map(data_dir / "movingai/mapf/maze-128-128-2.map")
+    scen = load_scen(data_dir / "movingai/mapf/maze-128-128-2-random-1.scen", grid.shape)
+    longest = int(np.argmax(scen.optimal))
+    starts, goals = scen.start_xy[[longest, 0]], scen.goal_xy[[longest, 0]]
+    paths, _ = solve_queries(grid.occupied, starts, goals, threads=1)
+    assert np.asarray(paths.search.status).tolist() == [0, 0]
+    np.testing.assert_allclose(paths.search.length, scen.optimal[[longest, 0]], atol=1e-6)
+    count = int(paths.search.path_len[0])
+    assert count > 4 * sum(grid.shape)  # longer than the default buffer
+    cells = np.asarray(paths.search.path_ij[0])[:count]
+    assert cells[0].tolist() == starts[0][::-1].tolist()
+    assert cells[-1].tolist() == goals[0][::-1].tolist()
+    assert np.all(np.abs(np.diff(cells, axis=0)).max(axis=1) == 1)  # one king move a step
+    assert not np.asarray(grid.occupied)[tuple(cells.T)].any()
+    assert int(paths.pruned.status[0]) == 0 and int(paths.pruned.count[0]) >= 2

@@ -10,7 +10,7 @@ from helpers import run_script
 def test_bench_qp_quick(tmp_path):
     for peer in ("osqp", "clarabel", "piqp"):  # the [bench] extras
         pytest.importorskip(peer)
-    run_script("bench_qp", "--quick", "--out", str(tmp_path))
+    run_script("bench_qp", "--quick", "--no-city", "--out", str(tmp_path))
     payload = json.loads((tmp_path / "bench_qp.json").read_text())
     assert {"sizes", "batch", "repeats", "compile_s", "rows"} <= set(payload)
     rows = payload["rows"]
@@ -29,3 +29,14 @@ def test_bench_qp_quick(tmp_path):
         assert r["median_ms"] > 0 and np.isfinite(r["median_ms"])
         if r["method"].startswith(("gapjax", "LAPACK", "qpsolvers piqp", "qpsolvers clarabel")):
             assert r["max_diff"] < 1e-6, r
+
+
+@pytest.mark.slow  # plans on a 256 x 256 city map and fits its corridor trajectory
+def test_bench_qp_city_part(tmp_path):
+    pytest.importorskip("piqp")
+    run_script("bench_qp", "--quick", "--out", str(tmp_path))
+    city = json.loads((tmp_path / "bench_qp.json").read_text())["city"]
+    (row,) = city["rows"]
+    assert row["status"] == 0 and row["variables"] > 100  # the longest query converges
+    assert row["gapjax_excess"] is not None and row["gapjax_excess"] < 1e-6
+    assert city["summary"]["converged"] == 1 and city["summary"]["median_piqp_ms"] > 0

@@ -194,3 +194,22 @@ def test_corridor_qp_custom_vjp_failure_is_finite():
     assert int(status) == Status.INFEASIBLE and np.all(cp == 0)
     grad = jax.grad(lambda w: jnp.sum(tv.corridor_control_points(w, durations, lo, hi, CFG)[0]))
     assert np.all(grad(wp) == 0)
+
+
+@pytest.mark.parametrize("interface", ["proxsuite", "qpsolvers"])
+def test_a_qp_with_a_large_objective_converges(interface):
+    """Objective about -1e9 (as long city-map trajectories have about -1e6): an absolute
+    duality-gap tolerance of 1e-9 is below its rounding; the relative one stops at the
+    solution. min 1/2 |x|^2 - 1e4 sum(x), 0 <= x <= u: x = min(1e4, u)."""
+    n = 40
+    upper = np.linspace(5e3, 2e4, n)  # half the bounds active
+    problem = qp.QPProblem(
+        P=sp.identity(n, format="csc"),
+        q=np.full(n, -1e4),
+        C=sp.identity(n, format="csc"),
+        l=np.zeros(n),
+        u=upper,
+    )
+    result = qp.solve_qp(problem, qp.QPConfig(interface=interface))
+    assert result.status == Status.OK, result.message
+    np.testing.assert_allclose(result.x, np.minimum(1e4, upper), rtol=1e-9, atol=1e-6)

@@ -178,8 +178,8 @@ def _check_free(grid, starts_xy, goals_xy) -> None:
 def cmd_plan(args) -> None:
     import jax
 
-    from gapjax.app.queries import BUCKET_MAX_QUERIES, solve_queries
-    from gapjax.app.rows import path_row, trajectory_row
+    from gapjax.app.queries import BUCKET_MAX_QUERIES, pruned_clearances, solve_queries
+    from gapjax.app.rows import finite_or_none, path_row, trajectory_row
     from gapjax.episode import PipelineConfig, fit_waypoints
 
     grid = _load(args)
@@ -194,11 +194,13 @@ def cmd_plan(args) -> None:
         inflate_cells=radius_cells,
         bucket=len(starts) <= BUCKET_MAX_QUERIES,
     )
+    clearance = pruned_clearances(grid.occupied, paths, radius_cells)
     config = PipelineConfig(robot=_robot(args))
     rows = []
     for k in range(len(starts)):
         path = jax.tree.map(lambda x, k=k: x[k], paths)
         row = path_row(path, per_query)
+        row["pruned_min_clearance"] = finite_or_none(clearance[k])
         if optimal is not None:
             row["optimal"] = float(optimal[k])
         if args.trajectory and row["status"] == "OK":

@@ -7,6 +7,7 @@ query (JSON-ready: non-finite numbers become None).
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -14,9 +15,12 @@ from concurrent.futures import ThreadPoolExecutor
 import jax
 import numpy as np
 
-from gapjax.app.rows import path_row
+from gapjax.app.rows import finite_or_none, path_row
+from gapjax.core.status import Status
 from gapjax.core.validate import validate_weights
 from gapjax.episode import GlobalPath, plan_paths
+from gapjax.episode.global_half import replan_overflows
+from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_clearance
 from gapjax.maps.grid import inflate
 from gapjax.path import PruneConfig
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
@@ -99,6 +103,20 @@ def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]
     return jax.device_put(occ_inflated), guide
 
 
+def pruned_clearances(occupied, paths: GlobalPath, radius_cells: float) -> np.ndarray:
+    """(N,) each pruned polyline's smallest distance to an obstacle cell's square over its
+    whole length, minus the robot radius [cells] (`gapjax.maps.clearance`, exact up to the
+    radius + 3 cells); NaN without a path."""
+    pruned = paths.pruned
+    counts = np.asarray(pruned.count)
+    lengths = np.asarray(pruned.length)
+    pieces = pieces_bound(lengths, counts)
+    cap = math.ceil(radius_cells) + DEFAULT_CAP_CELLS
+    clearance = polylines_clearance(occupied, pruned.waypoints_ij, counts, pieces, cap)
+    found = np.asarray(paths.search.status) == Status.OK
+    return np.where(found, np.asarray(clearance) - radius_cells, np.nan)
+
+
 def plan_queries(occupied, starts_xy, goals_xy, planner: str = "classical", **options):
     """Plans N queries on one map (eager; validates its input): one row per query.
 
@@ -107,12 +125,18 @@ def plan_queries(occupied, starts_xy, goals_xy, planner: str = "classical", **op
     Returns:
       One dict per query (`gapjax.app.rows.path_row`): status, length, expanded,
       iterations, pruned_length, pruned_status, turning_points (of the pruned path), time_s
-      (batch time / N, compile excluded) and pruned_xy (waypoints as [x, y] cells). Lengths
-      are None without a path.
+      (batch time / N, compile excluded), pruned_xy (waypoints as [x, y] cells) and
+      pruned_min_clearance (`pruned_clearances`). Lengths and clearances are None without a
+      path.
     """
     paths, per_query = solve_queries(occupied, starts_xy, goals_xy, planner, **options)
-    count = len(paths.turning_points)
-    return [path_row(jax.tree.map(lambda x, k=k: x[k], paths), per_query) for k in range(count)]
+    clearance = pruned_clearances(occupied, paths, options.get("inflate_cells", 0.0))
+    rows = []
+    for k in range(len(paths.turning_points)):
+        row = path_row(jax.tree.map(lambda x, k=k: x[k], paths), per_query)
+        row["pruned_min_clearance"] = finite_or_none(clearance[k])
+        rows.append(row)
+    return rows
 
 
 def solve_queries(
@@ -207,4 +231,5 @@ def solve_queries(
         return jax.block_until_ready(out)
 
     paths, wall = _run_in_threads(run_share, len(starts), threads)
-    return paths, wall / len(starts)
+    paths, replan_s = replan_overflows(paths, occ_inflated, starts, goals, weights, guide, *static)
+    return paths, (wall + replan_s) / len(starts)

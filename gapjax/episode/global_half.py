@@ -97,6 +97,51 @@ def plan_paths(
     return jax.lax.map(query, (starts_ij, goals_ij))
 
 
+def whole_path_config(config: AStarConfig, occupied_inflated) -> AStarConfig:
+    """``config`` with a path buffer that holds any shortest path on the grid: the free cells
+    (a shortest path visits each at most once), rounded up to a power of two so that grids
+    of similar sizes share a program."""
+    free = int(np.count_nonzero(~np.asarray(occupied_inflated, bool)))
+    capacity = max(
+        config.capacity_for(np.shape(occupied_inflated)), 2 ** max(free - 1, 1).bit_length()
+    )
+    return dataclasses.replace(config, path_capacity=capacity)
+
+
+def replan_overflows(
+    paths: GlobalPath, occupied_inflated, starts_ij, goals_ij, weights, guide, *static
+):
+    """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
+    prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
+    `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
+    path and waypoint buffers of all queries grow to the new length (padded with their last
+    cell, as they are). Returns (paths, seconds of the new plans, compile excluded)."""
+    overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
+    if overflow.size == 0:
+        return paths, 0.0
+    config, *rest = static
+    whole = (whole_path_config(config, occupied_inflated), *rest)
+    ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
+    compiled = plan_paths.precompile(occupied_inflated, *ends, weights, guide, *whole)
+    start = time.perf_counter()
+    again = jax.block_until_ready(compiled(occupied_inflated, *ends, weights, guide))
+    seconds = time.perf_counter() - start
+    return jax.tree.map(lambda old, new: _merged(old, new, overflow), paths, again), seconds
+
+
+def _merged(old, new, rows: np.ndarray) -> np.ndarray:
+    """``old`` with ``rows`` replaced by ``new``; a buffer axis (axis 1) padded to the longer
+    one by repeating its last entry."""
+    old, new = np.asarray(old), np.asarray(new)
+    if old.ndim >= 2 and old.shape[1] < new.shape[1]:
+        pad = [(0, 0)] * old.ndim
+        pad[1] = (0, new.shape[1] - old.shape[1])
+        old = np.pad(old, pad, mode="edge")
+    merged = old.copy()
+    merged[rows] = new
+    return merged
+
+
 @dataclasses.dataclass(frozen=True)
 class PipelineConfig:
     """Static settings of one episode's global half.
@@ -198,7 +243,10 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     start = time.perf_counter()
     batch = jax.block_until_ready(compiled(occupied, *ends, weights, guide))
     plan_time = time.perf_counter() - start
-    path = jax.tree.map(lambda x: np.asarray(x)[0], batch)
+    batch = jax.tree.map(np.asarray, batch)
+    batch, replan_time = replan_overflows(batch, occupied, *ends, weights, guide, *static)
+    plan_time += replan_time
+    path = jax.tree.map(lambda x: x[0], batch)
     trajectory = None
     if int(path.search.status) == Status.OK:
         count = int(path.pruned.count)

@@ -86,9 +86,10 @@ class TrajectoryResult(NamedTuple):
     Attributes:
       status: int `gapjax.core.Status` code: OK, INFEASIBLE, NOT_CONVERGED or CORRIDOR_FAILED.
       trajectory: the fitted `Trajectory` (on failure: the corridor-free min-jerk fallback).
-      min_clearance: min over dense samples of the distance field of the cell holding the
-        sample (`gapjax.trajectory.corridor.clearance_cells`) minus the robot
-        radius [cells] (> 0 = collision-free); +inf without a grid.
+      min_clearance: min over dense samples of the distance from the sample to the nearest
+        obstacle cell's square (`gapjax.maps.clearance.point_clearance`, exact up to the
+        robot radius + 3 cells) minus the robot radius [cells] (> 0 = collision-free at the
+        samples); +inf without a grid.
       max_curvature: max |kappa| [1/m] over samples moving faster than the speed cut-off.
       max_speed: max speed [m/s] over the samples (the allocation uses ``v_max`` along the
         polyline; the smooth curve can exceed it, nothing bounds it in the QP).

@@ -18,11 +18,12 @@ import numpy as np
 
 from gapjax.core import programs
 from gapjax.core.status import Status
+from gapjax.maps.clearance import DEFAULT_CAP_CELLS, point_clearance
 from gapjax.maps.grid import cell_to_world, distance_field, world_to_cell_float
 from gapjax.trajectory.assemble import build_hermite_qp, build_qp, control_points_from_qp
 from gapjax.trajectory.banded import min_jerk_banded
 from gapjax.trajectory.config import Trajectory, TrajectoryConfig, TrajectoryResult
-from gapjax.trajectory.corridor import box_bounds_world, clearance_cells, grow_boxes, split_segments
+from gapjax.trajectory.corridor import box_bounds_world, grow_boxes, split_segments
 from gapjax.trajectory.evaluate import curvature, duration, evaluate
 from gapjax.trajectory.qp import QPConfig, QPResult, solve_qp
 from gapjax.trajectory.timing import allocate_times
@@ -137,21 +138,18 @@ def _padded(traj: Trajectory, config: TrajectoryConfig):
     return Trajectory(cps, durs.astype(dtype)), times.astype(dtype)
 
 
-@programs.jit(static_argnums=4)
-def _sample_checks(traj: Trajectory, times, grid, distance, config: TrajectoryConfig):
-    """(min distance field [cells] of the cells holding the samples, max curvature, max
-    speed) at the sample ``times``."""
+@programs.jit(static_argnums=(3, 4))
+def _sample_checks(traj: Trajectory, times, grid, config: TrajectoryConfig, cap: int):
+    """(smallest distance [cells] from the samples to an obstacle cell's square, up to
+    ``cap``; max curvature; max speed) at the sample ``times``."""
     pos, vel, _ = evaluate(traj, times)
     speed = jnp.linalg.norm(vel, axis=-1)
     moving = speed >= config.curvature_min_speed * config.v_max
     max_kappa = jnp.max(jnp.where(moving, curvature(traj, times), 0.0))
     if grid is None:
         return jnp.inf, max_kappa, jnp.max(speed)
-    return (
-        jnp.min(clearance_cells(distance, world_to_cell_float(grid, pos))),
-        max_kappa,
-        jnp.max(speed),
-    )
+    clearance = point_clearance(grid.occupied, world_to_cell_float(grid, pos), cap=cap)
+    return jnp.min(clearance), max_kappa, jnp.max(speed)
 
 
 def _allocate_padded(points: np.ndarray, config: TrajectoryConfig) -> jax.Array:
@@ -177,8 +175,9 @@ def _corridor_inputs(points, fields: _GridFields, config: TrajectoryConfig):
 
 
 def _result(status, traj, config, fields, qp_time, message, lo=None, hi=None):
-    grid, distance = (None, None) if fields is None else (fields.grid, fields.distance)
-    clearance, max_kappa, max_speed = _sample_checks(*_padded(traj, config), grid, distance, config)
+    grid = None if fields is None else fields.grid
+    cap = 0 if fields is None else math.ceil(fields.radius_cells) + DEFAULT_CAP_CELLS
+    clearance, max_kappa, max_speed = _sample_checks(*_padded(traj, config), grid, config, cap)
     clearance = math.inf if fields is None else float(clearance) - fields.radius_cells
     empty = np.zeros((0, 2))
     return TrajectoryResult(

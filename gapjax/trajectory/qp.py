@@ -39,8 +39,13 @@ class QPConfig:
         (``proxqp.sparse.QP`` directly, two-sided rows native; what `WarmQP` uses).
       preconditioner: let ProxQP compute its (Ruiz) preconditioner at init. Off by default:
         the trajectory QPs arrive scaled to unit mean diagonal (``docs/decisions.md``).
-      check_duality_gap: also stop on the duality gap (<= eps_abs); without it ProxQP stops
-        on primal/dual residuals alone, further from the solution where boxes are active.
+      check_duality_gap: also stop on the duality gap; without it ProxQP stops on
+        primal/dual residuals alone, further from the solution where boxes are active.
+      eps_gap_rel: the duality gap may also be this fraction of the objective's terms (it
+        stops at gap <= eps_abs + eps_gap_rel * max(|x'Px|, |q'x|, ...), ProxQP's relative
+        form). An absolute 1e-9 alone is below float64 rounding for the objectives of long
+        city-map trajectories (about 1e6): half of such QPs never stopped
+        (``docs/decisions.md``).
     """
 
     eps_abs: float = 1e-9
@@ -49,11 +54,13 @@ class QPConfig:
     interface: str = "qpsolvers"
     preconditioner: bool = False
     check_duality_gap: bool = True
+    eps_gap_rel: float = 1e-10
 
     def __post_init__(self):
         check.one_of(self, "interface", ("qpsolvers", "proxsuite"))
         check.number(self, "eps_abs", positive=True)
         check.number(self, "eps_rel", low=0)
+        check.number(self, "eps_gap_rel", low=0)
         check.integer(self, "max_iter", low=1)
 
 
@@ -137,7 +144,7 @@ def _status_of(info) -> tuple[int, str]:
         return Status.INFEASIBLE, "dual infeasible (objective unbounded below)"
     return Status.NOT_CONVERGED, (
         f"not converged after {info.iter} iterations (primal residual {info.pri_res:.3g}, "
-        f"dual residual {info.dua_res:.3g})"
+        f"dual residual {info.dua_res:.3g}, duality gap {info.duality_gap:.3g})"
     )
 
 
@@ -219,7 +226,7 @@ def _solve_once(problem: QPProblem, config: QPConfig):
         compute_preconditioner=config.preconditioner,
         check_duality_gap=config.check_duality_gap,
         eps_duality_gap_abs=config.eps_abs,
-        eps_duality_gap_rel=config.eps_rel,
+        eps_duality_gap_rel=config.eps_gap_rel,
     )
 
 
@@ -320,7 +327,7 @@ class WarmQP:
         settings.max_iter = self.config.max_iter
         settings.check_duality_gap = self.config.check_duality_gap
         settings.eps_duality_gap_abs = self.config.eps_abs
-        settings.eps_duality_gap_rel = self.config.eps_rel
+        settings.eps_duality_gap_rel = self.config.eps_gap_rel
         settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
         self._model.init(
             P, problem.q, A, problem.b, C, l, u, compute_preconditioner=self.config.preconditioner
