@@ -64,7 +64,7 @@ def test_plan_scen_rows_are_exact(data_dir, capsys):
         assert row["status"] == "OK"
         assert abs(row["length"] - row["optimal"]) < 1e-6
         assert row["pruned_length"] <= row["length"] + 1e-9
-        for key in ("expanded", "turning_points", "time_s"):
+        for key in ("expanded", "turning_points", "time_s", "pruned_min_clearance"):
             assert row[key] >= 0
 
 

@@ -107,10 +107,24 @@ def test_bucket_sides():
         assert side <= padded <= max(16, 1.25 * side)
 
 
+def test_bucket_padding_pads_the_gap_guide_with_no_gaps():
+    from gapjax.app.queries import pad_search_grid
+    from gapjax.search import GapGuide
+
+    mask = np.ones((3, 5), bool)
+    guide = GapGuide(mask, np.full((3, 5), 2, np.int32), np.zeros((4, 2)), np.ones(4, bool))
+    grid, padded = pad_search_grid(np.zeros((3, 5), bool), guide, (4, 8))
+    assert np.asarray(grid).shape == (4, 8) and np.asarray(grid)[3:].all()
+    assert np.asarray(grid)[:, 5:].all() and not np.asarray(grid)[:3, :5].any()
+    assert np.asarray(padded.gap_mask)[:3, :5].all() and np.asarray(padded.gap_mask).sum() == 15
+    assert (np.asarray(padded.region_label)[3:] == -1).all()
+    assert padded.region_center_ij is guide.region_center_ij
+
+
 def test_bucket_padding_leaves_every_result_unchanged(data_dir):
-    """A 37 x 41 crop of den312d searched on its 40 x 48 bucket by the gap planner with a
-    robot radius (padded grid and gap guide): the same results. (Both planners on five
-    full-size maps: sweeps/bench_cli.py, in make test-slow.)"""
+    """A 37 x 41 crop of den312d searched on its 40 x 48 bucket with a robot radius: the
+    same results. (Both planners on five full-size maps: sweeps/bench_cli.py, in make
+    test-slow.)"""
     from gapjax.app.queries import solve_queries
     from gapjax.maps import load_map
 
@@ -118,7 +132,7 @@ def test_bucket_padding_leaves_every_result_unchanged(data_dir):
     free = np.argwhere(~occ)
     rng = np.random.default_rng(3)
     starts, goals = (free[rng.choice(len(free), 6)][:, ::-1] for _ in range(2))
-    for planner, radius in (("gap", 0.6),):
+    for planner, radius in (("classical", 0.6),):
         plain, _ = solve_queries(occ, starts, goals, planner, inflate_cells=radius)
         padded, _ = solve_queries(occ, starts, goals, planner, inflate_cells=radius, bucket=True)
         assert np.asarray(plain.search.status).tolist().count(0) >= 3  # mostly found
@@ -130,6 +144,7 @@ def test_bucket_padding_leaves_every_result_unchanged(data_dir):
             np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow  # two compiles on a 128 x 128 grid, one with a 16,384-cell path buffer
 def test_a_path_longer_than_the_default_buffer_comes_out_whole(data_dir):
     """maze-128-128-2's longest scen query (1458.1 octile, about 1,200 cells) overflows the
     default 4 (H + W) = 1,024-cell buffer; the query is planned again with a whole-path

@@ -57,17 +57,17 @@ def test_polyline_clearance_at_a_corner_and_limits():
     assert float(polyline_clearance(occupied, through, 0, max_pieces=32)) == 3.0  # no points
     one = np.array([[4.0, 6.0], [0.0, 0.0]])
     assert float(polyline_clearance(occupied, one, 1, max_pieces=32)) == pytest.approx(1.5)
-    assert pieces_bound([10.2, np.inf], [3, 0]) == 16  # 11 + 3 -> 16
+    assert pieces_bound([10.2, np.inf], [3, 0]) == 8  # ceil(10.2 / 4) + 3 -> 8
 
 
 def test_plan_rows_report_the_pruned_polylines_clearance():
-    """A corridor 7 cells high (walls on rows 0 and 6): the straight path on row 3 keeps 2.5
-    cells from the walls' squares, 1.5 with a robot radius of 1 cell."""
-    occupied = np.zeros((7, 20), bool)
-    occupied[[0, 6], :] = True
-    (row,) = plan_queries(occupied, [[1, 3]], [[18, 3]], inflate_cells=1.0)
-    assert row["pruned_xy"] == [[1, 3], [18, 3]]
-    assert row["pruned_min_clearance"] == pytest.approx(1.5, abs=1e-12)
-    occupied[:, 10] = True  # no way through
-    (blocked,) = plan_queries(occupied, [[1, 3]], [[18, 3]])
+    """A corridor 12 cells high (walls on rows 0 and 11): the straight path on row 5 keeps
+    4.5 cells from the walls' squares, 2.5 with a robot radius of 2 cells."""
+    occupied = np.zeros((12, 12), bool)  # the shape of test_app_queries' grids
+    occupied[[0, 11], :] = True
+    (row,) = plan_queries(occupied, [[0, 5]], [[11, 5]], inflate_cells=2.0)
+    assert row["pruned_xy"] == [[0, 5], [11, 5]]
+    assert row["pruned_min_clearance"] == pytest.approx(2.5, abs=1e-12)
+    occupied[:, 6] = True  # no way through
+    (blocked,) = plan_queries(occupied, [[0, 5]], [[11, 5]])
     assert blocked["status"] == "NO_PATH" and blocked["pruned_min_clearance"] is None

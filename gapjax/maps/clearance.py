@@ -18,6 +18,7 @@ import jax.numpy as jnp
 from gapjax.core import programs
 
 DEFAULT_CAP_CELLS = 3
+PIECE_CELLS = 4  # longest polyline piece: fewer pieces, larger windows (4: fastest, ad hoc)
 
 
 def _window(cap: int, reach: float) -> jax.Array:
@@ -95,14 +96,15 @@ def point_clearance(occupied, points_ij, cap: int = DEFAULT_CAP_CELLS) -> jax.Ar
     return jnp.minimum(jnp.min(distance, axis=-1), cap)
 
 
-def polyline_pieces(points_ij, count, max_pieces: int):
+def polyline_pieces(points_ij, count, max_pieces: int, piece_cells: float = PIECE_CELLS):
     """The first ``count`` points of a (K, 2) polyline cut into at most ``max_pieces`` pieces
-    of at most one cell each: (starts (P, 2), ends (P, 2), valid (P,) bool)."""
+    of at most ``piece_cells`` cells each: (starts (P, 2), ends (P, 2), valid (P,) bool)."""
     points = jnp.asarray(points_ij, jnp.result_type(float))
     a, b = points[:-1], points[1:]
     real = jnp.arange(1, points.shape[0]) < count
     length = jnp.sqrt(jnp.sum((b - a) ** 2, axis=-1))
-    per_segment = jnp.where(real, jnp.maximum(jnp.ceil(length), 1.0), 0.0).astype(jnp.int32)
+    pieces = jnp.maximum(jnp.ceil(length / piece_cells), 1.0)
+    per_segment = jnp.where(real, pieces, 0.0).astype(jnp.int32)
     first = jnp.cumsum(per_segment) - per_segment  # first piece of each segment
     piece = jnp.arange(max_pieces)
     segment = jnp.clip(
@@ -123,7 +125,8 @@ def polyline_clearance(
     """min(distance from the polyline of the first ``count`` points of ``points_ij`` (K, 2)
     to the nearest obstacle cell's square, ``cap``) [cells], over its whole length (not just
     its vertices). ``max_pieces`` (static) must be at least the polyline's length in cells
-    plus K; a single point is measured as a point; ``count`` 0 gives ``cap``."""
+    / `PIECE_CELLS` plus K (`pieces_bound`); a single point is measured as a point;
+    ``count`` 0 gives ``cap``."""
     occupied = jnp.asarray(occupied, bool)
     starts, ends, valid = polyline_pieces(points_ij, jnp.maximum(count, 1), max_pieces)
     single = count == 1
@@ -131,7 +134,7 @@ def polyline_clearance(
     starts = jnp.where(single, first, starts)
     ends = jnp.where(single, first, ends)
     valid = jnp.where(single, jnp.arange(max_pieces) == 0, valid) & (count > 0)
-    offsets = _window(cap, 0.5)  # a piece's points lie within 1/2 cell of its middle
+    offsets = _window(cap, PIECE_CELLS / 2)  # a piece's points: within half its length
     middle = jnp.round((starts + ends) / 2).astype(jnp.int32)
     cells = middle[:, None, :] + offsets  # (P, M, 2)
     centres = cells.astype(starts.dtype)
@@ -158,5 +161,6 @@ def pieces_bound(lengths, counts) -> int:
     """A ``max_pieces`` for polylines of these lengths [cells] and point counts, rounded up to
     a power of two (few distinct programs)."""
     lengths = [float(x) for x in lengths if math.isfinite(float(x))]
-    need = max([math.ceil(x) for x in lengths] + [1]) + max([int(c) for c in counts] + [1])
+    longest = max([math.ceil(x / PIECE_CELLS) for x in lengths] + [1])
+    need = longest + max([int(c) for c in counts] + [1])
     return 1 << (need - 1).bit_length()
