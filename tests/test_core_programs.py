@@ -125,3 +125,24 @@ def test_importing_gapjax_compiles_nothing():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.split()[-1] == "0"
+
+
+def test_an_unwritable_store_folder_only_costs_the_reuse(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    programs.open_store(blocker / "programs")  # cannot be created
+    try:
+        x = jnp.arange(3.0)
+        _check(_scaled(x, (2.0, 1.0)), x, (2.0, 1.0), 2)
+        _check(_scaled(x, (3.0, 1.0)), x, (3.0, 1.0), 2)  # from this process's memory
+    finally:
+        programs.open_store(None)
+
+
+def test_precompile_compiles_once_per_shape_and_statics():
+    programs.open_store(None)
+    x = jnp.arange(4.0)
+    first = _scaled.precompile(x, (1.0, 2.0), power=2)
+    assert _scaled.precompile(x + 1, (3.0, 4.0), power=2) is first  # same shapes
+    assert _scaled.precompile(x, (1.0, 2.0), power=3) is not first
+    _check(first(x, (5.0, 6.0)), x, (5.0, 6.0), 2)

@@ -184,7 +184,9 @@ def solve_queries(
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
-      query: the batch's wall time / N, compile excluded).
+      query: the batch's wall time / N, compile excluded). A query whose path is longer than
+      the path buffer is planned again with a buffer that holds any path on the grid
+      (`gapjax.episode.global_half.replan_overflows`), so it is never PATH_OVERFLOW.
 
     Raises:
       ValueError: on a bad planner name, grid, cell or a non-finite weight.

@@ -65,6 +65,7 @@ class StoredJit:
         self._signature = inspect.signature(fn)
         self._static = static_argnames
         self._name = f"{fn.__module__}.{fn.__qualname__}"
+        self._compiled = {}  # (program key, store folder) -> compiled function
         functools.update_wrapper(self, fn)
 
     def __getattr__(self, name):  # lower, trace, eval_shape, clear_cache, ...
@@ -80,10 +81,22 @@ class StoredJit:
     def precompile(self, *args, **kwargs):
         """A compiled function of these arguments' shapes and static values (like
         ``lower(*args, **kwargs).compile()``, its program from the open store when there is
-        one); call it with the non-static arguments, positionally."""
+        one), compiled once per process for each; call it with the non-static arguments,
+        positionally."""
+        key = self._key(args, kwargs)[0]
+        cached = self._compiled.get((key, _STORE["folder"])) if key is not None else None
+        if cached is not None:
+            return cached
         program, leaves = self._program(args, kwargs)
         if program is None:
-            return self._jitted.lower(*args, **kwargs).compile()
+            compiled = self._jitted.lower(*args, **kwargs).compile()
+        else:
+            compiled = self._stored_compiled(program, leaves)
+        if key is not None:
+            self._compiled[(key, _STORE["folder"])] = compiled
+        return compiled
+
+    def _stored_compiled(self, program, leaves):
         exported, out_tree = program
         compiled = jax.jit(exported.call).lower(*leaves).compile()
         names = [name for name in self._signature.parameters if name not in self._static]
@@ -94,18 +107,22 @@ class StoredJit:
 
         return run
 
+    def _key(self, args, kwargs):
+        """(program key or None, statics, treedef, flat dynamic arguments)."""
+        bound = self._signature.bind(*args, **kwargs)
+        bound.apply_defaults()
+        statics = {k: v for k, v in bound.arguments.items() if k in self._static}
+        dynamic = {k: v for k, v in bound.arguments.items() if k not in self._static}
+        leaves, treedef = jax.tree.flatten(dynamic)
+        return _program_key(self._name, statics, treedef, leaves), statics, treedef, leaves
+
     def _program(self, args, kwargs):
         """((exported, output treedef), flat dynamic arguments) from the open store
         (exported there first when missing), or (None, None) for a plain jit call."""
         folder = _STORE["folder"]
         if folder is None:
             return None, None
-        bound = self._signature.bind(*args, **kwargs)
-        bound.apply_defaults()
-        statics = {k: v for k, v in bound.arguments.items() if k in self._static}
-        dynamic = {k: v for k, v in bound.arguments.items() if k not in self._static}
-        leaves, treedef = jax.tree.flatten(dynamic)
-        key = _program_key(self._name, statics, treedef, leaves)
+        key, statics, treedef, leaves = self._key(args, kwargs)
         if key is None or key in _STORE["failed"]:
             return None, None
         program = _STORE["loaded"].get(key) or _read(folder, key)
@@ -141,7 +158,8 @@ class StoredJit:
 def _program_key(name: str, statics: dict, treedef, leaves) -> str | None:
     """Hex digest naming one program, or None when an argument has no stable description
     (a tracer, or a static whose repr holds an object address)."""
-    parts = [name, _source_digest(), jax.__version__, str(jax.config.jax_enable_x64)]
+    parts = [name, _source_digest(), jax.__version__, jax.default_backend()]
+    parts.append(str(jax.config.jax_enable_x64))
     parts.append(os.environ.get("XLA_FLAGS", ""))
     for key in sorted(statics):
         text = repr(statics[key])
@@ -185,12 +203,16 @@ def _read(folder: pathlib.Path, key: str):
 
 
 def _write(folder: pathlib.Path, key: str, program) -> None:
-    """Writes one entry (each file through a temporary name, so a reader never sees half)."""
+    """Writes one entry (each file through a temporary name, so a reader never sees half);
+    a folder that cannot be written leaves the entry in this process only."""
     exported, out_tree = program
-    folder.mkdir(parents=True, exist_ok=True)
-    for path, data in zip(
-        _paths(folder, key), (exported.serialize(), pickle.dumps(out_tree)), strict=True
-    ):
-        temporary = path.with_suffix(f".{os.getpid()}.tmp")
-        temporary.write_bytes(data)
-        temporary.replace(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        for path, data in zip(
+            _paths(folder, key), (exported.serialize(), pickle.dumps(out_tree)), strict=True
+        ):
+            temporary = path.with_suffix(f".{os.getpid()}.tmp")
+            temporary.write_bytes(data)
+            temporary.replace(path)
+    except OSError:
+        pass

@@ -1,0 +1,211 @@
+"""Pruned paths and trajectories of each global-half reading (issue 15, "Measure and decide").
+
+For every query, each pipeline's global half (`gapjax.episode.plan_global`: search, pruning,
+quintic trajectory) on the robot-inflated grid: "conventional" (classical A*, line of sight),
+"no_gap_search" (classical A*, gap-cell pruning), "no_gap_pruning" (gap A*, line of sight)
+and "gap" (gap A*, gap-cell pruning). Measured: pruned length [cells], turning points
+(`gapjax.path.turning_points`: every change of direction), the pruned polyline's minimum
+clearance over its whole length (`gapjax.maps.clearance`, cells, robot radius subtracted),
+the trajectory's status, duration [s], peak curvature [1/m] and minimum clearance.
+
+Query sets (robot radius 0.25 m): ``--count`` generated narrow-gap scenarios of ``--seed``
+(`narrow_gap_scenarios`, 30 x 30 cells at 1/3 m; seed 2 is the closed-loop report set), the
+reconstructed paper scenarios 1-4, and ``--movingai`` queries of den312d and Berlin_1_256
+(evenly spaced rows of their scen files, 1 m per cell). Nothing here is tuned.
+
+Summaries per set: per pipeline the median pruned length, turning points and clearance, the
+count of found paths whose polyline comes within the robot radius of an obstacle (clearance
+<= 0), trajectory failures; and "gap" against "conventional" on the queries both solve: the
+share with no more turning points, the median and worst length ratio. Writes
+``sweeps/results/paths_study.json``.
+
+Each (set, pipeline) runs in a child process, two at a time (one process compiling every
+pipeline's programs for every map ran out of memory maps in XLA's LLVM).
+
+Usage: python sweeps/paths_study.py [--count N] [--seed S] [--movingai N] [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import math
+import pathlib
+import statistics
+import subprocess
+import sys
+
+import jax
+import numpy as np
+
+from gapjax.episode import PipelineConfig, plan_global
+from gapjax.local import RobotConfig
+from gapjax.maps import load_map, load_scen, make_grid, paper_scenario
+from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polyline_clearance
+from gapjax.maps.generators import narrow_gap_scenarios
+from gapjax.testing.bench import machine
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+MAPF = ROOT / "tests" / "data" / "movingai" / "mapf"
+PIPELINES = ("conventional", "no_gap_search", "no_gap_pruning", "gap")
+ROBOT = RobotConfig(radius_m=0.25)
+
+
+def query_sets(count: int, seed: int, movingai: int, only: str | None = None) -> dict:
+    """{set name: [(grid, start_ij, goal_ij), ...]} (``only``: just that set)."""
+    sets = {}
+    if only in (None, f"generated_seed{seed}"):
+        sets[f"generated_seed{seed}"] = [
+            (s.grid, np.asarray(s.start_ij), np.asarray(s.goal_ij))
+            for s in narrow_gap_scenarios(seed, count)
+        ]
+    if only in (None, "paper"):
+        sets["paper"] = []
+        for n in (1, 2, 3, 4):
+            s = paper_scenario(n)
+            sets["paper"].append((s.grid, np.asarray(s.start_ij), np.asarray(s.goal_ij)))
+    if movingai and only in (None, "movingai"):
+        real = []
+        for name in ("den312d", "Berlin_1_256"):
+            grid = load_map(MAPF / f"{name}.map")
+            scen = load_scen(MAPF / f"{name}-random-1.scen", grid.shape)
+            for k in np.linspace(0, len(scen.optimal) - 1, movingai).astype(int):
+                ends = (scen.start_xy[k][::-1], scen.goal_xy[k][::-1])  # (row, col)
+                real.append((make_grid(grid.occupied, 1.0), *ends))
+        sets["movingai"] = real
+    return sets
+
+
+def _free_for_robot(grid, cell_ij) -> bool:
+    from gapjax.maps import inflate
+
+    inflated = np.asarray(inflate(grid.occupied, ROBOT.radius_m / float(grid.resolution)))
+    return not inflated[tuple(int(v) for v in cell_ij)]
+
+
+def measure(grid, start_ij, goal_ij, pipeline: str) -> dict:
+    """One query's row for one pipeline."""
+    if not (_free_for_robot(grid, start_ij) and _free_for_robot(grid, goal_ij)):
+        return {"status": "NO_ROOM"}
+    plan = plan_global(grid, start_ij, goal_ij, PipelineConfig(pipeline, robot=ROBOT))
+    path = plan.path
+    if int(path.search.status) != 0:
+        return {"status": "NO_PATH"}
+    count = int(path.pruned.count)
+    radius = ROBOT.radius_m / float(grid.resolution)
+    length = float(path.pruned.length)
+    pieces = pieces_bound([length], [count])
+    cap = math.ceil(radius) + DEFAULT_CAP_CELLS
+    clearance = float(
+        polyline_clearance(grid.occupied, path.pruned.waypoints_ij, count, pieces, cap)
+    )
+    row = {
+        "status": "OK",
+        "grid_length": float(path.search.length),
+        "pruned_length": length,
+        "turning_points": int(path.turning_points),
+        "pruned_clearance": clearance - radius,
+    }
+    traj = plan.trajectory
+    if traj is not None:
+        row.update(
+            traj_status=int(traj.status),
+            traj_duration=float(traj.duration),
+            traj_max_curvature=float(traj.max_curvature),
+            traj_min_clearance=float(traj.min_clearance),
+        )
+    return row
+
+
+def summarize(rows: dict) -> dict:
+    """Per-pipeline medians and counts; gap against conventional on the common queries."""
+    out = {}
+    for pipeline, per_query in rows.items():
+        ok = [r for r in per_query if r["status"] == "OK"]
+        fitted = [r for r in ok if r.get("traj_status") == 0]
+
+        def median(key, group=ok):
+            values = [r[key] for r in group]
+            return statistics.median(values) if values else None
+
+        out[pipeline] = {
+            "found": len(ok),
+            "queries": len(per_query),
+            "median_pruned_length": median("pruned_length"),
+            "median_turning_points": median("turning_points"),
+            "median_pruned_clearance": median("pruned_clearance"),
+            "min_pruned_clearance": min((r["pruned_clearance"] for r in ok), default=None),
+            "within_radius": sum(r["pruned_clearance"] <= 0 for r in ok),
+            "trajectory_failures": len(ok) - len(fitted),
+            "median_traj_duration": median("traj_duration", fitted),
+            "median_traj_max_curvature": median("traj_max_curvature", fitted),
+            "traj_within_radius": sum(r["traj_min_clearance"] <= 0 for r in fitted),
+        }
+    pairs = [
+        (g, c)
+        for g, c in zip(rows["gap"], rows["conventional"], strict=True)
+        if g["status"] == c["status"] == "OK"
+    ]
+    ratios = [g["pruned_length"] / c["pruned_length"] for g, c in pairs if c["pruned_length"] > 0]
+    out["gap_vs_conventional"] = {
+        "pairs": len(pairs),
+        "share_no_more_turns": (
+            sum(g["turning_points"] <= c["turning_points"] for g, c in pairs) / len(pairs)
+            if pairs
+            else None
+        ),
+        "median_length_ratio": statistics.median(ratios) if ratios else None,
+        "max_length_ratio": max(ratios, default=None),
+    }
+    return out
+
+
+def child_rows(set_name: str, pipeline: str, count: int, seed: int, movingai: int) -> list:
+    """The rows of one (set, pipeline) (run in a child process)."""
+    queries = query_sets(count, seed, movingai, only=set_name)[set_name]
+    return [measure(*q, pipeline) for q in queries]
+
+
+def _run_child(set_name: str, pipeline: str, sizes: tuple[int, int, int]) -> list:
+    count, seed, movingai = sizes
+    command = [sys.executable, __file__, "--child", set_name, pipeline]
+    command += ["--count", str(count), "--seed", str(seed), "--movingai", str(movingai)]
+    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=2)
+    parser.add_argument("--movingai", type=int, default=24, help="queries per MovingAI map")
+    parser.add_argument("--quick", action="store_true", help="smoke size")
+    parser.add_argument("--child", nargs=2, metavar=("SET", "PIPELINE"), help=argparse.SUPPRESS)
+    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)
+    count, movingai = (4, 2) if args.quick else (args.count, args.movingai)
+    if args.child:
+        print(json.dumps(child_rows(*args.child, count, args.seed, movingai)))
+        return {}
+    report = {"machine": machine(), "quick": args.quick, "robot_radius_m": ROBOT.radius_m}
+    names = [f"generated_seed{args.seed}", "paper"] + (["movingai"] if movingai else [])
+    jobs = [(name, pipeline) for name in names for pipeline in PIPELINES]
+    sizes = (count, args.seed, movingai)
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(lambda job: _run_child(*job, sizes), jobs))
+    rows = dict(zip(jobs, results, strict=True))
+    report["sets"] = {}
+    for name in names:
+        per_pipeline = {p: rows[(name, p)] for p in PIPELINES}
+        report["sets"][name] = {"summary": summarize(per_pipeline), "rows": per_pipeline}
+        print(name, json.dumps(report["sets"][name]["summary"], indent=1))
+    args.out.mkdir(parents=True, exist_ok=True)
+    file = "paths_study_quick.json" if args.quick else "paths_study.json"
+    (args.out / file).write_text(json.dumps(report, indent=1) + "\n")
+    return report
+
+
+if __name__ == "__main__":
+    main()
