@@ -71,3 +71,16 @@ def test_plan_rows_report_the_pruned_polylines_clearance():
     occupied[:, 6] = True  # no way through
     (blocked,) = plan_queries(occupied, [[0, 5]], [[11, 5]])
     assert blocked["status"] == "NO_PATH" and blocked["pruned_min_clearance"] is None
+
+
+def test_bucketed_clearance_equals_the_maps_own():
+    """Padding with free cells (the command line's buckets) changes no clearance."""
+    from gapjax.app.queries import pruned_clearances, solve_queries
+
+    occupied = np.zeros((12, 12), bool)
+    occupied[[0, 11], :] = True
+    occupied[4:8, 6] = True
+    paths, _ = solve_queries(occupied, [[0, 5], [11, 2]], [[11, 5], [1, 9]], inflate_cells=0.3)
+    own = pruned_clearances(occupied, paths, 0.3)
+    np.testing.assert_allclose(pruned_clearances(occupied, paths, 0.3, bucket=True), own)
+    assert np.all(np.isfinite(own))

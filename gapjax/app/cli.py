@@ -186,15 +186,11 @@ def cmd_plan(args) -> None:
     starts, goals, optimal = _query_cells(args, grid)
     _check_free(grid, starts, goals)
     radius_cells = args.robot_radius / float(grid.resolution)
+    bucket = len(starts) <= BUCKET_MAX_QUERIES
     paths, per_query = solve_queries(
-        grid.occupied,
-        starts,
-        goals,
-        args.planner,
-        inflate_cells=radius_cells,
-        bucket=len(starts) <= BUCKET_MAX_QUERIES,
+        grid.occupied, starts, goals, args.planner, inflate_cells=radius_cells, bucket=bucket
     )
-    clearance = pruned_clearances(grid.occupied, paths, radius_cells)
+    clearance = pruned_clearances(grid.occupied, paths, radius_cells, bucket)
     config = PipelineConfig(robot=_robot(args))
     rows = []
     for k in range(len(starts)):

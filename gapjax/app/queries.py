@@ -66,8 +66,8 @@ def _run_in_threads(run_share, n_queries: int, threads: int):
 
 
 BUCKET_STEPS = 4  # bucket sides per doubling: 16, 20, 24, 28, 32, 40, ...
-# ``gapjax plan`` pads to a bucket for at most this many queries: a padded search took
-# 0.8-2.6x the time per query (sweeps/results/bench_cli.json), which a batch this small repays
+# ``gapjax plan`` pads to a bucket for at most this many queries: a padded search took up to
+# about 2x the time per query (sweeps/results/bench_cli.json), which a batch this small repays
 # by sharing compiled programs (a compile is 2-5 s).
 BUCKET_MAX_QUERIES = 64
 
@@ -103,10 +103,18 @@ def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]
     return jax.device_put(occ_inflated), guide
 
 
-def pruned_clearances(occupied, paths: GlobalPath, radius_cells: float) -> np.ndarray:
+def pruned_clearances(
+    occupied, paths: GlobalPath, radius_cells: float, bucket: bool = False
+) -> np.ndarray:
     """(N,) each pruned polyline's smallest distance to an obstacle cell's square over its
     whole length, minus the robot radius [cells] (`gapjax.maps.clearance`, exact up to the
-    radius + 3 cells); NaN without a path."""
+    radius + 3 cells); NaN without a path. ``bucket``: measured on the grid padded with free
+    cells to `bucket_shape` (the same values: off the map is free; shared programs)."""
+    if bucket:
+        occupied = np.asarray(occupied)
+        height, width = bucket_shape(occupied.shape)
+        padding = ((0, height - occupied.shape[0]), (0, width - occupied.shape[1]))
+        occupied = np.pad(occupied, padding, constant_values=False)
     pruned = paths.pruned
     counts = np.asarray(pruned.count)
     lengths = np.asarray(pruned.length)
