@@ -6,8 +6,9 @@ four inclusive integer bounds ``(r0, r1, c0, c1)`` of cells that are all free in
 robot-inflated grid (centre farther than the robot radius from every obstacle centre); its
 region is the union of their squares, ``[r0 - 1/2, r1 + 1/2] x [c0 - 1/2, c1 + 1/2]``, shrunk by
 a hair so that its boundary never rounds into a blocked neighbour. A point in a box therefore
-lies in a free cell of the configuration-space grid, which is what `clearance_cells` checks
-(the distance field of the cell holding the point). ``uv`` coordinates are those of
+lies in a free cell of the configuration-space grid (`clearance_cells` reads that cell's
+distance field); it can still come within half a cell of an obstacle's square, which the
+trajectory's `gapjax.maps.clearance` measure reports. ``uv`` coordinates are those of
 `gapjax.maps.world_to_cell_float` / `gapjax.maps.cell_to_world`.
 
 A segment whose seed box (the cells its bounding box overlaps) is not free is cut at
