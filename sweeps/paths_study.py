@@ -1,34 +1,42 @@
 """Pruned paths and trajectories of each global-half reading (issue 15, "Measure and decide").
 
-For every query, each pipeline's global half (`gapjax.episode.plan_global`: search, pruning,
-quintic trajectory) on the robot-inflated grid: "conventional" (classical A*, line of sight),
-"no_gap_search" (classical A*, gap-cell pruning), "no_gap_pruning" (gap A*, line of sight)
-and "gap" (gap A*, gap-cell pruning). Measured: pruned length [cells], turning points
-(`gapjax.path.turning_points`: every change of direction), the pruned polyline's minimum
-clearance over its whole length (`gapjax.maps.clearance`, cells, robot radius subtracted),
-the trajectory's status, duration [s], peak curvature [1/m] and minimum clearance.
+For every query, each reading's global half (`gapjax.episode.plan_global`: search, pruning,
+quintic trajectory) on the robot-inflated grid, the pruned segments keeping the robot radius
+(`PruneConfig.keep_clearance`). The readings (`READINGS`): "conventional" (classical A*,
+line of sight), "gap_sight" (gap A*, line of sight), and gap A* (``gap_*``) or classical A*
+(``classical_*``) with gap-point pruning: gap cells or gap middles as the candidates, the
+farthest-in-sight or the paper's neighbour walk, with or without the final smoothing pass
+(`gapjax.path.PruneConfig`). "gap" is the gap pipeline with the default `PruneConfig()`
+(gap cells, farthest walk, smoothing: chosen on the choice set).
+Measured: pruned length [cells], turning points (`gapjax.path.turning_points`: heading
+changes above 10 degrees), the pruned polyline's minimum clearance over its whole length
+(`gapjax.maps.clearance`, cells, robot radius subtracted), the trajectory's status,
+duration [s], peak curvature [1/m] and minimum clearance.
 
-Query sets (robot radius 0.25 m): ``--count`` generated narrow-gap scenarios of ``--seed``
-(`narrow_gap_scenarios`, 30 x 30 cells at 1/3 m; seed 2 is the closed-loop report set), the
-reconstructed paper scenarios 1-4, and ``--movingai`` queries of den312d and Berlin_1_256
-(evenly spaced rows of their scen files, 1 m per cell). Nothing here is tuned.
+Query sets (robot radius 0.25 m): generated narrow-gap scenarios (`narrow_gap_scenarios`,
+30 x 30 cells at 1/3 m) of ``--seed`` (``--choice-count`` of them: the set the pruning
+default was chosen on) and of ``--seed + 1`` (``--count``: the report set, never used for a
+choice), the reconstructed paper scenarios 1-4, and ``--movingai`` queries of den312d and
+Berlin_1_256 (evenly spaced rows of their scen files, 1 m per cell).
 
-Summaries per set: per pipeline the median pruned length, turning points and clearance, the
+Summaries per set: per reading the median pruned length, turning points and clearance, the
 count of found paths whose polyline comes within the robot radius of an obstacle (clearance
-<= 0), trajectory failures; and "gap" against "conventional" on the queries both solve: the
-share with no more turning points, the median and worst length ratio. Writes
+<= 0), trajectory failures; and each reading against "conventional" on the queries both
+solve: the share with no more turning points, the median and worst length ratio. Writes
 ``sweeps/results/paths_study.json``.
 
 Each (set, pipeline) runs in a child process, two at a time (one process compiling every
 pipeline's programs for every map ran out of memory maps in XLA's LLVM).
 
-Usage: python sweeps/paths_study.py [--count N] [--seed S] [--movingai N] [--quick] [--out DIR]
+Usage: python sweeps/paths_study.py [--count N] [--choice-count N] [--seed S] [--movingai N]
+  [--quick] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import concurrent.futures
+import dataclasses
 import json
 import math
 import pathlib
@@ -44,22 +52,39 @@ from gapjax.local import RobotConfig
 from gapjax.maps import load_map, load_scen, make_grid, paper_scenario
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polyline_clearance
 from gapjax.maps.generators import narrow_gap_scenarios
+from gapjax.path import PruneConfig
 from gapjax.testing.bench import machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPF = ROOT / "tests" / "data" / "movingai" / "mapf"
-PIPELINES = ("conventional", "no_gap_search", "no_gap_pruning", "gap")
 ROBOT = RobotConfig(radius_m=0.25)
+READINGS = {  # name: (pipeline, pruning settings)
+    "conventional": ("conventional", PruneConfig()),
+    "gap": ("gap", PruneConfig()),
+    "gap_sight": ("no_gap_pruning", PruneConfig()),
+    "gap_cells": ("gap", PruneConfig(gap_points="cells", smooth=False)),
+    "gap_middle": ("gap", PruneConfig(gap_points="middle", smooth=False)),
+    "gap_middle_smooth": ("gap", PruneConfig(gap_points="middle", smooth=True)),
+    "gap_middle_neighbours": ("gap", PruneConfig(gap_points="middle", walk="neighbours")),
+    "classical_cells_smooth": ("no_gap_search", PruneConfig(gap_points="cells", smooth=True)),
+    "classical_middle_smooth": ("no_gap_search", PruneConfig(gap_points="middle", smooth=True)),
+}
 
 
-def query_sets(count: int, seed: int, movingai: int, only: str | None = None) -> dict:
-    """{set name: [(grid, start_ij, goal_ij), ...]} (``only``: just that set)."""
+def query_sets(sizes: tuple[int, int, int, int], only: str | None = None) -> dict:
+    """{set name: [(grid, start_ij, goal_ij), ...]} for ``sizes`` = (count, choice count,
+    seed, MovingAI queries per map) (``only``: just that set)."""
+    count, choice_count, seed, movingai = sizes
     sets = {}
-    if only in (None, f"generated_seed{seed}"):
-        sets[f"generated_seed{seed}"] = [
-            (s.grid, np.asarray(s.start_ij), np.asarray(s.goal_ij))
-            for s in narrow_gap_scenarios(seed, count)
-        ]
+    for name, n, s in (
+        (f"choice_seed{seed}", choice_count, seed),
+        (f"report_seed{seed + 1}", count, seed + 1),
+    ):
+        if only in (None, name):
+            sets[name] = [
+                (x.grid, np.asarray(x.start_ij), np.asarray(x.goal_ij))
+                for x in narrow_gap_scenarios(s, n)
+            ]
     if only in (None, "paper"):
         sets["paper"] = []
         for n in (1, 2, 3, 4):
@@ -84,11 +109,12 @@ def _free_for_robot(grid, cell_ij) -> bool:
     return not inflated[tuple(int(v) for v in cell_ij)]
 
 
-def measure(grid, start_ij, goal_ij, pipeline: str) -> dict:
-    """One query's row for one pipeline."""
+def measure(grid, start_ij, goal_ij, reading: str) -> dict:
+    """One query's row for one reading."""
     if not (_free_for_robot(grid, start_ij) and _free_for_robot(grid, goal_ij)):
         return {"status": "NO_ROOM"}
-    plan = plan_global(grid, start_ij, goal_ij, PipelineConfig(pipeline, robot=ROBOT))
+    pipeline, prune = READINGS[reading]
+    plan = plan_global(grid, start_ij, goal_ij, PipelineConfig(pipeline, robot=ROBOT, prune=prune))
     path = plan.path
     if int(path.search.status) != 0:
         return {"status": "NO_PATH"}
@@ -119,7 +145,7 @@ def measure(grid, start_ij, goal_ij, pipeline: str) -> dict:
 
 
 def summarize(rows: dict) -> dict:
-    """Per-pipeline medians and counts; gap against conventional on the common queries."""
+    """Per-reading medians and counts, and each reading against conventional."""
     out = {}
     for pipeline, per_query in rows.items():
         ok = [r for r in per_query if r["status"] == "OK"]
@@ -142,13 +168,19 @@ def summarize(rows: dict) -> dict:
             "median_traj_max_curvature": median("traj_max_curvature", fitted),
             "traj_within_radius": sum(r["traj_min_clearance"] <= 0 for r in fitted),
         }
+        out[pipeline]["vs_conventional"] = versus(per_query, rows["conventional"])
+    return out
+
+
+def versus(reading_rows: list, conventional_rows: list) -> dict:
+    """A reading against "conventional" on the queries both solve."""
     pairs = [
         (g, c)
-        for g, c in zip(rows["gap"], rows["conventional"], strict=True)
+        for g, c in zip(reading_rows, conventional_rows, strict=True)
         if g["status"] == c["status"] == "OK"
     ]
     ratios = [g["pruned_length"] / c["pruned_length"] for g, c in pairs if c["pruned_length"] > 0]
-    out["gap_vs_conventional"] = {
+    return {
         "pairs": len(pairs),
         "share_no_more_turns": (
             sum(g["turning_points"] <= c["turning_points"] for g, c in pairs) / len(pairs)
@@ -158,26 +190,27 @@ def summarize(rows: dict) -> dict:
         "median_length_ratio": statistics.median(ratios) if ratios else None,
         "max_length_ratio": max(ratios, default=None),
     }
-    return out
 
 
-def child_rows(set_name: str, pipeline: str, count: int, seed: int, movingai: int) -> list:
-    """The rows of one (set, pipeline) (run in a child process)."""
-    queries = query_sets(count, seed, movingai, only=set_name)[set_name]
-    return [measure(*q, pipeline) for q in queries]
+def child_rows(set_name: str, reading: str, sizes: tuple[int, int, int, int]) -> list:
+    """The rows of one (set, reading) (run in a child process)."""
+    queries = query_sets(sizes, only=set_name)[set_name]
+    return [measure(*q, reading) for q in queries]
 
 
-def _run_child(set_name: str, pipeline: str, sizes: tuple[int, int, int]) -> list:
-    count, seed, movingai = sizes
-    command = [sys.executable, __file__, "--child", set_name, pipeline]
-    command += ["--count", str(count), "--seed", str(seed), "--movingai", str(movingai)]
+def _run_child(set_name: str, reading: str, sizes: tuple[int, int, int, int]) -> list:
+    count, choice_count, seed, movingai = sizes
+    command = [sys.executable, __file__, "--child", set_name, reading, "--count", str(count)]
+    command += ["--choice-count", str(choice_count), "--seed", str(seed)]
+    command += ["--movingai", str(movingai)]
     done = subprocess.run(command, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.splitlines()[-1])
 
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--count", type=int, default=200)
+    parser.add_argument("--count", type=int, default=200, help="report-set scenarios")
+    parser.add_argument("--choice-count", type=int, default=100, help="choice-set scenarios")
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--movingai", type=int, default=24, help="queries per MovingAI map")
     parser.add_argument("--quick", action="store_true", help="smoke size")
@@ -185,20 +218,24 @@ def main(argv=None) -> dict:
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
-    count, movingai = (4, 2) if args.quick else (args.count, args.movingai)
+    if args.quick:
+        sizes = (3, 2, args.seed, 1)
+    else:
+        sizes = (args.count, args.choice_count, args.seed, args.movingai)
     if args.child:
-        print(json.dumps(child_rows(*args.child, count, args.seed, movingai)))
+        print(json.dumps(child_rows(*args.child, sizes)))
         return {}
     report = {"machine": machine(), "quick": args.quick, "robot_radius_m": ROBOT.radius_m}
-    names = [f"generated_seed{args.seed}", "paper"] + (["movingai"] if movingai else [])
-    jobs = [(name, pipeline) for name in names for pipeline in PIPELINES]
-    sizes = (count, args.seed, movingai)
+    report["readings"] = {k: [p, dataclasses.asdict(c)] for k, (p, c) in READINGS.items()}
+    names = [f"choice_seed{args.seed}", f"report_seed{args.seed + 1}", "paper"]
+    names += ["movingai"] if sizes[3] else []
+    jobs = [(name, reading) for name in names for reading in READINGS]
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         results = list(pool.map(lambda job: _run_child(*job, sizes), jobs))
     rows = dict(zip(jobs, results, strict=True))
     report["sets"] = {}
     for name in names:
-        per_pipeline = {p: rows[(name, p)] for p in PIPELINES}
+        per_pipeline = {p: rows[(name, p)] for p in READINGS}
         report["sets"][name] = {"summary": summarize(per_pipeline), "rows": per_pipeline}
         print(name, json.dumps(report["sets"][name]["summary"], indent=1))
     args.out.mkdir(parents=True, exist_ok=True)

@@ -112,13 +112,14 @@ def test_bucket_padding_pads_the_gap_guide_with_no_gaps():
     from gapjax.search import GapGuide
 
     mask = np.ones((3, 5), bool)
-    guide = GapGuide(mask, np.full((3, 5), 2, np.int32), np.zeros((4, 2)), np.ones(4, bool))
+    centres = np.zeros((4, 2))
+    guide = GapGuide(mask, np.full((3, 5), 2, np.int32), centres, centres, np.ones(4, bool))
     grid, padded = pad_search_grid(np.zeros((3, 5), bool), guide, (4, 8))
     assert np.asarray(grid).shape == (4, 8) and np.asarray(grid)[3:].all()
     assert np.asarray(grid)[:, 5:].all() and not np.asarray(grid)[:3, :5].any()
     assert np.asarray(padded.gap_mask)[:3, :5].all() and np.asarray(padded.gap_mask).sum() == 15
     assert (np.asarray(padded.region_label)[3:] == -1).all()
-    assert padded.region_center_ij is guide.region_center_ij
+    assert padded.region_middle_ij is guide.region_middle_ij
 
 
 def test_bucket_padding_leaves_every_result_unchanged(data_dir):

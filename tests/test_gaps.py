@@ -208,6 +208,24 @@ def test_door_in_closed_wall_default_reading():
     assert int(literal.region_count) == 0  # both jambs belong to one wall component
 
 
+def test_middle_point_of_a_bent_corridor_lies_in_the_passage():
+    occ = np.ones((30, 30), bool)
+    occ[3:6, 3:27] = False  # an L: a 3-cell corridor along rows 3..5, then down cols 24..26
+    occ[3:27, 24:27] = False
+    g = gap_map(occ, GapConfig.from_robot(occ.shape, 1.0))
+    assert int(g.region_count) == 1
+    labels = np.asarray(g.region_label)
+    centroid = np.round(np.asarray(g.region_center_ij[0])).astype(int)
+    assert labels[tuple(centroid)] < 0  # the centroid is in the rock beside the bend
+    middle = np.asarray(g.region_middle_ij[0])
+    np.testing.assert_array_equal(middle, np.round(middle))  # the middle of a 3-cell run
+    assert labels[tuple(middle.astype(int))] == 0
+    offset = np.asarray(g.gap_middle_offset)
+    np.testing.assert_array_equal(offset[3, 10], [1.0, 0.0])  # row 3 -> the run's middle row 4
+    np.testing.assert_array_equal(offset[20, 26], [0.0, -1.0])
+    np.testing.assert_array_equal(offset[~np.asarray(g.gap_mask)], 0.0)
+
+
 def test_narrow_corridor_is_one_region_along_it():
     occ = np.zeros((30, 40), bool)
     occ[[0, -1], :] = occ[:, [0, -1]] = True
@@ -450,7 +468,9 @@ def test_regions_to_records():
     records = regions_to_records(g)
     assert len(records) == 1
     rec = json.loads(json.dumps(records[0]))
-    assert rec["center"] == [7.0, 5.5] and rec["width"] == 3.0 and rec["cells"] == 18
+    # the middle of a narrowest cross-section (rows 5 and 6 tie: the first), not the centroid
+    assert rec["center"] == [7.0, 5.0] and rec["centroid"] == [7.0, 5.5]
+    assert rec["width"] == 3.0 and rec["cells"] == 18
     assert rec["orientation"] == [1.0, 0.0]
     batched = jax.vmap(functools.partial(gap_map, config=_cfg()))(jnp.stack([_two_blocks()] * 2))
     with pytest.raises(ValueError, match="one GapMap"):
@@ -470,5 +490,5 @@ def test_plot_gap_map_draws_regions():
     fig, ax = plt.subplots()
     plot_gap_map(ax, occ, g)
     assert len(ax.images) == 1 and len(ax.texts) == 1
-    np.testing.assert_allclose(ax.lines[0].get_xydata(), [[7.0, 5.5]])
+    np.testing.assert_allclose(ax.lines[0].get_xydata(), [[7.0, 5.0]])  # the middle point
     plt.close(fig)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fractions import Fraction
+import math
 
 import jax
 import jax.numpy as jnp
@@ -22,41 +22,18 @@ from gapjax.path import (
     turning_points,
 )
 from gapjax.search import AStarConfig, AStarWeights, plan
+from gapjax.testing.prune import los_reference
 
 BATCHED_LOS = jax.jit(jax.vmap(line_of_sight, in_axes=(None, 0, 0)))
 
 
 # ---------------------------------------------------------------- references
-def segment_touches_square(a, b, i, j):
-    """Exact (Fraction) Liang-Barsky test: does the segment between the centres of cells a
-    and b meet the closed unit square of cell (i, j)?"""
-    p0 = [Fraction(2 * a[0] + 1, 2), Fraction(2 * a[1] + 1, 2)]
-    d = [Fraction(b[0] - a[0]), Fraction(b[1] - a[1])]
-    lo, hi = Fraction(0), Fraction(1)
-    for axis, (low, high) in enumerate([(i, i + 1), (j, j + 1)]):
-        if d[axis] == 0:
-            if not low <= p0[axis] <= high:
-                return False
-            continue
-        t0, t1 = (low - p0[axis]) / d[axis], (high - p0[axis]) / d[axis]
-        lo, hi = max(lo, min(t0, t1)), min(hi, max(t0, t1))
-    return lo <= hi
-
-
-def los_reference(occ, a, b):
-    """Brute force over the bounding box: no occupied cell meets the segment."""
-    for i in range(min(a[0], b[0]), max(a[0], b[0]) + 1):
-        for j in range(min(a[1], b[1]), max(a[1], b[1]) + 1):
-            if occ[i, j] and segment_touches_square(a, b, i, j):
-                return False
-    return True
-
-
-def turning_reference(points):
+def turning_reference(points, threshold_deg=10.0):
     count = 0
     for p, q, r in zip(points[:-2], points[1:-1], points[2:], strict=True):
-        d1, d2 = np.subtract(q, p), np.subtract(r, q)
-        if d1[0] * d2[1] - d1[1] * d2[0] != 0 or np.dot(d1, d2) <= 0:
+        d1, d2 = np.subtract(q, p).astype(float), np.subtract(r, q).astype(float)
+        cosine = np.dot(d1, d2) / (np.linalg.norm(d1) * np.linalg.norm(d2))
+        if math.degrees(math.acos(np.clip(cosine, -1.0, 1.0))) > threshold_deg:
             count += 1
     return count
 
@@ -244,6 +221,15 @@ def test_turning_points_match_reference():
         got = int(turning_points(pruned.waypoints_ij, pruned.count))
         assert got == turning_reference(np.asarray(pruned.waypoints_ij)[:k])
     assert int(turning_points(np.array([[0, 0], [0, 1], [0, 0]]), 3)) == 1
+    kink = np.array([[0, 0], [0, 10], [1, 20]])  # a 5.7 degree heading change
+    assert int(turning_points(kink, 3)) == 0 and int(turning_points(kink, 3, 5.0)) == 1
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        points = np.cumsum(rng.integers(-6, 7, (8, 2)), axis=0)
+        points = points[np.any(np.diff(points, axis=0, prepend=points[:1] - 1) != 0, axis=1)]
+        threshold = float(rng.uniform(0, 60))
+        got = int(turning_points(points, len(points), threshold))
+        assert got == turning_reference(points, threshold)
 
 
 def test_plot_global_plan(tmp_path):

@@ -305,6 +305,7 @@ def _guide_for(occ, centers):
         gap_mask=label >= 0,
         region_label=label,
         region_center_ij=np.asarray(centers, float).reshape(k, 2),
+        region_middle_ij=np.asarray(centers, float).reshape(k, 2),
         region_valid=np.ones(k, bool),
     )
 

@@ -22,7 +22,7 @@ from gapjax.episode import GlobalPath, plan_paths
 from gapjax.episode.global_half import replan_overflows
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_clearance
 from gapjax.maps.grid import inflate
-from gapjax.path import PruneConfig
+from gapjax.path import PruneConfig, with_clearance
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
 from gapjax.search.defaults import default_config, default_guide
 
@@ -100,7 +100,20 @@ def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]
             gap_mask=np.pad(np.asarray(guide.gap_mask), padding, constant_values=False),
             region_label=np.pad(np.asarray(guide.region_label), padding, constant_values=-1),
         )
+        if guide.gap_width is not None:
+            guide = guide._replace(
+                gap_width=np.pad(np.asarray(guide.gap_width), padding),
+                gap_middle_offset=np.pad(np.asarray(guide.gap_middle_offset), (*padding, (0, 0))),
+            )
     return jax.device_put(occ_inflated), guide
+
+
+def _pad_free(occupied, shape: tuple[int, int]):
+    """``occupied`` padded at the bottom and right to ``shape`` with free cells (what the
+    clearance measures see off the map anyway)."""
+    occupied = np.asarray(occupied)
+    padding = ((0, shape[0] - occupied.shape[0]), (0, shape[1] - occupied.shape[1]))
+    return jax.device_put(np.pad(occupied, padding, constant_values=False))
 
 
 def pruned_clearances(
@@ -111,10 +124,7 @@ def pruned_clearances(
     radius + 3 cells); NaN without a path. ``bucket``: measured on the grid padded with free
     cells to `bucket_shape` (the same values: off the map is free; shared programs)."""
     if bucket:
-        occupied = np.asarray(occupied)
-        height, width = bucket_shape(occupied.shape)
-        padding = ((0, height - occupied.shape[0]), (0, width - occupied.shape[1]))
-        occupied = np.pad(occupied, padding, constant_values=False)
+        occupied = _pad_free(occupied, bucket_shape(np.shape(occupied)))
     pruned = paths.pruned
     counts = np.asarray(pruned.count)
     lengths = np.asarray(pruned.length)
@@ -181,7 +191,9 @@ def solve_queries(
         without Eq 6; ``docs/decisions.md`` says why).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
-      prune_config: `PruneConfig`; default `PruneConfig()`.
+      prune_config: `PruneConfig`; default `PruneConfig()`. Unless it sets
+        ``keep_clearance``, the pruned segments keep ``inflate_cells`` from every obstacle
+        square (`gapjax.path.with_clearance`).
       threads: the queries are split into this many interleaved shares that run side by
         side on Python threads, one compiled call each; default min(2, CPU count). Results
         do not depend on it.
@@ -231,15 +243,23 @@ def solve_queries(
     occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
     if bucket:
         occ_inflated, guide = pad_search_grid(occ_inflated, guide, bucket_shape(occ.shape))
-    static = (config, prune_config or PruneConfig(), planner)
+    prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
+    obstacles = None
+    if prune_config.keep_clearance is not None:
+        obstacles = _pad_free(occ, bucket_shape(occ.shape)) if bucket else occ
+    static = (config, prune_config, planner)
     share = _interleaved_parts(len(starts), threads)[0]
     shares = (starts[share], goals[share])
-    compiled = plan_paths.precompile(occ_inflated, *shares, weights, guide, *static)
+    compiled = plan_paths.precompile(
+        occ_inflated, *shares, weights, guide, *static, obstacles=obstacles
+    )
 
     def run_share(index):
-        out = compiled(occ_inflated, starts[index], goals[index], weights, guide)
+        out = compiled(occ_inflated, starts[index], goals[index], weights, guide, obstacles)
         return jax.block_until_ready(out)
 
     paths, wall = _run_in_threads(run_share, len(starts), threads)
-    paths, replan_s = replan_overflows(paths, occ_inflated, starts, goals, weights, guide, *static)
+    paths, replan_s = replan_overflows(
+        paths, occ_inflated, starts, goals, weights, guide, *static, obstacles=obstacles
+    )
     return paths, (wall + replan_s) / len(starts)

@@ -89,7 +89,9 @@ class StoredJit:
             return cached
         program, leaves = self._program(args, kwargs)
         if program is None:
-            compiled = self._jitted.lower(*args, **kwargs).compile()
+            bound = self._signature.bind(*args, **kwargs)
+            bound.apply_defaults()  # all positional: called with the dynamic ones in order
+            compiled = self._jitted.lower(*bound.args).compile()
         else:
             compiled = self._stored_compiled(program, leaves)
         if key is not None:

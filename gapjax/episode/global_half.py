@@ -23,7 +23,15 @@ from gapjax.episode.pipelines import PIPELINES, parts
 from gapjax.gaps import GapConfig, GapMap, gap_map
 from gapjax.local.robot import RobotConfig
 from gapjax.maps.grid import Grid, cell_to_world, inflate
-from gapjax.path import PruneConfig, PrunedPath, prune_path, simplify_line_of_sight, turning_points
+from gapjax.path import (
+    GapCrossings,
+    PruneConfig,
+    PrunedPath,
+    prune_path,
+    simplify_line_of_sight,
+    turning_points,
+    with_clearance,
+)
 from gapjax.search import AStarConfig, AStarWeights, GapGuide, PlanResult, gap_rooms, plan
 from gapjax.search.defaults import default_config
 from gapjax.trajectory import TrajectoryConfig, TrajectoryResult, fit_trajectory
@@ -43,15 +51,17 @@ class GlobalPath(NamedTuple):
     turning_points: jax.Array
 
 
-def _one_query(occ_inflated, start, goal, weights, guide, rooms, config, prune_config, pruning):
+def _one_query(occ_inflated, obstacles, ends, weights, guide, rooms, config, prune_config, pruning):
     """Search, prune (gap points or plain line of sight), count turning points."""
-    result = plan(occ_inflated, start, goal, config, weights, guide, rooms)
+    result = plan(occ_inflated, *ends, config, weights, guide, rooms)
+    path = (result.path_ij, result.path_len)
     if pruning == "gap":
-        pruned = prune_path(
-            occ_inflated, result.path_ij, result.path_len, guide.gap_mask, prune_config
-        )
+        crossings = None
+        if prune_config.gap_points == "middle":
+            crossings = GapCrossings(guide.region_label, guide.gap_width, guide.gap_middle_offset)
+        pruned = prune_path(occ_inflated, *path, guide.gap_mask, prune_config, crossings, obstacles)
     else:
-        pruned = simplify_line_of_sight(occ_inflated, result.path_ij, result.path_len, prune_config)
+        pruned = simplify_line_of_sight(occ_inflated, *path, prune_config, obstacles)
     return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
 
 
@@ -66,6 +76,7 @@ def plan_paths(
     prune_config: PruneConfig,
     planner: str,
     pruning: str | None = None,
+    obstacles=None,
 ) -> GlobalPath:
     """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
 
@@ -89,9 +100,8 @@ def plan_paths(
         rooms = gap_rooms(occupied_inflated, guide, config, jnp.result_type(float))
 
     def query(ends):
-        start, goal = ends
         return _one_query(
-            occupied_inflated, start, goal, weights, guide, rooms, config, prune_config, pruning
+            occupied_inflated, obstacles, ends, weights, guide, rooms, config, prune_config, pruning
         )
 
     return jax.lax.map(query, (starts_ij, goals_ij))
@@ -109,22 +119,32 @@ def whole_path_config(config: AStarConfig, occupied_inflated) -> AStarConfig:
 
 
 def replan_overflows(
-    paths: GlobalPath, occupied_inflated, starts_ij, goals_ij, weights, guide, *static
+    paths: GlobalPath,
+    occupied_inflated,
+    starts_ij,
+    goals_ij,
+    weights,
+    guide,
+    *static,
+    obstacles=None,
 ):
     """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
     `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
-    cell, as they are). Returns (paths, seconds of the new plans, compile excluded)."""
+    cell, as they are); ``obstacles`` as for `plan_paths`. Returns (paths, seconds of the new
+    plans, compile excluded)."""
     overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
     if overflow.size == 0:
         return paths, 0.0
     config, *rest = static
     whole = (whole_path_config(config, occupied_inflated), *rest)
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
-    compiled = plan_paths.precompile(occupied_inflated, *ends, weights, guide, *whole)
+    compiled = plan_paths.precompile(
+        occupied_inflated, *ends, weights, guide, *whole, obstacles=obstacles
+    )
     start = time.perf_counter()
-    again = jax.block_until_ready(compiled(occupied_inflated, *ends, weights, guide))
+    again = jax.block_until_ready(compiled(occupied_inflated, *ends, weights, guide, obstacles))
     seconds = time.perf_counter() - start
     return jax.tree.map(lambda old, new: _merged(old, new, overflow), paths, again), seconds
 
@@ -238,13 +258,17 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
     weights = AStarWeights.routed() if config.planner == "gap" else AStarWeights.classical()
     ends = (np.asarray(start_ij, np.int32)[None], np.asarray(goal_ij, np.int32)[None])
-    static = (config.search_config(grid.shape), config.prune, config.planner, config.pruning)
-    compiled = plan_paths.precompile(occupied, *ends, weights, guide, *static)
+    prune = with_clearance(config.prune, radius_cells)
+    static = (config.search_config(grid.shape), prune, config.planner, config.pruning)
+    obstacles = grid.occupied if prune.keep_clearance is not None else None
+    compiled = plan_paths.precompile(occupied, *ends, weights, guide, *static, obstacles=obstacles)
     start = time.perf_counter()
-    batch = jax.block_until_ready(compiled(occupied, *ends, weights, guide))
+    batch = jax.block_until_ready(compiled(occupied, *ends, weights, guide, obstacles))
     plan_time = time.perf_counter() - start
     batch = jax.tree.map(np.asarray, batch)
-    batch, replan_time = replan_overflows(batch, occupied, *ends, weights, guide, *static)
+    batch, replan_time = replan_overflows(
+        batch, occupied, *ends, weights, guide, *static, obstacles=obstacles
+    )
     plan_time += replan_time
     path = jax.tree.map(lambda x: x[0], batch)
     trajectory = None

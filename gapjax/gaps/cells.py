@@ -99,12 +99,19 @@ def _orientation_ok(runs: Runs, k: int, grid, labels_flat, config: GapConfig, bi
 
 
 def gap_cells(runs: Runs, grid, labels_flat, config: GapConfig, big: int, dtype):
-    """Narrowest qualifying orientation (ties: lowest k; -1 where none) and its width."""
+    """Narrowest qualifying orientation (ties: lowest k; -1 where none), its width, and the
+    offset (d_row, d_col) [cells] from each cell to the middle of that run ((H, W, 2); 0
+    off-gap): the run ends ``back`` and ``fwd`` steps away, so its middle lies
+    ``(fwd - back) / 2`` steps along the orientation."""
     best_width = jnp.full(grid.shape, jnp.inf, dtype)
     best_k = jnp.full(grid.shape, -1, jnp.int32)
+    best_offset = jnp.zeros((*grid.shape, 2), dtype)
     for k in range(4):
         width, ok = _orientation_ok(runs, k, grid, labels_flat, config, big, dtype)
         better = ok & (width < best_width)
         best_width = jnp.where(better, width, best_width)
         best_k = jnp.where(better, k, best_k)
-    return best_k, jnp.where(best_k >= 0, best_width, 0).astype(dtype)
+        half_steps = (runs.fwd[k].astype(dtype) - runs.back[k].astype(dtype)) / 2
+        offset = half_steps[..., None] * jnp.asarray(STEPS_IJ[k], dtype)
+        best_offset = jnp.where(better[..., None], offset, best_offset)
+    return best_k, jnp.where(best_k >= 0, best_width, 0).astype(dtype), best_offset

@@ -36,11 +36,17 @@ class GapMap(NamedTuple):
       gap_mask: (H, W) bool, gap cells.
       gap_width: (H, W) float, narrowest qualifying width [cells]; 0 off-gap.
       gap_orientation: (H, W) int32, orientation 0..3 of that width; -1 off-gap.
+      gap_middle_offset: (H, W, 2) float, (d_row, d_col) [cells] from the cell to the middle
+        of its narrowest run (a half-integer multiple of the orientation's step); 0 off-gap.
       obstacle_label: (H, W) int32, 8-connected obstacle components 0..n-1 in raster order of
         their first cell (as `scipy.ndimage.label` minus 1); -1 on free cells.
       region_label: (H, W) int32, gap region 0..K-1 (raster order); -1 off-region (and for
         regions beyond the capacity K, see ``overflow``).
-      region_center_ij: (K, 2) float, centroid (row, col) of the region's cells [cells].
+      region_center_ij: (K, 2) float, centroid (row, col) of the region's cells [cells]
+        (may lie off the passage in a bent region).
+      region_middle_ij: (K, 2) float, the region's middle point (row, col) [cells]: the middle
+        of a narrowest cross-section (`gapjax.gaps.regions`); Eq 4's r and the DWA's gap
+        centres use it.
       region_width: (K,) float, minimum cell width in the region [cells].
       region_orientation: (K, 2) float, unit vector (dx, dy) = (col, row) across the gap at the
         region's narrowest cell, from ``region_obstacles[:, 0]`` to ``region_obstacles[:, 1]``.
@@ -57,9 +63,11 @@ class GapMap(NamedTuple):
     gap_mask: jax.Array
     gap_width: jax.Array
     gap_orientation: jax.Array
+    gap_middle_offset: jax.Array
     obstacle_label: jax.Array
     region_label: jax.Array
     region_center_ij: jax.Array
+    region_middle_ij: jax.Array
     region_width: jax.Array
     region_orientation: jax.Array
     region_cells: jax.Array
@@ -116,17 +124,18 @@ def gap_map(occupied: jax.Array, config: GapConfig) -> GapMap:
     if config.reading == "literal":  # gap cells need the obstacle labels first
         labels = obstacle_labels(occupied)
         labels_flat = _extended_labels(labels, config.border)
-        orientation, gap_width = gap_cells(runs, grid, labels_flat, config, big, dtype)
+        orientation, gap_width, offset = gap_cells(runs, grid, labels_flat, config, big, dtype)
         orientation, gap_width = _crop(orientation, config.border), _crop(gap_width, config.border)
         gap_mask = orientation >= 0
         components = label_components(gap_mask, 8)
     else:  # obstacles and gap cells are disjoint: label both in one loop
-        orientation, gap_width = gap_cells(runs, grid, None, config, big, dtype)
+        orientation, gap_width, offset = gap_cells(runs, grid, None, config, big, dtype)
         orientation, gap_width = _crop(orientation, config.border), _crop(gap_width, config.border)
         gap_mask = orientation >= 0
         (labels, _), components = label_disjoint((occupied, gap_mask), 8)
         labels_flat = _extended_labels(labels, config.border)
-    regions = region_stats(components, gap_mask, gap_width, config.max_regions, dtype)
+    offset = offset if config.border == "open" else offset[1:-1, 1:-1]
+    regions = region_stats(components, gap_mask, gap_width, offset, config.max_regions, dtype)
     pad = 0 if config.border == "open" else 1
     unit, obstacles = region_geometry(regions, orientation, runs, labels_flat, pad, dtype)
     overflow = regions.count > config.max_regions
@@ -134,9 +143,11 @@ def gap_map(occupied: jax.Array, config: GapConfig) -> GapMap:
         gap_mask=gap_mask,
         gap_width=gap_width,
         gap_orientation=orientation,
+        gap_middle_offset=offset,
         obstacle_label=labels,
         region_label=regions.label,
         region_center_ij=regions.center_ij,
+        region_middle_ij=regions.middle_ij,
         region_width=regions.width,
         region_orientation=unit,
         region_cells=regions.cells,
@@ -151,14 +162,16 @@ def gap_map(occupied: jax.Array, config: GapConfig) -> GapMap:
 def regions_to_records(result: GapMap) -> list[dict]:
     """Valid regions of one (unbatched) `GapMap` as JSON-ready dicts (eager Python).
 
-    Each dict: ``center`` [x, y] (cells, x = column), ``width`` (cells), ``cells`` (count),
-    ``orientation`` [dx, dy] (unit, across the gap), ``obstacles`` [a, b] (labels) and
-    ``label`` (the region's index in ``region_label``).
+    Each dict: ``center`` [x, y] (cells, x = column; the region's middle point
+    ``region_middle_ij``), ``centroid`` [x, y] (the mean of its cells), ``width`` (cells),
+    ``cells`` (count), ``orientation`` [dx, dy] (unit, across the gap), ``obstacles``
+    [a, b] (labels) and ``label`` (the region's index in ``region_label``).
     """
     valid = np.asarray(result.region_valid)
     if valid.ndim != 1:
         raise ValueError(f"regions_to_records expects one GapMap, got region_valid {valid.shape}")
-    center = np.asarray(result.region_center_ij, dtype=float)
+    center = np.asarray(result.region_middle_ij, dtype=float)
+    centroid = np.asarray(result.region_center_ij, dtype=float)
     width = np.asarray(result.region_width, dtype=float)
     orient = np.asarray(result.region_orientation, dtype=float)
     cells = np.asarray(result.region_cells)
@@ -167,6 +180,7 @@ def regions_to_records(result: GapMap) -> list[dict]:
         {
             "label": int(k),
             "center": [float(center[k, 1]), float(center[k, 0])],
+            "centroid": [float(centroid[k, 1]), float(centroid[k, 0])],
             "width": float(width[k]),
             "cells": int(cells[k]),
             "orientation": [float(orient[k, 0]), float(orient[k, 1])],

@@ -1,5 +1,11 @@
 """Gap regions: 8-connected components of gap cells, their middle point, width, orientation
-and the two obstacles they separate."""
+and the two obstacles they separate.
+
+A region's middle point is the middle of one of its narrowest cross-sections: among the
+cells of minimum width, the one whose run middle lies nearest the mean of those run middles
+(ties: lowest raster index). Unlike the centroid of the cells, it lies in the passage even
+when the region is bent. The region's orientation and end obstacles are read at that cell.
+"""
 
 from __future__ import annotations
 
@@ -18,15 +24,17 @@ class Regions(NamedTuple):
     center_ij: jax.Array
     width: jax.Array
     cells: jax.Array
-    rep: jax.Array  # (K,) flat index of the narrowest cell (lowest index on ties)
+    rep: jax.Array  # (K,) flat index of the cell whose run is the middle cross-section
+    middle_ij: jax.Array  # (K, 2) middle of the narrowest cross-section [cells]
     valid: jax.Array
     count: jax.Array
 
 
-def region_stats(components, gap_mask: jax.Array, gap_width: jax.Array, k_max: int, dtype):
-    """Per-region centroid, minimum width, size and narrowest cell (a `Regions`).
+def region_stats(components, gap_mask, gap_width, middle_offset, k_max: int, dtype):
+    """Per-region centroid, minimum width, size, narrowest cell and middle point (`Regions`).
 
-    ``components`` is the ``(labels, count)`` pair of `label_components` of ``gap_mask``.
+    ``components`` is the ``(labels, count)`` pair of `label_components` of ``gap_mask``;
+    ``middle_offset`` the (H, W, 2) offsets of `gapjax.gaps.cells.gap_cells`.
     """
     labels, count = components
     seg = jnp.where((labels >= 0) & (labels < k_max), labels, k_max).ravel()  # k_max: none
@@ -41,12 +49,37 @@ def region_stats(components, gap_mask: jax.Array, gap_width: jax.Array, k_max: i
     valid = jnp.arange(k_max) < count
     center = jnp.where(valid[:, None], sums[:, 1:] / jnp.maximum(sums[:, :1], 1), 0)
     min_width = segment_op("min", k_max)(gap_width.ravel(), seg)
-    flat = jnp.arange(gap_mask.size, dtype=jnp.int32)
     at_min = gap_width.ravel() == take(jnp.append(min_width, jnp.inf), seg)
-    rep = segment_op("min", k_max)(jnp.where(at_min, flat, gap_mask.size), seg)
+    run_middle = jnp.stack([ii.ravel(), jj.ravel()], -1).astype(dtype) + middle_offset.reshape(
+        -1, 2
+    )
+    rep = _middle_cell(run_middle, at_min, seg, k_max, dtype)
+    middle = jnp.stack([take(run_middle[:, c], rep) for c in (0, 1)], axis=-1)
     region_label = jnp.where(seg < k_max, seg, -1).reshape(gap_mask.shape).astype(jnp.int32)
     width_out = jnp.where(valid, min_width, 0).astype(dtype)
-    return Regions(region_label, center.astype(dtype), width_out, cells, rep, valid, count)
+    middle = jnp.where(valid[:, None], middle, 0).astype(dtype)
+    return Regions(region_label, center.astype(dtype), width_out, cells, rep, middle, valid, count)
+
+
+def _middle_cell(run_middle, at_min, seg, k_max: int, dtype) -> jax.Array:
+    """(K,) flat index of the narrowest cell whose run middle is nearest the mean of the
+    narrowest cells' run middles (0 for empty slots).
+
+    Distances compare ``n * 2 m - sum(2 m)`` (n narrowest cells, run middles m): integers,
+    so ties are exact and broken by the lowest raster index."""
+    seg = jnp.where(at_min, seg, k_max)
+    doubled = 2 * run_middle  # run middles are half-integers
+    ones = jnp.ones_like(doubled[:, :1])
+    sums = segment_op("sum", k_max)(jnp.concatenate([ones, doubled], axis=1), seg)
+    sums = jnp.append(sums, jnp.zeros((1, 3), dtype), axis=0)  # row k_max: no region
+    n = take(sums[:, 0], seg)
+    gap = [n * doubled[:, c] - take(sums[:, c + 1], seg) for c in (0, 1)]
+    distance = jnp.where(seg < k_max, gap[0] * gap[0] + gap[1] * gap[1], jnp.inf)
+    nearest = segment_op("min", k_max)(distance, seg)
+    flat = jnp.arange(seg.shape[0], dtype=jnp.int32)
+    is_nearest = distance == take(jnp.append(nearest, jnp.inf), seg)
+    pick = segment_op("min", k_max)(jnp.where(is_nearest, flat, seg.shape[0]), seg)
+    return jnp.where(pick < seg.shape[0], pick, 0)
 
 
 def region_geometry(regions: Regions, orientation, runs: Runs, labels_flat, pad: int, dtype):

@@ -53,7 +53,7 @@ def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
     if gapmap is None:
         gap_xy, width, valid = np.zeros((1, 2), dtype), np.zeros(1, dtype), np.zeros(1, bool)
     else:
-        center_ij = np.asarray(gapmap.region_center_ij, float)
+        center_ij = np.asarray(gapmap.region_middle_ij, float)
         gap_xy = cell_to_world(grid, center_ij).astype(dtype)
         width = (np.asarray(gapmap.region_width, float) * res).astype(dtype)
         valid = np.asarray(gapmap.region_valid, bool)

@@ -164,3 +164,35 @@ def pieces_bound(lengths, counts) -> int:
     longest = max([math.ceil(x / PIECE_CELLS) for x in lengths] + [1])
     need = longest + max([int(c) for c in counts] + [1])
     return 1 << (need - 1).bit_length()
+
+
+def segment_keeps(occupied, a_ij, b_ij, radius_cells: float) -> jax.Array:
+    """Whether every point of the segment a -> b (cell centres, (2,)) lies farther than
+    ``radius_cells`` (static) from every obstacle cell's square (off the map: free).
+
+    Exact: the segment is walked in pieces of at most one cell, each measured against the
+    squares of a window that holds every square within ``radius_cells`` of it, in a
+    `lax.while_loop` that stops at the first piece that comes too close. `jit`/`vmap`-able.
+    """
+    occupied = jnp.asarray(occupied, bool)
+    dtype = jnp.result_type(float)
+    a = jnp.asarray(a_ij, dtype)
+    b = jnp.asarray(b_ij, dtype)
+    pieces = jnp.maximum(jnp.ceil(jnp.max(jnp.abs(b - a))), 1.0)
+    offsets = _window(math.ceil(radius_cells), 0.5)  # a piece's points: within 1/2 of its middle
+    step = (b - a) / pieces
+
+    def going(state):
+        k, clear = state
+        return clear & (k < pieces)
+
+    def measure(state):
+        k, _ = state
+        start = a + k * step
+        end = start + step
+        cells = jnp.round((start + end) / 2).astype(jnp.int32) + offsets
+        distance = _segment_box(start, end, cells.astype(dtype))
+        near = _blocked(occupied, cells) & (distance <= radius_cells)
+        return k + 1.0, ~jnp.any(near)
+
+    return jax.lax.while_loop(going, measure, (jnp.asarray(0.0, dtype), jnp.asarray(True)))[1]

@@ -3,15 +3,20 @@
 A grid path from `gapjax.search.plan` is reduced to a few waypoints joined by straight
 segments that are free on the (robot-inflated) occupancy grid:
 
-* `prune_path` (the paper): the candidate nodes are {start, gap points on the path, goal}; from
-  each kept node the search jumps to the farthest candidate in line of sight (skipping the
-  candidates in between), and where no candidate is visible it re-inserts the farthest
-  original path node in sight before the next candidate.
-* `simplify_line_of_sight` (baseline): the same greedy jump over all path nodes.
+* `prune_path` (the paper): the candidate nodes are {start, gap points on the path, goal}.
+  The gap points are either every path node on a gap cell (``gap_points="cells"``) or one
+  node per gap crossing, moved to the middle of the crossing's narrowest run
+  (``gap_points="middle"``: the paper's "middle point" of a gap). From each kept node the
+  walk goes to the farthest candidate in line of sight (``walk="farthest"``, skipping the
+  candidates between) or to the next candidate (``walk="neighbours"``, the paper's check of
+  neighbouring nodes); where that candidate is not in sight it re-inserts the farthest
+  original path node in sight before it.
+* `simplify_line_of_sight` (baseline): the farthest-in-sight walk over all path nodes.
 
-Segments are tested with `gapjax.path.sight.line_of_sight`, so any pruned path is
-collision-free by construction (its status says COLLISION otherwise, which happens only when
-the input path itself is not free on the given grid).
+Segments are tested with `gapjax.path.sight.line_of_sight` on the inflated grid and, with
+``keep_clearance``, also by their exact distance to the obstacle squares, so any pruned path
+is collision-free by construction (its status says COLLISION otherwise, which happens only
+when the input path itself is not free on the given grid).
 """
 
 from __future__ import annotations
@@ -24,8 +29,13 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core import validate as check
+from gapjax.core.gather import segment_op
 from gapjax.core.status import Status
-from gapjax.path.sight import visible_from
+from gapjax.maps.clearance import segment_keeps
+from gapjax.path.sight import line_of_sight, visible_from
+
+GAP_POINTS = ("cells", "middle")
+WALKS = ("farthest", "neighbours")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -37,14 +47,89 @@ class PruneConfig:
       sight_chunk: path slots whose lines of sight are checked in one vmapped loop; chunks
         without a node left to check are skipped (`gapjax.path.sight.visible_from`). Results do not
         depend on it.
+      gap_points: the gap points of `prune_path`: ``"cells"`` (every path node on a gap cell)
+        or ``"middle"`` (one per gap crossing, moved to the middle of the crossing's narrowest
+        run; `crossing_points`; the moved nodes can make the polyline longer than the grid
+        path).
+      walk: how `prune_path` goes from candidate to candidate: ``"farthest"`` (jump to the
+        farthest candidate in sight, skipping the ones between) or ``"neighbours"`` (the
+        paper's check of neighbouring nodes: keep every candidate, join consecutive ones
+        straight where in sight).
+      smooth: after the walk, one more farthest-in-sight walk over the kept waypoints
+        themselves (a waypoint goes when its neighbours see each other), as
+        `simplify_line_of_sight` does over the grid path.
+      keep_clearance: robot radius [cells]: a segment counts as in sight only if every point
+        of it also lies farther than this from every obstacle cell's square of the
+        un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs ``obstacles``); None:
+        the inflated grid's cells alone decide. Static (one program per radius).
     """
 
     capacity: int | None = None
     sight_chunk: int = 64
+    gap_points: str = "cells"
+    walk: str = "farthest"
+    smooth: bool = True
+    keep_clearance: float | None = None
 
     def __post_init__(self):
         check.integer(self, "capacity", low=2, optional=True)
         check.integer(self, "sight_chunk", low=1)
+        check.one_of(self, "gap_points", GAP_POINTS)
+        check.one_of(self, "walk", WALKS)
+        if self.keep_clearance is not None:
+            check.number(self, "keep_clearance", low=0)
+
+
+def with_clearance(config: PruneConfig, radius_cells: float) -> PruneConfig:
+    """``config`` with ``keep_clearance = radius_cells`` unless it sets one already (and
+    unchanged for a point robot, ``radius_cells`` 0: cell sight then keeps a clearance > 0)."""
+    if config.keep_clearance is not None or not radius_cells > 0:
+        return config
+    return dataclasses.replace(config, keep_clearance=float(radius_cells))
+
+
+class GapCrossings(NamedTuple):
+    """The gap-map fields that gap-middle pruning reads (names as `gapjax.gaps.GapMap`).
+
+    Attributes:
+      region_label: (H, W) int32 gap region of each cell, -1 off-region.
+      gap_width: (H, W) float width of each gap cell's narrowest run [cells].
+      gap_middle_offset: (H, W, 2) float (d_row, d_col) from each gap cell to that run's
+        middle [cells].
+    """
+
+    region_label: jax.Array
+    gap_width: jax.Array
+    gap_middle_offset: jax.Array
+
+    @classmethod
+    def from_gapmap(cls, gap_map) -> GapCrossings:
+        """Takes the fields of a `gapjax.gaps.GapMap` (or any object with them)."""
+        return cls(*(getattr(gap_map, name) for name in cls._fields))
+
+
+class _Sight(NamedTuple):
+    """What decides whether a segment is free: the inflated grid's cells, and optionally the
+    continuous clearance to the un-inflated grid's squares."""
+
+    inflated: jax.Array
+    obstacles: jax.Array | None
+    radius: float | None
+
+    def keeps(self, a_ij, b_ij) -> jax.Array:
+        """Whether the segment a -> b keeps the radius (True without one)."""
+        if self.radius is None:
+            return jnp.asarray(True)
+        return segment_keeps(self.obstacles, a_ij, b_ij, self.radius)
+
+
+def _sight(occupied, obstacles, config: PruneConfig) -> _Sight:
+    occupied = jnp.asarray(occupied, bool)
+    if config.keep_clearance is None:
+        return _Sight(occupied, None, None)
+    if obstacles is None:
+        raise ValueError("PruneConfig.keep_clearance needs the un-inflated grid (obstacles=...)")
+    return _Sight(occupied, jnp.asarray(obstacles, bool), float(config.keep_clearance))
 
 
 class PrunedPath(NamedTuple):
@@ -77,19 +162,43 @@ def _last_true(mask) -> jax.Array:
     return jnp.max(jnp.where(mask, idx, -1))
 
 
-def _next_node(occupied, path_ij, path_len, candidate, anchor, chunk: int):
-    """Farthest visible candidate; else the farthest visible node before the next candidate."""
+def _last_keeping(sight: _Sight, path_ij, anchor, mask) -> jax.Array:
+    """Largest index where ``mask`` is True and whose segment from ``anchor`` keeps the
+    clearance (-1 if none): the nodes are tried farthest first, one exact test each."""
+    if sight.radius is None:
+        return _last_true(mask)
+    origin = path_ij[anchor]
+    idx = jnp.arange(path_ij.shape[0])
+
+    def too_close(j):
+        return (j >= 0) & ~sight.keeps(origin, path_ij[jnp.maximum(j, 0)])
+
+    def back_off(j):
+        return _last_true(mask & (idx < j))
+
+    return jax.lax.while_loop(too_close, back_off, _last_true(mask))
+
+
+def _next_node(sight: _Sight, path_ij, path_len, candidate, anchor, config: PruneConfig):
+    """The next waypoint after ``anchor`` and whether the segment to it is free.
+
+    "farthest": the farthest candidate in sight; "neighbours": the next candidate if in
+    sight. Otherwise the farthest node in sight before the next candidate."""
     idx = jnp.arange(path_ij.shape[0])
     after = (idx > anchor) & (idx < path_len)
-    seen = visible_from(occupied, path_ij, anchor, after, chunk)
-    jump = _last_true(seen & candidate)
+    seen = visible_from(sight.inflated, path_ij, anchor, after, config.sight_chunk)
     next_candidate = jnp.min(jnp.where(after & candidate, idx, path_len - 1))
-    fill = _last_true(seen & (idx <= next_candidate))
+    if config.walk == "farthest":
+        jump = _last_keeping(sight, path_ij, anchor, seen & candidate)
+    else:
+        jump = _last_keeping(sight, path_ij, anchor, seen & (idx == next_candidate))
+    fill = _last_keeping(sight, path_ij, anchor, seen & (idx <= next_candidate))
     chosen = jnp.where(jump >= 0, jump, jnp.maximum(fill, anchor + 1))
-    return chosen, seen[chosen]
+    clear = seen[chosen] & sight.keeps(path_ij[anchor], path_ij[chosen])
+    return chosen, clear
 
 
-def _greedy(occupied, path_ij, path_len, candidate, config: PruneConfig) -> PrunedPath:
+def _greedy(sight: _Sight, path_ij, path_len, candidate, config: PruneConfig) -> PrunedPath:
     """Shared greedy line-of-sight walk over a grid path with a candidate mask."""
     path_ij = jnp.asarray(path_ij, jnp.int32)
     capacity = _capacity(path_ij, config)
@@ -102,9 +211,7 @@ def _greedy(occupied, path_ij, path_len, candidate, config: PruneConfig) -> Prun
         return state.anchor < path_len - 1
 
     def jump(state):
-        chosen, clear = _next_node(
-            occupied, path_ij, path_len, candidate, state.anchor, config.sight_chunk
-        )
+        chosen, clear = _next_node(sight, path_ij, path_len, candidate, state.anchor, config)
         waypoints = state.waypoints.at[state.count].set(path_ij[chosen], mode="drop")
         return _Greedy(chosen.astype(jnp.int32), state.count + 1, waypoints, state.clear & clear)
 
@@ -140,21 +247,27 @@ def _capacity(path_ij, config: PruneConfig) -> int:
 
 
 @functools.partial(jax.jit, static_argnames=("config",))
-def simplify_line_of_sight(occupied, path_ij, path_len, config: PruneConfig = PruneConfig()):
+def simplify_line_of_sight(
+    occupied, path_ij, path_len, config: PruneConfig = PruneConfig(), obstacles=None
+):
     """Baseline: greedy farthest-in-sight jumps over all path nodes.
 
     Args:
       occupied: (H, W) bool grid to check segments on (usually robot-inflated).
       path_ij: (P, 2) int path cells start -> goal (a `PlanResult.path_ij`), traced.
       path_len: int number of valid cells, traced.
-      config: `PruneConfig` (static).
+      config: `PruneConfig` (static; its gap settings do not apply).
+      obstacles: (H, W) bool un-inflated grid, for ``config.keep_clearance``.
 
     Returns:
       `PrunedPath`.
     """
     path_ij = jnp.asarray(path_ij, jnp.int32)
     candidate = jnp.arange(path_ij.shape[0]) < path_len
-    return _greedy(jnp.asarray(occupied, bool), path_ij, path_len, candidate, config)
+    sight = _sight(occupied, obstacles, config)
+    return _greedy(
+        sight, path_ij, path_len, candidate, dataclasses.replace(config, walk="farthest")
+    )
 
 
 def gap_points(path_ij, path_len, gap_mask) -> jax.Array:
@@ -164,9 +277,67 @@ def gap_points(path_ij, path_len, gap_mask) -> jax.Array:
     return (idx < path_len) & (on_gap | (idx == 0) | (idx == path_len - 1))
 
 
+def _crossing_picks(path_ij, path_len, crossings: GapCrossings) -> jax.Array:
+    """(P,) bool: per crossing (a maximal run of path nodes in one gap region), the node on
+    its narrowest cell nearest the crossing's middle (ties: the earlier node)."""
+    slots = path_ij.shape[0]
+    idx = jnp.arange(slots, dtype=jnp.int32)
+    rows, cols = path_ij[:, 0], path_ij[:, 1]
+    label = jnp.where(idx < path_len, jnp.asarray(crossings.region_label)[rows, cols], -1)
+    begins = (label >= 0) & (label != jnp.concatenate([jnp.full(1, -1), label[:-1]]))
+    crossing = jnp.where(label >= 0, jnp.cumsum(begins) - 1, slots)  # slots: no crossing
+    first = segment_op("min", slots)(idx, crossing)
+    last = -segment_op("min", slots)(-idx, crossing)
+    width = jnp.asarray(crossings.gap_width)[rows, cols]
+    narrowest = segment_op("min", slots)(jnp.where(label >= 0, width, jnp.inf), crossing)
+    safe = jnp.minimum(crossing, slots - 1)
+    at_narrowest = (label >= 0) & (width == narrowest[safe])
+    off_middle = jnp.where(at_narrowest, jnp.abs(2 * idx - first[safe] - last[safe]), 2 * slots)
+    central = at_narrowest & (off_middle == segment_op("min", slots)(off_middle, crossing)[safe])
+    earliest = segment_op("min", slots)(jnp.where(central, idx, slots), crossing)
+    return central & (idx == earliest[safe])
+
+
+def crossing_points(sight: _Sight, path_ij, path_len, crossings: GapCrossings):
+    """Gap-middle candidates: (path (P, 2) with each crossing's node moved to the middle of
+    its narrowest run, (P,) bool candidate mask: start, one node per crossing, goal).
+
+    A node moves only when the middle cell (rounded half up) is inside the grid, free, and
+    in sight of the path nodes before and after it, so consecutive path nodes stay in sight
+    of each other; the start and goal never move."""
+    path_ij = jnp.asarray(path_ij, jnp.int32)
+    slots = path_ij.shape[0]
+    idx = jnp.arange(slots)
+    picks = _crossing_picks(path_ij, path_len, crossings)
+    offset = jnp.asarray(crossings.gap_middle_offset)[path_ij[:, 0], path_ij[:, 1]]
+    moved = path_ij + jnp.floor(offset + 0.5).astype(jnp.int32)
+    height, width = sight.inflated.shape
+    inside = jnp.all((moved >= 0) & (moved < jnp.array([height, width])), axis=-1)
+    moved = jnp.where(inside[:, None], moved, path_ij)
+    before = path_ij[jnp.maximum(idx - 1, 0)]
+    after = path_ij[jnp.minimum(idx + 1, jnp.maximum(path_len - 1, 0))]
+
+    def joins(node, prev, nxt):
+        free = ~sight.inflated[node[0], node[1]]
+        seen = line_of_sight(sight.inflated, prev, node) & line_of_sight(sight.inflated, node, nxt)
+        return free & seen & sight.keeps(prev, node) & sight.keeps(node, nxt)
+
+    interior = (idx > 0) & (idx < path_len - 1)
+    move = picks & interior & inside & jax.vmap(joins)(moved, before, after)
+    path_ij = jnp.where(move[:, None], moved, path_ij)
+    ends = (idx == 0) | (idx == path_len - 1)
+    return path_ij, (idx < path_len) & (picks | ends)
+
+
 @functools.partial(jax.jit, static_argnames=("config",))
 def prune_path(
-    occupied_inflated, path_ij, path_len, gap_mask, config: PruneConfig = PruneConfig()
+    occupied_inflated,
+    path_ij,
+    path_len,
+    gap_mask,
+    config: PruneConfig = PruneConfig(),
+    crossings: GapCrossings | None = None,
+    obstacles=None,
 ) -> PrunedPath:
     """Gap-point path optimization (Sec 2.1.3).
 
@@ -175,12 +346,37 @@ def prune_path(
       path_ij: (P, 2) int path cells start -> goal, traced.
       path_len: int number of valid cells, traced.
       gap_mask: (H, W) bool gap cells (`GapGuide.gap_mask`), traced.
-      config: `PruneConfig` (static).
+      config: `PruneConfig` (static): which gap points, which walk, which clearance.
+      crossings: `GapCrossings` of the grid, needed for ``gap_points="middle"``.
+      obstacles: (H, W) bool un-inflated grid, needed for ``config.keep_clearance``.
 
     Returns:
       `PrunedPath` whose waypoints are start, some gap points, re-inserted path nodes where
       no later candidate is in sight, and the goal.
     """
     path_ij = jnp.asarray(path_ij, jnp.int32)
-    candidate = gap_points(path_ij, path_len, gap_mask)
-    return _greedy(jnp.asarray(occupied_inflated, bool), path_ij, path_len, candidate, config)
+    sight = _sight(occupied_inflated, obstacles, config)
+    if config.gap_points == "middle":
+        if crossings is None:
+            raise ValueError('PruneConfig(gap_points="middle") needs crossings=GapCrossings(...)')
+        path_ij, candidate = crossing_points(sight, path_ij, path_len, crossings)
+    else:
+        candidate = gap_points(path_ij, path_len, gap_mask)
+    pruned = _greedy(sight, path_ij, path_len, candidate, config)
+    if not config.smooth:
+        return pruned
+    waypoints = _pad_to(pruned.waypoints_ij, path_ij.shape[0])
+    every = jnp.arange(waypoints.shape[0]) < pruned.count
+    smooth = _greedy(
+        sight, waypoints, pruned.count, every, dataclasses.replace(config, walk="farthest")
+    )
+    return smooth._replace(
+        status=jnp.where(pruned.status == Status.OK, smooth.status, pruned.status)
+    )
+
+
+def _pad_to(points, length: int):
+    """(length, 2) ``points`` cut or padded with the last row."""
+    if points.shape[0] >= length:
+        return points[:length]
+    return jnp.concatenate([points, jnp.broadcast_to(points[-1], (length - points.shape[0], 2))])

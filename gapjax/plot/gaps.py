@@ -28,7 +28,7 @@ def plot_gap_map(ax, occupied, gapmap, *, annotate: bool = True, arrows: bool = 
     cmap = ListedColormap(["white", "0.15", "tab:orange"])
     ax.imshow(layers, cmap=cmap, vmin=0, vmax=2, interpolation="nearest")
     valid = np.asarray(gapmap.region_valid, dtype=bool)
-    center = np.asarray(gapmap.region_center_ij, dtype=float)[valid]
+    center = np.asarray(gapmap.region_middle_ij, dtype=float)[valid]
     width = np.asarray(gapmap.region_width, dtype=float)[valid]
     orient = np.asarray(gapmap.region_orientation, dtype=float)[valid]
     ax.plot(center[:, 1], center[:, 0], "o", color="tab:blue", markersize=3, label="gap centre")

@@ -168,14 +168,23 @@ class GapGuide(NamedTuple):
     Attributes:
       gap_mask: (H, W) bool, True on gap cells.
       region_label: (H, W) int32, gap region index of each cell, -1 where none.
-      region_center_ij: (K, 2) float, "middle point" of each gap region, (row, col) cells.
+      region_center_ij: (K, 2) float, centroid of each gap region's cells (row, col) [cells]:
+        the gap-route bound measures from it (`gapjax.search.route`).
+      region_middle_ij: (K, 2) float, "middle point" of each gap region (the middle of a
+        narrowest cross-section), (row, col) cells: Eq 4's r measures to it.
       region_valid: (K,) bool, which of the K padded region slots are real.
+      gap_width: (H, W) float, each gap cell's width [cells] (gap-middle pruning), or None.
+      gap_middle_offset: (H, W, 2) float, offset to each gap cell's run middle [cells]
+        (gap-middle pruning), or None.
     """
 
     gap_mask: jax.Array
     region_label: jax.Array
     region_center_ij: jax.Array
+    region_middle_ij: jax.Array
     region_valid: jax.Array
+    gap_width: jax.Array | None = None
+    gap_middle_offset: jax.Array | None = None
 
     @classmethod
     def from_gapmap(cls, gap_map) -> GapGuide:

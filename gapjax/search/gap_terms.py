@@ -37,7 +37,7 @@ def relevant_gap(shape, goal_ij, guide: GapGuide, dtype) -> GapField:
     cells = cell_coordinates(shape, dtype)
     goal = goal_ij.astype(dtype)
     to_goal = jnp.linalg.norm(cells - goal, axis=-1)
-    centers = guide.region_center_ij.astype(dtype)
+    centers = guide.region_middle_ij.astype(dtype)
 
     def visit(k, carry):
         best, best_center = carry

@@ -71,7 +71,7 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
       `RoomGraph`. Cost: O(K H W) with K region slots (a loop over the used slots).
     """
     occupied = jnp.asarray(occupied, bool)
-    guide = GapGuide(*(jnp.asarray(x) for x in guide))
+    guide = GapGuide(*(None if x is None else jnp.asarray(x) for x in guide))
     n_slots = guide.region_valid.shape[0]
     size = occupied.size
     label = guide.region_label
@@ -158,7 +158,7 @@ def gap_route_bound(
     """
     occupied = jnp.asarray(occupied, bool)
     goal_ij = jnp.asarray(goal_ij, jnp.int32)
-    guide = GapGuide(*(jnp.asarray(x) for x in guide))
+    guide = GapGuide(*(None if x is None else jnp.asarray(x) for x in guide))
     rooms = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
     metric = _grid_metric_of(config)
     cells = cell_coordinates(occupied.shape, dtype)

@@ -92,6 +92,7 @@ def oracle_gap_map(occupied: np.ndarray, config) -> dict:
         "gap_mask": np.zeros(occ.shape, bool),
         "gap_width": np.zeros(occ.shape),
         "gap_orientation": np.full(occ.shape, -1),
+        "gap_middle_offset": np.zeros((*occ.shape, 2)),
     }
     ends = {}
     for i in range(height):
@@ -102,6 +103,8 @@ def oracle_gap_map(occupied: np.ndarray, config) -> dict:
             if best is not None:
                 out["gap_mask"][i, j] = True
                 out["gap_width"][i, j], out["gap_orientation"][i, j] = best[0], best[1]
+                run_middle = (np.asarray(best[2]) + np.asarray(best[3])) / 2 - pad
+                out["gap_middle_offset"][i, j] = run_middle - (i, j)
                 ends[i, j] = (labels_ext[best[2]], labels_ext[best[3]])
     out["obstacle_label"] = labels
     out.update(_oracle_regions(out, ends, config.max_regions))
@@ -113,6 +116,7 @@ def _empty_regions(labels: np.ndarray, count: int, k_max: int) -> dict:
     return {
         "region_label": np.where(labels < k_max, labels, -1),
         "region_center_ij": np.zeros((k_max, 2)),
+        "region_middle_ij": np.zeros((k_max, 2)),
         "region_width": np.zeros(k_max),
         "region_orientation": np.zeros((k_max, 2)),
         "region_cells": np.zeros(k_max, dtype=np.int64),
@@ -133,7 +137,7 @@ def _oracle_regions(cells: dict, ends: dict, k_max: int) -> dict:
     out = _empty_regions(labels, count, k_max)
     for r in range(min(count, k_max)):
         cell_list = members[r]
-        rep = min(cell_list, key=lambda c: cells["gap_width"][c])  # first minimum in raster
+        rep = middle_cell(cells, cell_list)
         di, dj = STEPS_IJ[cells["gap_orientation"][rep]]
         norm = math.hypot(di, dj)
         out["region_center_ij"][r] = np.mean(np.asarray(cell_list, dtype=float), axis=0)
@@ -141,7 +145,37 @@ def _oracle_regions(cells: dict, ends: dict, k_max: int) -> dict:
         out["region_orientation"][r] = (dj / norm, di / norm)
         out["region_cells"][r] = len(cell_list)
         out["region_obstacles"][r] = ends[rep]
+        out["region_middle_ij"][r] = np.asarray(rep, float) + cells["gap_middle_offset"][rep]
     return out
+
+
+def middle_cell(cells: dict, cell_list) -> tuple[int, int]:
+    """The cell of a region's middle cross-section: of its narrowest cells, the one whose run
+    middle is nearest their mean (ties: first in raster order), by a loop over the cells."""
+    narrowest = min(cells["gap_width"][c] for c in cell_list)
+    candidates = [c for c in cell_list if cells["gap_width"][c] == narrowest]
+    doubled = {c: 2 * (np.asarray(c, float) + cells["gap_middle_offset"][c]) for c in candidates}
+    total = np.sum(list(doubled.values()), axis=0)
+    return min(candidates, key=lambda c: float(np.sum((len(candidates) * doubled[c] - total) ** 2)))
+
+
+def _scipy_middles(cells: dict, labels: np.ndarray, n: int) -> np.ndarray:
+    """(middle points, flat middle cells) of regions 0..n-1 as `middle_cell`, vectorized."""
+    width = cells["gap_width"]
+    flat_labels = labels.ravel()
+    inside = (flat_labels >= 0) & (flat_labels < n)
+    narrowest = ndimage.minimum(width, labels, np.arange(n)) if n else np.zeros(0)
+    at_min = inside & (width.ravel() == np.asarray(narrowest)[np.where(inside, flat_labels, 0)])
+    ids = np.flatnonzero(at_min)
+    region = flat_labels[ids]
+    rows, cols = np.divmod(ids, labels.shape[1])
+    doubled = 2 * (np.stack([rows, cols], -1) + cells["gap_middle_offset"].reshape(-1, 2)[ids])
+    count = np.bincount(region, minlength=n)
+    sums = np.stack([np.bincount(region, doubled[:, c], minlength=n) for c in (0, 1)], -1)
+    distance = np.sum((count[region, None] * doubled - sums[region]) ** 2, axis=-1)
+    order = np.lexsort((ids, distance, region))
+    first = order[np.searchsorted(region[order], np.arange(n))]
+    return doubled[first] / 2, ids[first]
 
 
 def _np_steps(obstacle: np.ndarray, axis_len: int) -> tuple[np.ndarray, np.ndarray]:
@@ -177,7 +211,7 @@ def scipy_gap_map(occupied: np.ndarray, config) -> dict:
     grid = np.pad(occ, pad, constant_values=True)
     labels_ext = np.pad(labels, pad, constant_values=BORDER_LABEL)
     runs = [_np_orientation(grid, k) for k in range(4)]
-    widths, ends, ok = [], [], []
+    widths, ends, ok, offsets = [], [], [], []
     rows, cols = np.indices(grid.shape)
     for k, (back, fwd) in enumerate(runs):
         width = (back + fwd - 1) * STEP_LENGTHS[k]
@@ -197,6 +231,7 @@ def scipy_gap_map(occupied: np.ndarray, config) -> dict:
         ok.append(closed & in_range & adjacent & ~grid)
         widths.append(np.where(closed, width, np.inf))
         ends.append(end)
+        offsets.append((f - b)[..., None] / 2 * np.asarray((di, dj), float))
     crop = (slice(pad, grid.shape[0] - pad), slice(pad, grid.shape[1] - pad))
     ok = np.stack(ok)[(slice(None), *crop)]
     masked = np.where(ok, np.stack(widths)[(slice(None), *crop)], np.inf)
@@ -206,6 +241,15 @@ def scipy_gap_map(occupied: np.ndarray, config) -> dict:
         "gap_mask": gap_mask,
         "gap_width": np.where(gap_mask, masked.min(axis=0), 0.0),
         "gap_orientation": orientation,
+        "gap_middle_offset": np.where(
+            gap_mask[..., None],
+            np.take_along_axis(
+                np.stack(offsets)[(slice(None), *crop)],
+                np.maximum(orientation, 0)[None, ..., None],
+                0,
+            )[0],
+            0.0,
+        ),
         "obstacle_label": labels,
     }
     end_maps = [np.stack([e[s][crop] for e in ends]) for s in (0, 1)]
@@ -220,10 +264,7 @@ def _scipy_regions(cells: dict, end_maps, k_max: int) -> dict:
     n = min(count, k_max)
     index = np.arange(n)
     width = cells["gap_width"]
-    flat_labels = labels.ravel()
-    order = np.lexsort((np.arange(labels.size), width.ravel(), flat_labels))
-    order = order[flat_labels[order] >= 0]
-    first = order[np.searchsorted(flat_labels[order], index)]  # narrowest, lowest flat index
+    middles, first = _scipy_middles(cells, labels, n)
     k = cells["gap_orientation"].ravel()[first]
     steps = np.asarray(STEPS_IJ, dtype=float)[k][:, ::-1]
     out = _empty_regions(labels, count, k_max)
@@ -234,4 +275,5 @@ def _scipy_regions(cells: dict, end_maps, k_max: int) -> dict:
         out["region_cells"][:n] = ndimage.sum_labels(labels >= 0, labels, index)
         for s in (0, 1):
             out["region_obstacles"][:n, s] = end_maps[s].reshape(4, -1)[k, first]
+        out["region_middle_ij"][:n] = middles
     return out
