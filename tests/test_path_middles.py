@@ -49,19 +49,31 @@ def _case(rng, radius):
 
 CONFIGS = [
     PruneConfig(gap_points=g, walk=w, smooth=s)
-    for g, w, s in itertools.product(("cells", "middle"), ("farthest", "neighbours"), (0, 1))
+    for g, w, s in itertools.product(("cells", "middle"), ("farthest", "neighbours"), (1, 0))
 ]
+FAST = [CONFIGS[k] for k in (0, 3, 5, 6)]  # each option's values twice, the default first
+SLOW = [c for c in CONFIGS if c not in FAST]
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.4])
 def test_prune_matches_loop_reference(radius):
+    _check_against_reference(radius, FAST)
+
+
+@pytest.mark.slow  # four more settings, one program each (make test-slow)
+@pytest.mark.parametrize("radius", [0.0, 0.4])
+def test_prune_matches_loop_reference_other_settings(radius):
+    _check_against_reference(radius, SLOW)
+
+
+def _check_against_reference(radius, configs):
     rng = np.random.default_rng(11 if radius else 12)
     for _ in range(3):
         occ, inflated, gaps, result = _case(rng, radius)
         n = int(result.path_len)
         path = np.asarray(result.path_ij)[:n]
         crossings = GapCrossings.from_gapmap(gaps)
-        for config in CONFIGS:
+        for config in configs:
             config = with_clearance(config, radius)
             got = prune_path(
                 inflated, result.path_ij, result.path_len, gaps.gap_mask, config, crossings, occ

@@ -105,13 +105,17 @@ def gap_cells(runs: Runs, grid, labels_flat, config: GapConfig, big: int, dtype)
     ``(fwd - back) / 2`` steps along the orientation."""
     best_width = jnp.full(grid.shape, jnp.inf, dtype)
     best_k = jnp.full(grid.shape, -1, jnp.int32)
-    best_offset = jnp.zeros((*grid.shape, 2), dtype)
+    small = jnp.int16 if big < 2**14 else jnp.int32  # less memory traffic
+    best_rows = jnp.zeros(grid.shape, small)  # 2 x offset to the run middle, rows
+    best_cols = jnp.zeros(grid.shape, small)  # and columns
     for k in range(4):
         width, ok = _orientation_ok(runs, k, grid, labels_flat, config, big, dtype)
         better = ok & (width < best_width)
         best_width = jnp.where(better, width, best_width)
         best_k = jnp.where(better, k, best_k)
-        half_steps = (runs.fwd[k].astype(dtype) - runs.back[k].astype(dtype)) / 2
-        offset = half_steps[..., None] * jnp.asarray(STEPS_IJ[k], dtype)
-        best_offset = jnp.where(better[..., None], offset, best_offset)
-    return best_k, jnp.where(best_k >= 0, best_width, 0).astype(dtype), best_offset
+        diff = runs.fwd[k].astype(small) - runs.back[k].astype(small)
+        d_row, d_col = STEPS_IJ[k]
+        best_rows = jnp.where(better, diff * d_row, best_rows) if d_row else best_rows
+        best_cols = jnp.where(better, diff * d_col, best_cols)
+    offset = jnp.stack([best_rows, best_cols], axis=-1).astype(dtype) / 2
+    return best_k, jnp.where(best_k >= 0, best_width, 0).astype(dtype), offset

@@ -65,8 +65,9 @@ def _middle_cell(run_middle, at_min, seg, k_max: int, dtype) -> jax.Array:
     """(K,) flat index of the narrowest cell whose run middle is nearest the mean of the
     narrowest cells' run middles (0 for empty slots).
 
-    Distances compare ``n * 2 m - sum(2 m)`` (n narrowest cells, run middles m): integers,
-    so ties are exact and broken by the lowest raster index."""
+    Distances compare ``n * 2 m - sum(2 m)`` (n narrowest cells, run middles m): integer
+    values, so symmetric ties compare equal (exact below 2**24 in float32, 2**53 in
+    float64); ties go to the lowest raster index."""
     seg = jnp.where(at_min, seg, k_max)
     doubled = 2 * run_middle  # run middles are half-integers
     ones = jnp.ones_like(doubled[:, :1])
