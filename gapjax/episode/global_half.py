@@ -89,6 +89,8 @@ def plan_paths(
       planner: "classical" or "gap" (static).
       pruning: "sight" (line of sight) or "gap" (gap points, needs ``guide``); static; None =
         "gap" for the gap planner, else "sight".
+      obstacles: (H, W) bool un-inflated grid (traced), needed when
+        ``prune_config.keep_clearance`` is set (`gapjax.path.with_clearance`).
 
     Returns:
       `GlobalPath` with a leading axis of N. The gap route's room graph is computed once for

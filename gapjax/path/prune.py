@@ -352,7 +352,8 @@ def prune_path(
 
     Returns:
       `PrunedPath` whose waypoints are start, some gap points, re-inserted path nodes where
-      no later candidate is in sight, and the goal.
+      no later candidate is in sight, and the goal; with ``config.smooth``, only those of
+      them whose neighbours do not see each other.
     """
     path_ij = jnp.asarray(path_ij, jnp.int32)
     sight = _sight(occupied_inflated, obstacles, config)
