@@ -72,7 +72,9 @@ class StoredJit:
         return getattr(self._jitted, name)
 
     def __call__(self, *args, **kwargs):
-        program, leaves = self._program(args, kwargs)
+        if _STORE["folder"] is None:  # no store open: plain jit, no key to compute
+            return self._jitted(*args, **kwargs)
+        program, leaves = self._program(self._key(args, kwargs))
         if program is None:
             return self._jitted(*args, **kwargs)
         exported, out_tree = program
@@ -83,11 +85,12 @@ class StoredJit:
         ``lower(*args, **kwargs).compile()``, its program from the open store when there is
         one), compiled once per process for each; call it with the non-static arguments,
         positionally."""
-        key = self._key(args, kwargs)[0]
+        keyed = self._key(args, kwargs)
+        key = keyed[0]
         cached = self._compiled.get((key, _STORE["folder"])) if key is not None else None
         if cached is not None:
             return cached
-        program, leaves = self._program(args, kwargs)
+        program, leaves = self._program(keyed)
         if program is None:
             bound = self._signature.bind(*args, **kwargs)
             bound.apply_defaults()  # all positional: called with the dynamic ones in order
@@ -118,13 +121,14 @@ class StoredJit:
         leaves, treedef = jax.tree.flatten(dynamic)
         return _program_key(self._name, statics, treedef, leaves), statics, treedef, leaves
 
-    def _program(self, args, kwargs):
+    def _program(self, keyed):
         """((exported, output treedef), flat dynamic arguments) from the open store
-        (exported there first when missing), or (None, None) for a plain jit call."""
+        (exported there first when missing), or (None, None) for a plain jit call;
+        ``keyed`` is `_key`'s tuple for the call's arguments."""
         folder = _STORE["folder"]
         if folder is None:
             return None, None
-        key, statics, treedef, leaves = self._key(args, kwargs)
+        key, statics, treedef, leaves = keyed
         if key is None or key in _STORE["failed"]:
             return None, None
         program = _STORE["loaded"].get(key) or _read(folder, key)

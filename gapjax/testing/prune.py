@@ -10,19 +10,9 @@ import numpy as np
 
 
 def segment_touches_square(a, b, i: int, j: int) -> bool:
-    """Exact (Fraction) Liang-Barsky test: does the segment between the centres of cells a
-    and b meet the closed unit square of cell (i, j)?"""
-    p0 = [Fraction(2 * a[0] + 1, 2), Fraction(2 * a[1] + 1, 2)]
-    d = [Fraction(b[0] - a[0]), Fraction(b[1] - a[1])]
-    lo, hi = Fraction(0), Fraction(1)
-    for axis, (low, high) in enumerate([(i, i + 1), (j, j + 1)]):
-        if d[axis] == 0:
-            if not low <= p0[axis] <= high:
-                return False
-            continue
-        t0, t1 = (low - p0[axis]) / d[axis], (high - p0[axis]) / d[axis]
-        lo, hi = max(lo, min(t0, t1)), min(hi, max(t0, t1))
-    return lo <= hi
+    """Exact test: does the segment between the centres of cells a and b meet the closed
+    unit square of cell (i, j)? (`_meets` with the centres at the integers.)"""
+    return _meets(a, b, (i, j))
 
 
 def los_reference(occ, a, b) -> bool:
