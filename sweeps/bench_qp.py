@@ -6,9 +6,13 @@ For N segments (default 10, 50, 200) on the same random zig-zag waypoints, times
   a LAPACK banded solve of the same joint system (scipy ``solve_banded``, the O(N) limit),
   and the sparse QP through `gapjax.trajectory.qp` (ProxQP) and qpsolvers (osqp, clarabel,
   piqp, proxqp dense);
-* corridor: tight boxes (segment bounding box + margin) so that constraints bind;
-  `gapjax.trajectory.qp` cold (ProxQP sparse via qpsolvers), its `WarmQP` re-solve after
-  moving the waypoints by a few millimetres, and the same peers.
+* corridor: tight boxes (segment bounding box + margin) so that constraints bind, the default
+  objective (squared jerk + chord tracking, ``TrajectoryConfig.tracking_time_s``);
+  `gapjax.trajectory.qp` cold (ProxQP through proxsuite with row generation, the default;
+  every row; through qpsolvers), its `WarmQP` re-solve after moving the waypoints by a few
+  millimetres, the same peers, and the squared jerk alone (the objective of runs before
+  the tracking term). The equality-only part solves the squared jerk alone, the banded
+  solve's objective.
 
 Prints median milliseconds, ratios to the banded LAPACK / gapjax proxqp rows and the max
 control-point difference to the reference solution; writes ``<out>/bench_qp.json``.
@@ -157,9 +161,11 @@ def diff_to(ref, value) -> float:
     return math.inf if value is None else float(np.max(np.abs(np.asarray(value) - ref)))
 
 
-def forms(waypoints, durations, boxes):
+EQ19 = tj.TrajectoryConfig(tracking_time_s=None)  # squared jerk alone: the banded solve's
+
+
+def forms(waypoints, durations, boxes, config):
     """The two QP forms of the same trajectory problem: name -> (problem, x -> cp)."""
-    config = tj.TrajectoryConfig()
     fixed = np.ones(len(waypoints), bool)
     lo, hi = boxes if boxes is not None else (None, None)
     cp_problem = assemble.build_qp(waypoints, fixed, durations, config, None, lo, hi)
@@ -173,6 +179,7 @@ def forms(waypoints, durations, boxes):
 
 GAPJAX_VARIANTS = (
     ("hermite", qp.QPConfig(interface="proxsuite")),
+    ("hermite", qp.QPConfig(interface="proxsuite", row_generation=False)),
     ("hermite", qp.QPConfig(interface="proxsuite", preconditioner=True)),
     ("hermite", qp.QPConfig(interface="qpsolvers")),
     ("control_points", qp.QPConfig(interface="qpsolvers")),
@@ -189,6 +196,7 @@ def qp_rows(n_seg, kind, problems, ref, repeats):
         ms = median_ms(lambda p=problem, c=config: qp.solve_qp(p, c), repeats)
         name = f"gapjax.qp proxqp {config.interface} {form}"
         name += " precond" if config.preconditioner else ""
+        name += "" if config.row_generation else " all rows"
         note = f"{result.message}, {result.iterations} it"
         rows.append(row(n_seg, kind, name, ms, diff_to(ref, to_cp(result.x)), note))
     for form, (problem, to_cp) in problems.items():
@@ -234,14 +242,14 @@ def bench_equality(n_seg, waypoints, durations, batch, repeats, compile_s):
     )
     name, note = "LAPACK solve_banded + control points", "solve + Hermite->Bernstein (numpy)"
     rows.append(row(n_seg, "eq", name, single["lapack_cp"], lapack_diff, note))
-    rows += qp_rows(n_seg, "eq", forms(waypoints, durations, None), ref, repeats)
+    rows += qp_rows(n_seg, "eq", forms(waypoints, durations, None, EQ19), ref, repeats)
     return rows
 
 
 def bench_corridor(n_seg, waypoints, durations, margin, repeats):
     config = tj.TrajectoryConfig()
     boxes = tight_boxes(waypoints, margin)
-    problems = forms(waypoints, durations, boxes)
+    problems = forms(waypoints, durations, boxes, config)
     problem, to_cp = problems["hermite"]
     result = qp.solve_qp(problem, qp.QPConfig(interface="proxsuite"))
     ref = to_cp(result.x)
@@ -253,10 +261,21 @@ def bench_corridor(n_seg, waypoints, durations, margin, repeats):
     rows = [row(n_seg, "corridor", "gapjax build_hermite_qp (assembly)", build_ms, 0.0)]
     rows += qp_rows(n_seg, "corridor", problems, ref, repeats)
     rows.append(warm_row(n_seg, waypoints, durations, boxes, problem, result, repeats))
+    rows.append(eq19_row(n_seg, waypoints, durations, boxes, repeats))
     active = int(np.sum(np.isclose(problem.C @ result.x, problem.l, atol=1e-7)))
     active += int(np.sum(np.isclose(problem.C @ result.x, problem.u, atol=1e-7)))
     rows[1]["note"] += f"; {active} active box rows of {problem.C.shape[0]}"
     return rows
+
+
+def eq19_row(n_seg, waypoints, durations, boxes, repeats):
+    """The corridor QP with the squared jerk alone (no chord tracking; the objective of the
+    runs before it), against its own solution: timing only."""
+    problem = forms(waypoints, durations, boxes, EQ19)["hermite"][0]
+    result = qp.solve_qp(problem, qp.QPConfig(interface="proxsuite"))
+    ms = median_ms(lambda: qp.solve_qp(problem, qp.QPConfig(interface="proxsuite")), repeats)
+    note = f"{result.message}, {result.iterations} it; another objective: no diff"
+    return row(n_seg, "corridor", "gapjax.qp proxqp proxsuite hermite Eq 19 alone", ms, 0.0, note)
 
 
 def warm_row(n_seg, waypoints, durations, boxes, problem, cold, repeats):
@@ -334,6 +353,17 @@ def goal_checks(rows) -> dict:
             batched, None if lapack is None else 3 * lapack
         ),
         "banded_single_N200_over_lapack": None if None in (single, lapack) else single / lapack,
+    }
+
+
+def city_goals(city: dict) -> dict:
+    """Issue 15's goals on the city part: every QP converges, median QP time <= 5 ms."""
+    summary = city["summary"]
+    if summary is None:
+        return {"city_all_converged": None, "city_median_le_5ms": None}
+    return {
+        "city_all_converged": summary["converged"] == summary["queries"],
+        "city_median_le_5ms": summary["median_gapjax_ms"] <= 5.0,
     }
 
 
@@ -435,8 +465,8 @@ def main(argv=None):
     add_ratios(rows)
     print_table(rows)
     print("compile / first call [s]:", {k: round(v, 3) for k, v in compile_s.items()})
-    print("goals:", goal_checks(rows))
     city = {"rows": [], "summary": None} if args.no_city else city_part(args.quick)
+    print("goals:", goal_checks(rows) | city_goals(city))
     print("city map (Boston_0_256, longest queries):", json.dumps(city["summary"]))
     for r in city["rows"]:
         print(
@@ -455,7 +485,7 @@ def main(argv=None):
         "float64": True,
         "compile_s": compile_s,
         "rows": rows,
-        "goals": goal_checks(rows),
+        "goals": goal_checks(rows) | city_goals(city),
         "city": city,
     }
     (out / "bench_qp.json").write_text(json.dumps(payload, indent=2))

@@ -17,7 +17,8 @@ Query sets (robot radius 0.25 m): generated narrow-gap scenarios (`narrow_gap_sc
 30 x 30 cells at 1/3 m) of ``--seed`` (``--choice-count`` of them: the set the pruning
 default was chosen on) and of ``--seed + 1`` (``--count``: the report set, never used for a
 choice), the reconstructed paper scenarios 1-4, and ``--movingai`` queries of den312d and
-Berlin_1_256 (evenly spaced rows of their scen files, 1 m per cell).
+Berlin_1_256 (evenly spaced rows of their scen files, 1 m per cell) and ``--movingai`` test
+maps of each shared MPD gap file (`mpd_queries`).
 
 Summaries per set: per reading the median pruned length, turning points and clearance, the
 count of found paths whose polyline comes within the robot radius of an obstacle (clearance
@@ -57,6 +58,7 @@ from gapjax.testing.bench import machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPF = ROOT / "tests" / "data" / "movingai" / "mapf"
+MPD = ROOT / "tests" / "data" / "mpd"
 ROBOT = RobotConfig(radius_m=0.25)
 READINGS = {  # name: (pipeline, pruning settings)
     "conventional": ("conventional", PruneConfig()),
@@ -99,7 +101,27 @@ def query_sets(sizes: tuple[int, int, int, int], only: str | None = None) -> dic
                 ends = (scen.start_xy[k][::-1], scen.goal_xy[k][::-1])  # (row, col)
                 real.append((make_grid(grid.occupied, 1.0), *ends))
         sets["movingai"] = real
+    if movingai and only in (None, "mpd"):
+        sets["mpd"] = mpd_queries(movingai)
     return sets
+
+
+def mpd_queries(per_file: int) -> list:
+    """The first ``per_file`` test maps of each shared MPD gap file (1/3 m cells, like the
+    generated scenarios), from the cell farthest from the dataset's goal (among those with
+    room for the robot) to the goal."""
+    from gapjax.maps import inflate, load_mpd
+
+    out = []
+    for path in sorted(MPD.glob("*.npz")):
+        maps = load_mpd(path, "test")
+        for k in range(min(per_file, len(maps.occupied))):
+            grid = make_grid(maps.occupied[k], 1.0 / 3.0)
+            room = ~np.asarray(inflate(grid.occupied, ROBOT.radius_m / float(grid.resolution)))
+            reach = np.where(room & np.isfinite(maps.distance[k]), maps.distance[k], -1.0)
+            start = np.unravel_index(int(np.argmax(reach)), reach.shape)
+            out.append((grid, np.asarray(start), np.asarray(maps.goal_ij[k])))
+    return out
 
 
 def _free_for_robot(grid, cell_ij) -> bool:
@@ -228,7 +250,7 @@ def main(argv=None) -> dict:
     report = {"machine": machine(), "quick": args.quick, "robot_radius_m": ROBOT.radius_m}
     report["readings"] = {k: [p, dataclasses.asdict(c)] for k, (p, c) in READINGS.items()}
     names = [f"choice_seed{args.seed}", f"report_seed{args.seed + 1}", "paper"]
-    names += ["movingai"] if sizes[3] else []
+    names += ["movingai", "mpd"] if sizes[3] else []
     jobs = [(name, reading) for name in names for reading in READINGS]
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         results = list(pool.map(lambda job: _run_child(*job, sizes), jobs))

@@ -21,6 +21,8 @@ def test_bench_qp_quick(tmp_path):
         ("eq", "gapjax banded jit"),
         ("eq", "LAPACK solve_banded"),
         ("corridor", "gapjax.qp proxqp proxsuite hermite"),
+        ("corridor", "gapjax.qp proxqp proxsuite hermite all rows"),
+        ("corridor", "gapjax.qp proxqp proxsuite hermite Eq 19 alone"),
         ("corridor", "gapjax.qp WarmQP re-solve hermite"),
         ("corridor", "qpsolvers piqp hermite"),
     ]:

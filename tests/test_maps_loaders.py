@@ -204,6 +204,13 @@ def test_mpd_splits(data_dir, name, split, count):
     assert np.all(raw[f"arr_{first + 1}"][np.arange(count), 0, rows, cols] == 1)
     assert not maps.occupied[np.arange(count), rows, cols].any()  # goals are free
     assert np.all(maps.distance[np.arange(count), rows, cols] == 0)
+    assert np.all(np.isinf(maps.distance[maps.occupied]))
+    for distance in maps.distance[:3]:  # unit moves, 8-connected: one less at a neighbour
+        padded = np.pad(distance, 1, constant_values=np.inf)
+        shifts = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
+        best = np.min([padded[1 + a : 33 + a, 1 + b : 33 + b] for a, b in shifts], axis=0)
+        moving = np.isfinite(distance) & (distance > 0)
+        np.testing.assert_array_equal(best[moving], distance[moving] - 1)
 
 
 def test_mpd_bad_file(data_dir):

@@ -10,7 +10,7 @@ from helpers import run_script
 def test_paths_study_quick(tmp_path):
     run_script("paths_study", "--quick", "--out", str(tmp_path))
     report = json.loads((tmp_path / "paths_study_quick.json").read_text())
-    assert set(report["sets"]) == {"choice_seed2", "report_seed3", "paper", "movingai"}
+    assert set(report["sets"]) == {"choice_seed2", "report_seed3", "paper", "movingai", "mpd"}
     for part in report["sets"].values():
         summary = part["summary"]
         assert set(part["rows"]) == set(report["readings"])

@@ -20,6 +20,7 @@ from gapjax.testing.traces import count_traces
 from gapjax.trajectory import assemble, corridor, guidance
 
 CFG = tj.TrajectoryConfig()
+MIN_JERK = tj.TrajectoryConfig(tracking_time_s=None)  # Eq 19 alone, as the banded solve
 
 
 def random_waypoints(seed, n_seg):
@@ -154,7 +155,7 @@ def test_banded_equals_dense_kkt():
     wp = random_waypoints(8, 12)
     durations = tj.allocate_times(jnp.asarray(wp), CFG)
     traj = tj.min_jerk_banded(jnp.asarray(wp), durations)
-    problem = assemble.build_qp(wp, np.ones(13, bool), np.asarray(durations), CFG)
+    problem = assemble.build_qp(wp, np.ones(13, bool), np.asarray(durations), MIN_JERK)
     ref = assemble.control_points_from_qp(solve_kkt(problem), 12)
     np.testing.assert_allclose(traj.control_points, ref, atol=1e-9)
 
@@ -167,7 +168,7 @@ def test_banded_start_velocity():
     _, vel, acc = tj.evaluate(traj, jnp.array([0.0, float(tj.duration(traj))]))
     np.testing.assert_allclose(vel, [v0, [0, 0]], atol=1e-10)
     np.testing.assert_allclose(acc, 0.0, atol=1e-10)
-    problem = assemble.build_qp(wp, np.ones(6, bool), np.asarray(durations), CFG, v0)
+    problem = assemble.build_qp(wp, np.ones(6, bool), np.asarray(durations), MIN_JERK, v0)
     np.testing.assert_allclose(
         traj.control_points, assemble.control_points_from_qp(solve_kkt(problem), 5), atol=1e-9
     )

@@ -1,6 +1,8 @@
 """Tests of gapjax.trajectory.qp and the corridor QP: KKT residuals, proxsuite called
 directly, the banded min-jerk solve, warm-started re-solves and failure statuses."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -16,6 +18,7 @@ from gapjax.trajectory import assemble, qp
 from gapjax.trajectory import vjp as tv
 
 CFG = tj.TrajectoryConfig()
+MIN_JERK = tj.TrajectoryConfig(tracking_time_s=None)  # Eq 19 alone, as the banded solve
 
 
 def random_qp(seed, n=30, m=8, box=True):
@@ -50,7 +53,7 @@ def test_equality_only_trajectory_qp_equals_banded(form, interface):
     wp = np.cumsum(rng.uniform(0.3, 1.2, size=(21, 2)) * np.array([1, -1]), axis=0)
     durations = tj.allocate_times(jnp.asarray(wp), CFG)
     banded = tj.min_jerk_banded(jnp.asarray(wp), durations)
-    config = tj.TrajectoryConfig(qp_form=form, qp_interface=interface)
+    config = dataclasses.replace(MIN_JERK, qp_form=form, qp_interface=interface)
     control_points, result = tj.solve_corridor_qp(wp, np.ones(21, bool), durations, config)
     assert result.status == Status.OK
     np.testing.assert_allclose(control_points, banded.control_points, atol=1e-8)
@@ -155,7 +158,8 @@ def test_hermite_form_matches_control_point_form_and_clarabel(continuity):
     assert np.abs(banded - cp).max() > 1e-3  # the boxes bind
 
 
-def test_corridor_qp_custom_vjp_matches_finite_differences():
+@pytest.mark.parametrize("config", [CFG, MIN_JERK], ids=["tracking", "min_jerk"])
+def test_corridor_qp_custom_vjp_matches_finite_differences(config):
     rng = np.random.default_rng(6)
     angle = np.cumsum(rng.uniform(-1.2, 1.2, 6))
     steps = rng.uniform(0.5, 1.5, (6, 1)) * np.stack([np.cos(angle), np.sin(angle)], -1)
@@ -165,10 +169,10 @@ def test_corridor_qp_custom_vjp_matches_finite_differences():
     hi = jnp.maximum(wp[:-1], wp[1:]) + 0.02
 
     def loss(w, low, high):
-        cp, _ = tv.corridor_control_points(w, durations, low, high, CFG)
+        cp, _ = tv.corridor_control_points(w, durations, low, high, config)
         return jnp.sum(jnp.sin(3 * cp))
 
-    cp, status = tv.corridor_control_points(wp, durations, lo, hi, CFG)
+    cp, status = tv.corridor_control_points(wp, durations, lo, hi, config)
     assert int(status) == 0
     banded = tj.min_jerk_banded(wp, durations).control_points
     assert float(jnp.max(jnp.abs(cp - banded))) > 1e-3  # boxes bind: a real QP gradient
@@ -181,7 +185,7 @@ def test_corridor_qp_custom_vjp_matches_finite_differences():
         plus[i], minus[i] = args[i] + eps * direction, args[i] - eps * direction
         fd = (loss(*plus) - loss(*minus)) / (2 * eps)
         assert np.isclose(jnp.vdot(grad, direction), fd, rtol=1e-5), i
-    batched = jax.vmap(lambda w: tv.corridor_control_points(w, durations, lo, hi, CFG)[0])
+    batched = jax.vmap(lambda w: tv.corridor_control_points(w, durations, lo, hi, config)[0])
     np.testing.assert_allclose(batched(jnp.stack([wp, wp + 0.001]))[0], cp, atol=1e-12)
 
 
@@ -213,3 +217,95 @@ def test_a_qp_with_a_large_objective_converges(interface):
     result = qp.solve_qp(problem, qp.QPConfig(interface=interface))
     assert result.status == Status.OK, result.message
     np.testing.assert_allclose(result.x, np.minimum(1e4, upper), rtol=1e-9, atol=1e-6)
+
+
+def _integrals(control_points, durations, points, nodes: int = 8):
+    """(int |jerk|^2 dt, int |p - chord|^2 dt) by Gauss-Legendre on each piece (exact:
+    the integrands are polynomials of degree <= 10), through scipy's BPoly."""
+    from gapjax.testing import bpoly
+
+    curve = bpoly(tj.Trajectory(control_points, durations))
+    jerk = curve.derivative(3)
+    s, weights = np.polynomial.legendre.leggauss(nodes)
+    s, weights = (s + 1) / 2, weights / 2
+    starts = np.concatenate([[0.0], np.cumsum(durations)])
+    jerk_sq = track_sq = 0.0
+    for k, length in enumerate(durations):
+        t = starts[k] + length * s
+        chord = points[k] + s[:, None] * (points[k + 1] - points[k])
+        jerk_sq += length * weights @ np.sum(jerk(t) ** 2, axis=1)
+        track_sq += length * weights @ np.sum((curve(t) - chord) ** 2, axis=1)
+    return jerk_sq, track_sq
+
+
+def test_objective_is_squared_jerk_plus_chord_tracking():
+    rng = np.random.default_rng(11)
+    points = np.cumsum(rng.uniform(-1.0, 2.0, (6, 2)), axis=0)
+    durations = rng.uniform(0.5, 3.0, 5)
+    config = tj.TrajectoryConfig(tracking_time_s=1.7)
+    m, t = assemble.objective_terms(points, durations, config)
+    r = assemble.chord_control_points(points)
+    weight = 1.7**-6
+    constant = weight * np.einsum(
+        "id,ij,jd->", r, assemble.tracking_matrix(durations, config).toarray() / weight, r
+    )
+    for _ in range(3):
+        cp = rng.normal(size=(5, 6, 2)) * 2.0
+        c = cp.reshape(-1, 2)
+        ours = np.einsum("id,ij,jd->", c, m.toarray(), c) - 2 * np.sum(t * c) + constant
+        jerk_sq, track_sq = _integrals(cp, durations, points)
+        np.testing.assert_allclose(ours, jerk_sq + weight * track_sq, rtol=1e-10)
+    untracked, zero = assemble.objective_terms(points, durations, MIN_JERK)
+    cp = rng.normal(size=(5, 6, 2))
+    c = cp.reshape(-1, 2)
+    np.testing.assert_allclose(
+        np.einsum("id,ij,jd->", c, untracked.toarray(), c),
+        _integrals(cp, durations, points)[0],
+        rtol=1e-10,
+    )
+    assert np.all(zero == 0)
+
+
+@pytest.mark.parametrize("interface", ["proxsuite", "qpsolvers"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_row_generation_finds_the_all_rows_minimizer(seed, interface):
+    pytest.importorskip("clarabel")  # a [bench] extra
+    rng = np.random.default_rng(seed)
+    angle = np.cumsum(rng.uniform(-1.4, 1.4, 12))
+    steps = rng.uniform(0.5, 2.0, (12, 1)) * np.stack([np.cos(angle), np.sin(angle)], -1)
+    wp = np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+    fixed = rng.uniform(size=13) < 0.5  # free joints: the corridor's split points
+    fixed[[0, -1]] = True
+    durations = np.asarray(tj.allocate_times(jnp.asarray(wp), CFG))
+    lo, hi = np.minimum(wp[:-1], wp[1:]) - 0.05, np.maximum(wp[:-1], wp[1:]) + 0.05
+    problem = assemble.build_hermite_qp(wp, fixed, durations, CFG, None, lo, hi).problem
+    every = qp.solve_qp(problem, qp.QPConfig(interface=interface, row_generation=False))
+    grown = qp.solve_qp(problem, qp.QPConfig(interface=interface))
+    assert every.status == grown.status == Status.OK, grown.message
+    values = problem.C @ grown.x
+    assert np.all(values >= problem.l - 1e-9) and np.all(values <= problem.u + 1e-9)
+    free = qp.solve_qp(problem._replace(C=None, l=None, u=None)).x
+    assert np.sum((problem.C @ free < problem.l) | (problem.C @ free > problem.u)) >= 3  # rows bind
+    clarabel = qpsolvers.solve_problem(
+        qp.to_qpsolvers(problem),
+        solver="clarabel",
+        tol_gap_abs=1e-12,
+        tol_gap_rel=1e-12,
+        tol_feas=1e-12,
+    )
+    np.testing.assert_allclose(grown.x, clarabel.x, atol=1e-6)
+    np.testing.assert_allclose(grown.x, every.x, atol=1e-6)
+
+
+def test_free_joint_between_boxes_that_do_not_meet_is_infeasible():
+    wp = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    fixed = np.array([True, False, True])
+    lo = np.array([[-0.1, -0.1], [1.5, -0.1]])  # the free joint would have to be in both
+    hi = np.array([[1.2, 0.1], [2.1, 0.1]])
+    cp, result = tj.solve_corridor_qp(wp, fixed, np.ones(2), CFG, None, lo, hi)
+    assert result.status == Status.INFEASIBLE and "do not meet" in result.message
+    assert np.all(cp == 0.0)
+    hi[0, 0] = 1.6  # now they overlap on x in [1.5, 1.6]
+    cp, result = tj.solve_corridor_qp(wp, fixed, np.ones(2), CFG, None, lo, hi)
+    assert result.status == Status.OK, result.message
+    assert 1.5 - 1e-8 <= cp[0, 5, 0] <= 1.6 + 1e-8

@@ -289,6 +289,7 @@ def load_npy(path, resolution: float = 1.0) -> Grid:
 
 
 MPD_SPLITS = {"train": 0, "validation": 4, "test": 8}
+MPD_UNREACHABLE = 1024.0  # the files' (negated) distance of obstacles and unreachable cells
 
 
 class MPDMaps(NamedTuple):
@@ -298,7 +299,8 @@ class MPDMaps(NamedTuple):
       occupied: (N, H, W) bool, True = obstacle (the file stores 1 = free).
       goal_ij: (N, 2) int, the goal cell (row, col) of each map.
       distance: (N, H, W) float, optimal distance-to-goal under the dataset's own cost rule
-        (every move costs 1, corner cutting allowed).
+        (every move costs 1, corner cutting allowed); inf on obstacles and unreachable cells
+        (the file stores the negated distance, with -1024 there).
     """
 
     occupied: np.ndarray
@@ -323,7 +325,9 @@ def load_mpd(path, split: str = "test") -> MPDMaps:
         raise MapFormatError(path, f"unexpected array shapes {maps.shape}, {goals.shape}")
     goal_flat = goals.reshape(len(maps), -1).argmax(axis=1)
     goal_ij = np.stack(np.unravel_index(goal_flat, maps.shape[1:]), axis=-1)
-    return MPDMaps(maps == 0, goal_ij, dist[:, 0])
+    distance = -np.asarray(dist[:, 0], dtype=float)
+    distance[distance >= MPD_UNREACHABLE] = np.inf
+    return MPDMaps(maps == 0, goal_ij, distance)
 
 
 _LOADERS = {

@@ -4,6 +4,14 @@ Two equivalent forms with the same minimizer: `build_hermite_qp` (the default: j
 velocities and accelerations as variables, C0-C2 by construction) and `build_qp` (all
 Bernstein control points as variables, continuity as equalities). Box constraints on all six
 control points of a piece keep the whole piece inside its box (convex hull property).
+
+The objective, per axis over the control points ``c`` (6K,), is the squared jerk plus the
+chord-tracking term of ``TrajectoryConfig.tracking_time_s`` (weight ``w = tau^-6``)::
+
+    c' J c + w (c - r)' D (c - r),    J = blockdiag(T_k^-5 Q),  D = blockdiag(T_k G)
+
+with ``r`` the control points of each piece's chord (`chord_control_points`), Q the unit jerk
+cost and G the Bernstein Gram matrix (`gapjax.trajectory.bernstein`).
 """
 
 from __future__ import annotations
@@ -14,7 +22,13 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from gapjax.trajectory.bernstein import DEGREE, HERMITE_POWERS, hermite_unit, jerk_cost_matrix
+from gapjax.trajectory.bernstein import (
+    DEGREE,
+    HERMITE_POWERS,
+    gram_matrix,
+    hermite_unit,
+    jerk_cost_matrix,
+)
 from gapjax.trajectory.config import TrajectoryConfig
 from gapjax.trajectory.qp import QPProblem
 
@@ -22,6 +36,40 @@ from gapjax.trajectory.qp import QPProblem
 def _difference_weights(order: int) -> np.ndarray:
     """Forward-difference weights (order+1,): ``Delta^d c_0 = sum_i w_i c_i``."""
     return np.array([(-1.0) ** (order - i) * math.comb(order, i) for i in range(order + 1)])
+
+
+def tracking_weight(config: TrajectoryConfig) -> float:
+    """``tracking_time_s^-6`` [1/s^6], 0 without tracking."""
+    tau = config.tracking_time_s
+    return 0.0 if tau is None else float(tau) ** -6.0
+
+
+def chord_control_points(points) -> np.ndarray:
+    """(6K, 2) control points of the straight pieces ``points[k] -> points[k + 1]`` at
+    uniform speed (control point i at fraction i / 5)."""
+    points = np.asarray(points, dtype=float)
+    frac = np.arange(DEGREE + 1)[None, :, None] / DEGREE
+    chords = points[:-1, None, :] + frac * (points[1:] - points[:-1])[:, None, :]
+    return chords.reshape(-1, 2)
+
+
+def tracking_matrix(durations, config: TrajectoryConfig) -> sp.csr_matrix | None:
+    """``w D`` (6K, 6K): the tracking term's matrix per axis; None without tracking."""
+    w = tracking_weight(config)
+    if w == 0.0:
+        return None
+    return sp.kron(sp.diags(w * np.asarray(durations, dtype=float)), gram_matrix(), format="csr")
+
+
+def objective_terms(points, durations, config: TrajectoryConfig):
+    """(M (6K, 6K) csr, t (6K, 2)): the objective per axis is ``c' M c - 2 t' c`` + const
+    (``M = J + w D``, ``t = w D r``; module docstring)."""
+    durations = np.asarray(durations, dtype=float)
+    cost = sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csr")
+    track = tracking_matrix(durations, config)
+    if track is None:
+        return cost, np.zeros((cost.shape[0], 2))
+    return (cost + track).tocsr(), track @ chord_control_points(points)
 
 
 class SparseRows:
@@ -92,13 +140,15 @@ def build_qp(
     """Sparse QP of Eq 19 over all control points (x axis block, then y), as a `QPProblem`.
 
     Variables: ``x[a * 6K + 6 k + i]`` = control point i of piece k on axis a. Objective: the
-    exact squared-jerk integral (scaled to unit mean diagonal; the minimizer is unchanged).
+    exact squared-jerk integral plus the chord tracking of ``config.tracking_time_s``
+    (`objective_terms`; scaled to unit mean diagonal, the minimizer is unchanged).
     Equalities: positions at fixed joints, C0 at free joints, C1..C``config.continuity`` at
     interior joints, boundary velocity / acceleration. Boxes: all six control points of
     piece k inside ``[box_lo[k], box_hi[k]]`` (convex hull => the whole piece inside).
 
     Args:
-      points_world: (K+1, 2) joint positions [m] (only fixed ones are imposed).
+      points_world: (K+1, 2) joint positions [m]: fixed ones are imposed, all of them give
+        the pieces' chords of the tracking term.
       fixed: (K+1,) bool; both ends must be fixed.
       durations: (K,) positive [s].
       config: static settings (continuity).
@@ -112,8 +162,8 @@ def build_qp(
     durations = np.asarray(durations, dtype=float)
     v0 = np.zeros(2) if start_velocity is None else np.asarray(start_velocity, dtype=float)
     k = durations.shape[0]
-    p_axis = sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csc")
-    p_axis = p_axis / p_axis.diagonal().mean()
+    p_axis, target = objective_terms(points, durations, config)
+    scale = p_axis.diagonal().mean()
     rows = SparseRows()
     _position_rows(rows, points, np.asarray(fixed, dtype=bool))
     continuity_rows(rows, durations, config.continuity)
@@ -128,8 +178,8 @@ def build_qp(
         lb = np.repeat(np.asarray(box_lo_world, dtype=float).T, 6, axis=1).reshape(-1)
         ub = np.repeat(np.asarray(box_hi_world, dtype=float).T, 6, axis=1).reshape(-1)
     return QPProblem(
-        P=sp.block_diag([p_axis, p_axis], format="csc"),
-        q=np.zeros(12 * k),
+        P=sp.block_diag([p_axis / scale] * 2, format="csc"),
+        q=-(target / scale).T.reshape(-1),
         A=sp.block_diag([a_axis, a_axis], format="csc"),
         b=np.concatenate([rhs[:, 0], rhs[:, 1]]),
         lb=lb,
@@ -152,7 +202,9 @@ class HermiteQP(NamedTuple):
       problem: `gapjax.trajectory.qp.QPProblem` over ``x = [z_x, z_y]``; boxes are rows of ``C``.
       basis: (6K, n) sparse map, shared by both axes.
       offset: (6K, 2) contribution of the known joint values.
-      feasible: False when a control point fixed by the data (a waypoint) leaves its box.
+      feasible: False when a control point fixed by the data (a waypoint) leaves its box, or
+        the two boxes of a free joint do not meet (a QP solver can run to its iteration cap
+        on such problems instead of reporting them).
       message: why not.
     """
 
@@ -211,6 +263,13 @@ def _box_rows(basis, offset, box_lo_world, box_hi_world):
     return c, lo[moving] - offset[moving], hi[moving] - offset[moving], bool(fits)
 
 
+def _free_joints_fit(fixed, box_lo_world, box_hi_world) -> bool:
+    """Each free joint's two boxes meet (its position must lie in both)."""
+    free = np.flatnonzero(~fixed[1:-1]) + 1
+    lo, hi = np.asarray(box_lo_world, dtype=float), np.asarray(box_hi_world, dtype=float)
+    return bool(np.all(np.maximum(lo[free - 1], lo[free]) <= np.minimum(hi[free - 1], hi[free])))
+
+
 def higher_continuity_matrix(durations, continuity: int, n_control_points: int):
     """Rows of the C3..C``continuity`` joint equalities over one axis' control points (csr).
 
@@ -235,20 +294,20 @@ def build_hermite_qp(
 ) -> HermiteQP:
     """The QP of `build_qp` in joint variables (smaller, no C0-C2 equalities; the default).
 
-    Same arguments as `build_qp`. Objective ``1/2 z' (B' Pc B) z + (B' Pc o)' z`` with
-    ``Pc`` the control-point jerk cost, scaled to unit mean diagonal; C3/C4 equalities when
-    ``config.continuity > 2``; box rows ``lo - o <= B z <= hi - o`` for every control point
-    that depends on a variable.
+    Same arguments as `build_qp`. Objective ``1/2 z' (B' M B) z + (B' (M o - t))' z`` with
+    ``M``, ``t`` the control-point terms of `objective_terms`, scaled to unit mean diagonal;
+    C3/C4 equalities when ``config.continuity > 2``; box rows ``lo - o <= B z <= hi - o``
+    for every control point that depends on a variable.
     """
     points = np.asarray(points_world, dtype=float)
     durations = np.asarray(durations, dtype=float)
     fixed = np.asarray(fixed, dtype=bool)
     v0 = np.zeros(2) if start_velocity is None else np.asarray(start_velocity, dtype=float)
     basis, offset = _hermite_basis(points, fixed, durations, v0)
-    cost = sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csr")
+    cost, target = objective_terms(points, durations, config)
     p_axis = (basis.T @ cost @ basis).tocsc()
     scale = max(float(p_axis.diagonal().mean()), 1e-300) if p_axis.shape[0] else 1.0
-    q_axis = (basis.T @ (cost @ offset)) / scale
+    q_axis = (basis.T @ (cost @ offset - target)) / scale
     parts = {"P": sp.block_diag([p_axis / scale] * 2, format="csc"), "q": q_axis.T.reshape(-1)}
     if config.continuity > 2:
         a_cp = higher_continuity_matrix(durations, config.continuity, basis.shape[0])
@@ -260,4 +319,9 @@ def build_hermite_qp(
         parts["C"] = sp.block_diag([c] * 2, format="csc")
         parts["l"], parts["u"] = low.T.reshape(-1), up.T.reshape(-1)
         message = "" if feasible else "a waypoint lies outside its corridor box"
+        if feasible and not _free_joints_fit(fixed, box_lo_world, box_hi_world):
+            feasible, message = (
+                False,
+                "the corridor boxes on both sides of a free joint do not meet",
+            )
     return HermiteQP(QPProblem(**parts), basis, offset, feasible, message)

@@ -6,7 +6,8 @@ and a duration ``T[k]``; on ``t in [t_k, t_k + T_k]`` with ``s = (t - t_k) / T_k
     p(t) = sum_i c[k, i] * C(5, i) s^i (1 - s)^(5 - i)          (Eq 17, Bernstein form)
 
 The objective of Eq 19 is the exact integral of squared jerk, ``sum_k T_k^-5 c_k' Q c_k`` per
-axis (`jerk_cost_matrix`). The Hermite data of a segment, (p0, v0, a0, p1, v1, a1), map to
+axis (`jerk_cost_matrix`); the integral of a squared quintic is ``T_k d_k' G d_k``
+(`gram_matrix`). The Hermite data of a segment, (p0, v0, a0, p1, v1, a1), map to
 its control points linearly (`hermite_to_bernstein`).
 """
 
@@ -66,6 +67,16 @@ def jerk_cost_matrix() -> np.ndarray:
             q_mono[i, j] = falling[i] * falling[j] / (i + j - 5)
     m = bernstein_to_monomial()
     return frozen(m.T @ q_mono @ m)
+
+
+@functools.cache
+def gram_matrix() -> np.ndarray:
+    """(6, 6) PSD G with ``int_0^1 p(s)^2 ds = c' G c`` for ``p = sum_i c_i b_i`` (one axis):
+    ``G_ij = C(5, i) C(5, j) / (11 C(10, i + j))``."""
+    i = np.arange(DEGREE + 1)
+    comb = np.array([math.comb(DEGREE, k) for k in i], dtype=float)
+    pair = np.array([[math.comb(2 * DEGREE, a + b) for b in i] for a in i], dtype=float)
+    return frozen(np.outer(comb, comb) / ((2 * DEGREE + 1) * pair))
 
 
 def hermite_to_bernstein(duration) -> jax.Array:

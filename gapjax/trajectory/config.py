@@ -32,6 +32,15 @@ class TrajectoryConfig:
       qp_interface: `gapjax.trajectory.qp.QPConfig.interface`: "proxsuite" (direct,
         two-sided rows native; the default) or "qpsolvers".
       qp_preconditioner: `gapjax.trajectory.qp.QPConfig.preconditioner`.
+      tracking_time_s: the corridor QP's objective is ``int |jerk|^2 dt + tracking_time_s^-6
+        int |p(t) - chord(t)|^2 dt`` with ``chord`` each piece's straight line between its
+        joints at uniform speed (exact integrals, `gapjax.trajectory.assemble`): deviations
+        from the pieces' chords that last longer than about ``tracking_time_s`` cost more
+        than the jerk they save. None: Eq 19's jerk alone, whose minimizer on long corridors
+        is ill-determined (``docs/decisions.md``). Not used by the corridor-free banded
+        solve, where every joint is a fixed waypoint.
+      qp_row_generation: `gapjax.trajectory.qp.QPConfig.row_generation` (solve with the
+        violated box rows only, added round by round; same minimizer).
       max_box_growth: growth rounds (cells per side) of each corridor box.
       samples_per_segment: dense samples per segment for clearance and curvature checks.
       curvature_min_speed: speeds below this fraction of ``v_max`` are left out of
@@ -50,6 +59,8 @@ class TrajectoryConfig:
     qp_form: str = "hermite"
     qp_interface: str = "proxsuite"
     qp_preconditioner: bool = False
+    tracking_time_s: float | None = 1.0
+    qp_row_generation: bool = True
     max_box_growth: int = 8
     samples_per_segment: int = 64
     curvature_min_speed: float = 0.05
@@ -58,6 +69,8 @@ class TrajectoryConfig:
         for name in ("v_max", "a_max", "time_scale", "eps_abs"):
             check.number(self, name, positive=True)
         check.number(self, "curvature_min_speed", low=0)
+        if self.tracking_time_s is not None:
+            check.number(self, "tracking_time_s", positive=True)
         check.one_of(self, "allocation", ("path", "segment"))
         check.one_of(self, "boundary", ("rest", "start_velocity"))
         check.one_of(self, "qp_form", ("hermite", "control_points"))

@@ -49,6 +49,7 @@ def solve_corridor_qp(
         max_iter=config.max_iter,
         interface=config.qp_interface,
         preconditioner=config.qp_preconditioner,
+        row_generation=config.qp_row_generation,
     )
     args = (points_world, fixed, durations, config, start_velocity, box_lo_world, box_hi_world)
     k = len(durations)

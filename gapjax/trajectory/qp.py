@@ -7,6 +7,14 @@ problem with the same sparsity through proxsuite's own ``update`` and
 ``WARM_START_WITH_PREVIOUS_RESULT``. Both return a `QPResult` with a status code and a
 finite ``x`` (zeros when the solver produced none).
 
+With ``QPConfig.row_generation`` (the default) `solve_qp` solves with a growing subset of the
+rows of ``C``: first none, then, round by round, the rows the last solution violates, until it
+violates none. The last solution is feasible for every row and optimal for a relaxation, so it
+is the full problem's minimizer (a round that fails is solved again with every row: ProxQP's
+primal-infeasibility test fires on some feasible subsets). A long city corridor QP keeps a few
+dozen of its ~1,000 box rows; what that saves, and costs on small QPs, is measured in
+``docs/decisions.md``.
+
 Everything here is eager numpy/scipy (no JAX): the QP path is the slow, exact, constrained
 stage; the differentiable equality-only case is `gapjax.trajectory.banded.min_jerk_banded`.
 """
@@ -20,6 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 from proxsuite import proxqp
 
 from gapjax.core import validate as check
@@ -41,6 +50,8 @@ class QPConfig:
         the trajectory QPs arrive scaled to unit mean diagonal (``docs/decisions.md``).
       check_duality_gap: also stop on the duality gap; without it ProxQP stops on
         primal/dual residuals alone, further from the solution where boxes are active.
+      row_generation: solve with the violated rows of C only, added round by round (module
+        docstring); `WarmQP` always keeps every row.
       eps_gap_rel: the duality gap may also be this fraction of the objective's terms (it
         stops at gap <= eps_abs + eps_gap_rel * max(|x'Px|, |q'x|, ...), ProxQP's relative
         form). An absolute 1e-9 alone is below float64 rounding for the objectives of long
@@ -55,6 +66,7 @@ class QPConfig:
     preconditioner: bool = False
     check_duality_gap: bool = True
     eps_gap_rel: float = 1e-10
+    row_generation: bool = True
 
     def __post_init__(self):
         check.one_of(self, "interface", ("qpsolvers", "proxsuite"))
@@ -243,7 +255,9 @@ def _diagnose(problem: QPProblem, result: QPResult, config: QPConfig) -> QPResul
 
 def solve_qp(problem: QPProblem, config: QPConfig = QPConfig()) -> QPResult:
     """Solves a QP once (cold start) with ProxQP's sparse backend, through qpsolvers
-    (``config.interface == "qpsolvers"``, the default) or proxsuite's own API ("proxsuite").
+    (``config.interface == "qpsolvers"``, the default) or proxsuite's own API ("proxsuite"),
+    with every row of C or, with ``config.row_generation``, the rows it needs (module
+    docstring).
 
     When ProxQP stops without a solution, a phase-1 solve (`equality_gap`) decides between
     INFEASIBLE and NOT_CONVERGED.
@@ -253,12 +267,19 @@ def solve_qp(problem: QPProblem, config: QPConfig = QPConfig()) -> QPResult:
       config: static tolerances.
 
     Returns:
-      `QPResult`; ``status`` OK, INFEASIBLE or NOT_CONVERGED, ``x`` never NaN.
+      `QPResult`; ``status`` OK, INFEASIBLE or NOT_CONVERGED, ``x`` never NaN;
+      ``iterations`` and ``time_s`` summed over the rounds of row generation.
 
     Raises:
       ValueError: on inconsistent shapes, NaN data or lb > ub.
     """
     _validate(problem)
+    if config.row_generation and problem.C is not None:
+        return _solve_generating_rows(problem, config)
+    return _solve_all_rows(problem, config)
+
+
+def _solve_all_rows(problem: QPProblem, config: QPConfig) -> QPResult:
     if config.interface == "proxsuite":
         return WarmQP(config).solve(problem)
     start = time.perf_counter()
@@ -266,6 +287,59 @@ def solve_qp(problem: QPProblem, config: QPConfig = QPConfig()) -> QPResult:
     seconds = time.perf_counter() - start
     result = _result(solution.x, solution.extras["info"], problem.q.shape[0], seconds)
     return _diagnose(problem, result, config)
+
+
+def _with_rows(problem: QPProblem, rows: sp.csr_matrix, chosen: np.ndarray) -> QPProblem:
+    """``problem`` keeping the rows ``chosen`` of C (none: no C)."""
+    if not chosen.any():
+        return problem._replace(C=None, l=None, u=None)
+    return problem._replace(C=rows[chosen].tocsc(), l=problem.l[chosen], u=problem.u[chosen])
+
+
+def _equality_minimizer(problem: QPProblem) -> np.ndarray | None:
+    """Minimizer of ``problem`` without C and boxes (one sparse KKT solve), None when the
+    KKT matrix is singular. Row generation's first round: ProxQP's dual-infeasibility test
+    fires on such problems when P has eigenvalues below its 1e-4 threshold."""
+    n = problem.q.shape[0]
+    if problem.A is None:
+        kkt, rhs = _csc(problem.P), -problem.q
+    else:
+        a = _csc(problem.A)
+        kkt = sp.bmat([[problem.P, a.T], [a, None]], format="csc")
+        rhs = np.concatenate([-problem.q, problem.b])
+    try:
+        x = spla.splu(kkt).solve(rhs)[:n]
+    except RuntimeError:  # exactly singular
+        return None
+    return x if np.all(np.isfinite(x)) else None
+
+
+def _solve_generating_rows(problem: QPProblem, config: QPConfig) -> QPResult:
+    """Row generation (module docstring): at most one round per row of C."""
+    start = time.perf_counter()
+    rows = sp.csr_matrix(problem.C)
+    chosen = np.zeros(rows.shape[0], dtype=bool)
+    plain = dataclasses.replace(config, row_generation=False)
+    first = _equality_minimizer(problem) if problem.lb is None and problem.ub is None else None
+    result = None if first is None else QPResult(first, int(Status.OK), 1, 0.0, "solved")
+    iterations = 0
+    while True:
+        if result is None:
+            result = _solve_all_rows(_with_rows(problem, rows, chosen), plain)
+        iterations += result.iterations
+        if result.status != Status.OK:
+            if chosen.any():  # ProxQP's infeasibility tests misfire on some subsets
+                result = _solve_all_rows(problem, plain)
+                iterations += result.iterations
+            break
+        values = rows @ result.x
+        low, high = values < problem.l - config.eps_abs, values > problem.u + config.eps_abs
+        violated = ~chosen & (low | high)
+        if not violated.any():
+            break
+        chosen |= violated
+        result = None
+    return result._replace(iterations=iterations, time_s=time.perf_counter() - start)
 
 
 def _inequality_rows(problem: QPProblem):

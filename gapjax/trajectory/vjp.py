@@ -16,8 +16,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from gapjax.core.status import Status
-from gapjax.trajectory.assemble import build_hermite_qp, higher_continuity_matrix
-from gapjax.trajectory.bernstein import HERMITE_POWERS, hermite_unit, jerk_cost_matrix
+from gapjax.trajectory.assemble import (
+    build_hermite_qp,
+    higher_continuity_matrix,
+    objective_terms,
+    tracking_matrix,
+)
+from gapjax.trajectory.bernstein import DEGREE, HERMITE_POWERS, hermite_unit
 from gapjax.trajectory.qp import QPConfig, QPProblem, solve_qp
 
 # ----------------------------------------------------------------------------- differentiable QP
@@ -48,7 +53,12 @@ def _corridor_forward(waypoints, durations, box_lo, box_hi, config):
     fixed = np.ones(waypoints.shape[0], bool)
     args = (waypoints, fixed, durations, config, None, box_lo, box_hi)
     hermite = build_hermite_qp(*args)
-    qp_config = QPConfig(eps_abs=config.eps_abs, max_iter=config.max_iter, interface="proxsuite")
+    qp_config = QPConfig(
+        eps_abs=config.eps_abs,
+        max_iter=config.max_iter,
+        interface="proxsuite",
+        row_generation=config.qp_row_generation,
+    )
     if not hermite.feasible:
         return np.zeros((len(durations), 6, 2)), int(Status.INFEASIBLE), None, hermite
     result = solve_qp(hermite.problem, qp_config)
@@ -85,17 +95,23 @@ class _Adjoint(NamedTuple):
 
 
 def _offset_cotangents(hermite, waypoints, durations, g_cp, adjoint: _Adjoint, config):
-    """Chains the KKT adjoint through q, b, l, u (all affine in the offset and the boxes)."""
+    """Chains the KKT adjoint through q, b, l, u (all affine in the offset, the chords of
+    the tracking term and the boxes)."""
     w_x, w_eq, w_act, at_lo, at_hi = adjoint
     k = len(durations)
     basis = hermite.basis
-    cost = sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csr")
+    cost, _ = objective_terms(waypoints, durations, config)
+    track = tracking_matrix(durations, config)
     p_axis = basis.T @ cost @ basis
     scale = max(float(p_axis.diagonal().mean()), 1e-300)
     n_axis = basis.shape[1]
     g_offset = g_cp.copy()  # d cp / d offset = I
+    g_chord = np.zeros_like(g_cp)
     for axis in range(2):
-        g_offset[:, axis] -= cost @ (basis @ w_x[axis * n_axis : (axis + 1) * n_axis]) / scale
+        moved = basis @ w_x[axis * n_axis : (axis + 1) * n_axis]
+        g_offset[:, axis] -= cost @ moved / scale
+        if track is not None:
+            g_chord[:, axis] += track @ moved / scale
     if config.continuity > 2:
         a_cp = higher_continuity_matrix(durations, config.continuity, basis.shape[0])
         half = w_eq.shape[0] // 2
@@ -112,7 +128,18 @@ def _offset_cotangents(hermite, waypoints, durations, g_cp, adjoint: _Adjoint, c
         g_offset[cp_index, axis] -= w
         target = g_lo if at_lo[row] else g_hi
         target[cp_index // 6, axis] += w
-    return _waypoint_cotangent(durations, g_offset, waypoints.shape[0]), g_lo, g_hi
+    g_points = _waypoint_cotangent(durations, g_offset, waypoints.shape[0])
+    return g_points + _chord_cotangent(g_chord), g_lo, g_hi
+
+
+def _chord_cotangent(g_chord) -> np.ndarray:
+    """Waypoint cotangents of the chord control points (`chord_control_points` transposed)."""
+    g = g_chord.reshape(-1, DEGREE + 1, 2)
+    frac = np.arange(DEGREE + 1)[None, :, None] / DEGREE
+    grad = np.zeros((g.shape[0] + 1, 2))
+    grad[:-1] += np.sum((1 - frac) * g, axis=1)
+    grad[1:] += np.sum(frac * g, axis=1)
+    return grad
 
 
 def _waypoint_cotangent(durations, g_offset, n_points: int) -> np.ndarray:
