@@ -295,6 +295,76 @@ def test_grow_boxes_free_and_maximal():
             assert not (in_map and brute_force_free_box(blocked, bigger))
 
 
+def region_to_squares(occupied, lo, hi) -> float:
+    """Brute force: smallest distance from the region [lo, hi] (uv) to an obstacle square."""
+    cells = np.argwhere(occupied).astype(float)
+    gaps = np.maximum(0.0, np.maximum((cells - 0.5) - hi, lo - (cells + 0.5)))
+    return float(np.sqrt(np.min(np.sum(gaps**2, axis=1))))
+
+
+@pytest.mark.parametrize("radius", [0.4, 0.75, 1.6])
+def test_keep_radius_regions_keep_the_radius_and_hold_their_pieces(radius):
+    from gapjax.maps import inflate
+
+    rng = np.random.default_rng(int(10 * radius))
+    occupied = rng.random((30, 34)) < 0.08
+    blocked = np.asarray(inflate(occupied, radius))
+    free = np.argwhere(~blocked)
+    starts = free[rng.choice(len(free), 40)].astype(float)
+    seeds = np.stack([starts[:, 0], starts[:, 0], starts[:, 1], starts[:, 1]], 1).astype(np.int32)
+    boxes = np.asarray(corridor.grow_boxes(blocked, seeds, 4))
+    # one piece per box, from its seed cell to a point inside the box
+    ends = np.stack(
+        [rng.uniform(boxes[:, 0], boxes[:, 1]), rng.uniform(boxes[:, 2], boxes[:, 3])], 1
+    )
+    lo, hi, kept = [], [], []
+    for start, end, box in zip(starts, ends, boxes, strict=True):
+        one = corridor.keep_radius(occupied, box[None], np.stack([start, end]), radius)
+        lo.append(one[0][0]), hi.append(one[1][0]), kept.append(one[2][0])
+    full_lo, full_hi = corridor.box_regions_uv(boxes)
+    assert sum(kept) >= 20  # most boxes can keep it
+    for k in range(len(boxes)):
+        assert np.all(lo[k] >= full_lo[k] - 1e-12) and np.all(hi[k] <= full_hi[k] + 1e-12)
+        piece_lo, piece_hi = np.minimum(starts[k], ends[k]), np.maximum(starts[k], ends[k])
+        assert np.all(lo[k] <= piece_lo + 1e-12) and np.all(hi[k] >= piece_hi - 1e-12)
+        if kept[k]:
+            assert region_to_squares(occupied, lo[k], hi[k]) >= radius - 1e-9
+        else:  # only when the piece's own bounding box comes within the radius
+            assert region_to_squares(occupied, piece_lo, piece_hi) < radius + 1e-9
+    assert np.all(corridor.keep_radius(occupied, boxes, np.zeros((41, 2)), 0.0)[2])
+
+
+def test_safe_corridor_halves_a_piece_that_passes_a_corner():
+    occupied = np.zeros((12, 12), dtype=bool)
+    occupied[5, 5] = True  # the diagonal passes its square 0.71 cells from its corner
+    radius = 0.3
+    blocked = occupied.copy()
+    points = np.array([[9.0, 3.0], [3.0, 9.0]])  # the anti-diagonal row + col = 12
+    split = corridor.split_segments(blocked, points)
+    assert split.ok
+    plain = corridor.keep_radius(occupied, split.boxes, split.points_uv, radius)
+    safe = corridor.safe_corridor(blocked, occupied, split, radius, max_growth=2)
+    assert not plain[2].all()  # a box holding a long diagonal piece cannot keep the radius
+    assert safe.kept.all() and len(safe.points_uv) > len(split.points_uv)
+    for lo, hi in zip(safe.lo_uv, safe.hi_uv, strict=True):
+        assert region_to_squares(occupied, lo, hi) >= radius - 1e-9
+    np.testing.assert_array_equal(safe.points_uv[safe.fixed], points)
+
+
+def test_corridor_trajectories_keep_the_radius_on_narrow_gap_scenarios():
+    from gapjax.episode import PipelineConfig, fit_waypoints, plan_global
+    from gapjax.local import RobotConfig
+    from gapjax.maps.generators import narrow_gap_scenarios
+
+    config = PipelineConfig(robot=RobotConfig(radius_m=0.25))
+    for scenario in narrow_gap_scenarios(5, 4):
+        plan = plan_global(scenario.grid, scenario.start_ij, scenario.goal_ij, config)
+        assert int(plan.path.search.status) == 0
+        result = fit_waypoints(scenario.grid, plan.waypoints_ij(), config)
+        assert result.status == Status.OK, result.message
+        assert result.min_clearance > 0, result.message
+
+
 def test_clearance_cells_matches_scipy():
     rng = np.random.default_rng(4)
     occ = rng.random((20, 24)) < 0.1

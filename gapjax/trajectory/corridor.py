@@ -5,11 +5,16 @@ its centre at (i, j) and covers the square ``[i - 1/2, i + 1/2] x [j - 1/2, j + 
 four inclusive integer bounds ``(r0, r1, c0, c1)`` of cells that are all free in the
 robot-inflated grid (centre farther than the robot radius from every obstacle centre); its
 region is the union of their squares, ``[r0 - 1/2, r1 + 1/2] x [c0 - 1/2, c1 + 1/2]``, shrunk by
-a hair so that its boundary never rounds into a blocked neighbour. A point in a box therefore
+a hair so that its boundary never rounds into a blocked neighbour. A point in such a region
 lies in a free cell of the configuration-space grid (`clearance_cells` reads that cell's
-distance field); it can still come within half a cell of an obstacle's square, which the
-trajectory's `gapjax.maps.clearance` measure reports. ``uv`` coordinates are those of
-`gapjax.maps.world_to_cell_float` / `gapjax.maps.cell_to_world`.
+distance field) but can come within half a cell of an obstacle's square. ``uv`` coordinates
+are those of `gapjax.maps.world_to_cell_float` / `gapjax.maps.cell_to_world`.
+
+With a robot radius, `keep_radius` then shrinks each region until every point of it is at
+least the radius from every obstacle cell's square of the raw grid, never past the bounding
+box of the box's piece; `safe_corridor` halves the pieces whose box cannot (their bounding
+box comes too close), up to three times. The trajectory, inside its boxes, then keeps the
+radius wherever the boxes do.
 
 A segment whose seed box (the cells its bounding box overlaps) is not free is cut at
 grid-line crossings, greedily into the longest pieces whose seed boxes are free (a piece
@@ -51,16 +56,156 @@ class Corridor(NamedTuple):
 BOX_SHRINK = 1e-6  # cells: keeps box boundaries off the squares' shared edges
 
 
-def box_bounds_world(grid: Grid, boxes):
-    """Cell boxes (K, 4) -> world corners ``lo`` (K, 2) and ``hi`` (K, 2) = (x, y) metres of
-    the union of the boxes' cell squares (shrunk by `BOX_SHRINK` cells); numpy in, numpy
-    out."""
-    xp = np if isinstance(boxes, np.ndarray) else jnp
-    boxes = xp.asarray(boxes, dtype=float if xp is np else jnp.result_type(float))
-    half = 0.5 - BOX_SHRINK
-    corner_a = cell_to_world(grid, xp.stack([boxes[:, 1] + half, boxes[:, 2] - half], axis=-1))
-    corner_b = cell_to_world(grid, xp.stack([boxes[:, 0] - half, boxes[:, 3] + half], axis=-1))
+def region_bounds_world(grid: Grid, lo_uv, hi_uv):
+    """Regions ``[lo_uv, hi_uv]`` (K, 2) in ``uv`` -> world corners ``lo``, ``hi`` (K, 2)."""
+    xp = np if isinstance(lo_uv, np.ndarray) else jnp
+    corner_a = cell_to_world(grid, xp.stack([hi_uv[:, 0], lo_uv[:, 1]], axis=-1))
+    corner_b = cell_to_world(grid, xp.stack([lo_uv[:, 0], hi_uv[:, 1]], axis=-1))
     return xp.minimum(corner_a, corner_b), xp.maximum(corner_a, corner_b)
+
+
+def box_regions_uv(boxes) -> tuple[np.ndarray, np.ndarray]:
+    """Cell boxes (K, 4) -> their regions' corners ``lo``, ``hi`` (K, 2) in ``uv`` (the union
+    of the cells' squares, shrunk by `BOX_SHRINK`); numpy."""
+    boxes = np.asarray(boxes, dtype=float)
+    half = 0.5 - BOX_SHRINK
+    lo = np.stack([boxes[:, 0] - half, boxes[:, 2] - half], axis=-1)
+    hi = np.stack([boxes[:, 1] + half, boxes[:, 3] + half], axis=-1)
+    return lo, hi
+
+
+def _axis_gaps(lo, hi, cells) -> np.ndarray:
+    """(M, 2) per-axis gaps between the region [lo, hi] (2,) and the squares of ``cells``."""
+    return np.maximum(0.0, np.maximum((cells - 0.5) - hi, lo - (cells + 0.5)))
+
+
+def _moves(lo, hi, cell, gaps, radius: float) -> list:
+    """The face moves (axis, side, new bound) that each put ``cell``'s square ``radius``
+    away from the region: one face per axis moved past the square, the other axis' gap
+    unchanged."""
+    moves = []
+    for axis in range(2):
+        needed = np.sqrt(max(radius**2 - gaps[1 - axis] ** 2, 0.0))
+        upper = cell[axis] - 0.5 - needed  # the hi face below the square
+        lower = cell[axis] + 0.5 + needed  # the lo face above it
+        if upper <= hi[axis]:
+            moves.append((axis, "hi", upper))
+        if lower >= lo[axis]:
+            moves.append((axis, "lo", lower))
+    return moves
+
+
+def _shrink_one(lo, hi, keep_lo, keep_hi, cells, radius: float):
+    """Greedy shrink of one region against nearby obstacle ``cells`` (M, 2), nearest first,
+    each by the smallest face move that keeps the piece's bounding box [keep_lo, keep_hi];
+    returns (lo, hi, ok)."""
+    lo, hi = lo.copy(), hi.copy()
+    for _ in range(len(cells)):
+        gaps = _axis_gaps(lo, hi, cells)
+        squared = np.sum(gaps**2, axis=1)
+        if not np.any(squared < radius**2 - 1e-12):
+            return lo, hi, True
+        j = int(np.argmin(squared))
+        fitting = [
+            (hi[axis] - bound if side == "hi" else bound - lo[axis], axis, side, bound)
+            for axis, side, bound in _moves(lo, hi, cells[j], gaps[j], radius)
+            if (bound >= keep_hi[axis] if side == "hi" else bound <= keep_lo[axis])
+        ]
+        if not fitting:  # every move would cut into the piece
+            return lo, hi, False
+        _, axis, side, bound = min(fitting)
+        (hi if side == "hi" else lo)[axis] = bound
+    return lo, hi, True
+
+
+def keep_radius(occupied, boxes, points_uv, radius_cells: float):
+    """Box regions (``uv``) shrunk to keep ``radius_cells`` from every obstacle square.
+
+    Args:
+      occupied: (H, W) bool raw occupancy (the outside of the map is free).
+      boxes: (K, 4) int cell boxes (free on the robot-inflated grid).
+      points_uv: (K+1, 2) the pieces' joints: box k never shrinks past the bounding box of
+        ``points_uv[k]`` and ``points_uv[k + 1]``.
+      radius_cells: robot radius [cells], >= 0.
+
+    Returns:
+      (lo (K, 2), hi (K, 2), ok (K,) bool): each region is the box's region shrunk, nearest
+      obstacle first, by the face move (past the obstacle's square on one axis) that moves
+      least without cutting into the piece's bounding box; ``ok[k]`` False when box k still
+      comes within the radius (eager numpy; a loop over boxes and their nearby obstacles).
+    """
+    occupied = np.asarray(occupied, dtype=bool)
+    lo, hi = box_regions_uv(boxes)
+    ok = np.ones(len(lo), dtype=bool)
+    if radius_cells <= 0:
+        return lo, hi, ok
+    points_uv = np.asarray(points_uv, dtype=float)
+    keep_lo = np.minimum(points_uv[:-1], points_uv[1:])
+    keep_hi = np.maximum(points_uv[:-1], points_uv[1:])
+    margin = int(np.ceil(radius_cells)) + 1
+    shape = np.array(occupied.shape)
+    for k, box in enumerate(np.asarray(boxes, dtype=int)):
+        first = np.maximum([box[0] - margin, box[2] - margin], 0)
+        last = np.minimum([box[1] + margin, box[3] + margin], shape - 1)
+        window = occupied[first[0] : last[0] + 1, first[1] : last[1] + 1]
+        cells = np.argwhere(window).astype(float) + first
+        lo[k], hi[k], ok[k] = _shrink_one(lo[k], hi[k], keep_lo[k], keep_hi[k], cells, radius_cells)
+    return lo, hi, ok
+
+
+class SafeCorridor(NamedTuple):
+    """Pieces and box regions that keep the robot radius (eager numpy; `safe_corridor`).
+
+    Attributes:
+      points_uv: (K+1, 2) piece joints in ``uv``.
+      fixed: (K+1,) bool, True at the original waypoints.
+      lo_uv, hi_uv: (K, 2) box regions in ``uv``.
+      kept: (K,) bool, False where a box still comes within the radius.
+    """
+
+    points_uv: np.ndarray
+    fixed: np.ndarray
+    lo_uv: np.ndarray
+    hi_uv: np.ndarray
+    kept: np.ndarray
+
+
+def _halve(points_uv, fixed, pieces) -> tuple[np.ndarray, np.ndarray]:
+    """Inserts a free joint at the middle of each piece flagged in ``pieces`` (K,)."""
+    middles = 0.5 * (points_uv[:-1] + points_uv[1:])
+    at = np.flatnonzero(pieces) + 1
+    return (
+        np.insert(points_uv, at, middles[pieces], axis=0),
+        np.insert(fixed, at, np.zeros(at.size, dtype=bool)),
+    )
+
+
+def safe_corridor(
+    blocked, occupied, corridor: Corridor, radius_cells: float, max_growth: int, max_splits: int = 3
+) -> SafeCorridor:
+    """Grows the corridor's boxes (`grow_boxes`) and shrinks them to keep the radius
+    (`keep_radius`); a piece whose box cannot keep it is halved (its halves' bounding boxes
+    lie closer to the segment, which keeps the radius when it comes from the pruned path),
+    up to ``max_splits`` times.
+
+    Args:
+      blocked: (H, W) bool robot-inflated occupancy; occupied: (H, W) bool raw occupancy.
+      corridor: a `Corridor` from `split_segments` (``ok``).
+      radius_cells: robot radius [cells]; max_growth: `grow_boxes` rounds.
+
+    Returns:
+      `SafeCorridor`.
+    """
+    blocked = np.asarray(blocked, dtype=bool)
+    points, fixed = corridor.points_uv, corridor.fixed
+    for depth in range(max_splits + 1):
+        seeds = _seed_boxes(points[:-1], points[1:], blocked.shape).astype(np.int32)
+        boxes = grow_boxes(blocked, seeds, max_growth)
+        lo, hi, kept = keep_radius(occupied, boxes, points, radius_cells)
+        if kept.all() or depth == max_splits:
+            return SafeCorridor(points, fixed, lo, hi, kept)
+        points, fixed = _halve(points, fixed, ~kept)
+    raise AssertionError("unreachable")
 
 
 def blocked_count_table(blocked) -> np.ndarray:

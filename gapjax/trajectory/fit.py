@@ -23,7 +23,7 @@ from gapjax.maps.grid import cell_to_world, distance_field, world_to_cell_float
 from gapjax.trajectory.assemble import build_hermite_qp, build_qp, control_points_from_qp
 from gapjax.trajectory.banded import min_jerk_banded
 from gapjax.trajectory.config import Trajectory, TrajectoryConfig, TrajectoryResult
-from gapjax.trajectory.corridor import box_bounds_world, grow_boxes, split_segments
+from gapjax.trajectory.corridor import region_bounds_world, safe_corridor, split_segments
 from gapjax.trajectory.evaluate import curvature, duration, evaluate
 from gapjax.trajectory.qp import QPConfig, QPResult, solve_qp
 from gapjax.trajectory.timing import allocate_times
@@ -161,18 +161,22 @@ def _allocate_padded(points: np.ndarray, config: TrajectoryConfig) -> jax.Array:
 
 
 def _corridor_inputs(points, fields: _GridFields, config: TrajectoryConfig):
-    """Pieces, fixed flags and grown world boxes (padded to hold the fixed joints)."""
+    """(pieces, fixed flags, world boxes shrunk to keep the radius and padded to hold the
+    joints, count of boxes that could not keep it), message."""
     grid = fields.grid
     corridor = split_segments(fields.blocked, np.asarray(world_to_cell_float(grid, points)))
     if not corridor.ok:
         return None, corridor.message
-    boxes = grow_boxes(fields.blocked, corridor.boxes, config.max_box_growth)
-    lo, hi = (np.asarray(b, dtype=float) for b in box_bounds_world(grid, boxes))
-    pieces = np.array(cell_to_world(grid, corridor.points_uv), dtype=float)
-    pieces[corridor.fixed] = points
+    occupied = np.asarray(grid.occupied)
+    safe = safe_corridor(
+        fields.blocked, occupied, corridor, fields.radius_cells, config.max_box_growth
+    )
+    lo, hi = region_bounds_world(grid, safe.lo_uv, safe.hi_uv)
+    pieces = np.array(cell_to_world(grid, safe.points_uv), dtype=float)
+    pieces[safe.fixed] = points
     lo = np.minimum(lo, np.minimum(pieces[:-1], pieces[1:]))
     hi = np.maximum(hi, np.maximum(pieces[:-1], pieces[1:]))
-    return (pieces, corridor.fixed, lo, hi), ""
+    return (pieces, safe.fixed, lo, hi, int(np.sum(~safe.kept))), ""
 
 
 def _result(status, traj, config, fields, qp_time, message, lo=None, hi=None):
@@ -252,10 +256,11 @@ def fit_trajectory(
     if inputs is None:
         fallback = _banded(points, config, v0)[0]
         return _result(Status.CORRIDOR_FAILED, fallback, config, fields, 0.0, message)
-    pieces, fixed, lo, hi = inputs
+    pieces, fixed, lo, hi, unkept = inputs
     durations = _allocate_padded(pieces, config)
     control_points, qp = solve_corridor_qp(pieces, fixed, durations, config, v0, lo, hi)
-    message = f"corridor QP: {qp.message} ({len(durations)} pieces)"
+    message = f"corridor QP: {qp.message} ({len(durations)} pieces"
+    message += f"; {unkept} boxes within the radius)" if unkept else ")"
     if qp.status != Status.OK:
         fallback = _banded(points, config, v0)[0]
         return _result(qp.status, fallback, config, fields, qp.time_s, message, lo, hi)
