@@ -36,8 +36,9 @@ class TrajectoryConfig:
         int |p(t) - chord(t)|^2 dt`` with ``chord`` each piece's straight line between its
         joints at uniform speed (exact integrals, `gapjax.trajectory.assemble`): deviations
         from the pieces' chords that last longer than about ``tracking_time_s`` cost more
-        than the jerk they save. None: Eq 19's jerk alone, whose minimizer on long corridors
-        is ill-determined (``docs/decisions.md``). Not used by the corridor-free banded
+        than the jerk they save (1 s: chosen by `sweeps/trajectory_study.py`). None: Eq 19's
+        jerk alone, whose minimizer on long corridors is ill-determined
+        (``docs/decisions.md``). Not used by the corridor-free banded
         solve, where every joint is a fixed waypoint.
       qp_row_generation: `gapjax.trajectory.qp.QPConfig.row_generation` (solve with the
         violated box rows only, added round by round; same minimizer).

@@ -328,7 +328,7 @@ def _solve_generating_rows(problem: QPProblem, config: QPConfig) -> QPResult:
             result = _solve_all_rows(_with_rows(problem, rows, chosen), plain)
         iterations += result.iterations
         if result.status != Status.OK:
-            if chosen.any():  # ProxQP's infeasibility tests misfire on some subsets
+            if not chosen.all():  # ProxQP's infeasibility tests misfire on some subsets
                 result = _solve_all_rows(problem, plain)
                 iterations += result.iterations
             break

@@ -158,11 +158,12 @@ def _waypoint_cotangent(durations, g_offset, n_points: int) -> np.ndarray:
 def corridor_control_points(waypoints_world, durations, box_lo_world, box_hi_world, config):
     """Corridor QP solution as a differentiable JAX function (ProxQP via `pure_callback`).
 
-    All joints are fixed waypoints (no splitting), rest-to-rest; the hermite form is solved
-    with proxsuite directly. Gradients flow to the waypoints and the box bounds by implicit
-    differentiation of the KKT conditions at the active set (exact where the active set is
-    locally stable; durations get a zero cotangent). Failed solves give zero control points
-    and zero gradients.
+    All joints are fixed waypoints (no splitting), rest-to-rest, the objective that of
+    `build_hermite_qp` (chord tracking included, ``config.tracking_time_s``); the hermite
+    form is solved with proxsuite directly. Gradients flow to the waypoints and the box
+    bounds by implicit differentiation of the KKT conditions at the active set (exact where
+    the active set is locally stable; durations get a zero cotangent). Failed solves give
+    zero control points and zero gradients.
 
     Args:
       waypoints_world: (N+1, 2) float [m] (traced).
