@@ -30,7 +30,7 @@ Each (set, pipeline) runs in a child process, two at a time (one process compili
 pipeline's programs for every map ran out of memory maps in XLA's LLVM).
 
 Usage: python sweeps/paths_study.py [--count N] [--choice-count N] [--seed S] [--movingai N]
-  [--quick] [--out DIR]
+  [--readings NAME,...] [--quick] [--out DIR]
 """
 
 from __future__ import annotations
@@ -237,9 +237,21 @@ def main(argv=None) -> dict:
     parser.add_argument("--movingai", type=int, default=24, help="queries per MovingAI map")
     parser.add_argument("--quick", action="store_true", help="smoke size")
     parser.add_argument("--child", nargs=2, metavar=("SET", "PIPELINE"), help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--readings",
+        help="comma-separated subset of READINGS (conventional is always run); writes "
+        "paths_study_<readings>.json",
+    )
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
+    readings = list(READINGS)
+    if args.readings:
+        wanted = ["conventional"] + [r for r in args.readings.split(",") if r != "conventional"]
+        unknown = sorted(set(wanted) - set(READINGS))
+        if unknown:
+            parser.error(f"unknown readings {unknown}; choose from {list(READINGS)}")
+        readings = wanted
     if args.quick:
         sizes = (3, 2, args.seed, 1)
     else:
@@ -248,20 +260,21 @@ def main(argv=None) -> dict:
         print(json.dumps(child_rows(*args.child, sizes)))
         return {}
     report = {"machine": machine(), "quick": args.quick, "robot_radius_m": ROBOT.radius_m}
-    report["readings"] = {k: [p, dataclasses.asdict(c)] for k, (p, c) in READINGS.items()}
+    report["readings"] = {k: [READINGS[k][0], dataclasses.asdict(READINGS[k][1])] for k in readings}
     names = [f"choice_seed{args.seed}", f"report_seed{args.seed + 1}", "paper"]
     names += ["movingai", "mpd"] if sizes[3] else []
-    jobs = [(name, reading) for name in names for reading in READINGS]
+    jobs = [(name, reading) for name in names for reading in readings]
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         results = list(pool.map(lambda job: _run_child(*job, sizes), jobs))
     rows = dict(zip(jobs, results, strict=True))
     report["sets"] = {}
     for name in names:
-        per_pipeline = {p: rows[(name, p)] for p in READINGS}
+        per_pipeline = {p: rows[(name, p)] for p in readings}
         report["sets"][name] = {"summary": summarize(per_pipeline), "rows": per_pipeline}
         print(name, json.dumps(report["sets"][name]["summary"], indent=1))
     args.out.mkdir(parents=True, exist_ok=True)
-    file = "paths_study_quick.json" if args.quick else "paths_study.json"
+    stem = "paths_study" + ("" if not args.readings else "_" + "_".join(readings[1:]))
+    file = f"{stem}_quick.json" if args.quick else f"{stem}.json"
     (args.out / file).write_text(json.dumps(report, indent=1) + "\n")
     return report
 

@@ -24,3 +24,12 @@ def test_paths_study_quick(tmp_path):
                 assert row["turning_points"] >= 0
             pairs = summary[reading]["vs_conventional"]["pairs"]
             assert 0 <= pairs <= len(rows)
+
+
+@pytest.mark.slow  # two readings' global half on the quick sets (make test-slow)
+def test_paths_study_reading_subset(tmp_path):
+    run_script("paths_study", "--quick", "--readings", "gap_middle", "--out", str(tmp_path))
+    report = json.loads((tmp_path / "paths_study_gap_middle_quick.json").read_text())
+    assert list(report["readings"]) == ["conventional", "gap_middle"]
+    for part in report["sets"].values():
+        assert set(part["summary"]) == {"conventional", "gap_middle"}
