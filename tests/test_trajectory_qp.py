@@ -309,3 +309,20 @@ def test_free_joint_between_boxes_that_do_not_meet_is_infeasible():
     cp, result = tj.solve_corridor_qp(wp, fixed, np.ones(2), CFG, None, lo, hi)
     assert result.status == Status.OK, result.message
     assert 1.5 - 1e-8 <= cp[0, 5, 0] <= 1.6 + 1e-8
+
+
+def test_banded_first_round_equals_a_sparse_solve():
+    rng = np.random.default_rng(3)
+    wp = np.cumsum(rng.uniform(0.3, 1.5, (9, 2)), axis=0)
+    fixed = np.array([True, False, True, False, False, True, True, False, True])
+    durations = np.asarray(tj.allocate_times(jnp.asarray(wp), CFG))
+    problem = assemble.build_hermite_qp(wp, fixed, durations, CFG).problem
+    banded = qp._banded_minimizer(problem)
+    direct = sp.linalg.spsolve(problem.P.tocsc(), -problem.q)
+    np.testing.assert_allclose(banded, direct, rtol=1e-9, atol=1e-9)
+    wide = problem._replace(
+        P=sp.csc_matrix(np.eye(200) + np.eye(200, k=100) * 0.1 + np.eye(200, k=-100) * 0.1),
+        q=np.ones(200),
+    )
+    assert qp._banded_minimizer(wide) is None  # band 100 > BANDED_LIMIT: the sparse solve
+    np.testing.assert_allclose(qp._equality_minimizer(wide), sp.linalg.spsolve(wide.P, -wide.q))

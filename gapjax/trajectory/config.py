@@ -36,7 +36,7 @@ class TrajectoryConfig:
         int |p(t) - chord(t)|^2 dt`` with ``chord`` each piece's straight line between its
         joints at uniform speed (exact integrals, `gapjax.trajectory.assemble`): deviations
         from the pieces' chords that last longer than about ``tracking_time_s`` cost more
-        than the jerk they save (1 s: chosen by `sweeps/trajectory_study.py`). None: Eq 19's
+        than the jerk they save (2 s: chosen by `sweeps/trajectory_study.py`). None: Eq 19's
         jerk alone, whose minimizer on long corridors is ill-determined
         (``docs/decisions.md``). Not used by the corridor-free banded
         solve, where every joint is a fixed waypoint.
@@ -60,7 +60,7 @@ class TrajectoryConfig:
     qp_form: str = "hermite"
     qp_interface: str = "proxsuite"
     qp_preconditioner: bool = False
-    tracking_time_s: float | None = 1.0
+    tracking_time_s: float | None = 2.0
     qp_row_generation: bool = True
     max_box_growth: int = 8
     samples_per_segment: int = 64

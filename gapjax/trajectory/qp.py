@@ -8,10 +8,11 @@ problem with the same sparsity through proxsuite's own ``update`` and
 finite ``x`` (zeros when the solver produced none).
 
 With ``QPConfig.row_generation`` (the default) `solve_qp` solves with a growing subset of the
-rows of ``C``: first none, then, round by round, the rows the last solution violates, until it
-violates none. The last solution is feasible for every row and optimal for a relaxation, so it
-is the full problem's minimizer (a round that fails is solved again with every row: ProxQP's
-primal-infeasibility test fires on some feasible subsets). A long city corridor QP keeps a few
+rows of ``C``: first none, then, round by round, the rows the last solution violates (and
+those within ``row_slack`` of a bound), until it violates none. The last solution is
+feasible for every row and optimal for a relaxation, so it is the full problem's minimizer (a
+round that fails is solved again with every row: ProxQP's primal-infeasibility test fires on
+some feasible subsets). A long city corridor QP keeps a few
 dozen of its ~1,000 box rows; what that saves, and costs on small QPs, is measured in
 ``docs/decisions.md``.
 
@@ -27,6 +28,7 @@ import time
 from typing import NamedTuple
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from proxsuite import proxqp
@@ -52,6 +54,8 @@ class QPConfig:
         primal/dual residuals alone, further from the solution where boxes are active.
       row_generation: solve with the violated rows of C only, added round by round (module
         docstring); `WarmQP` always keeps every row.
+      row_slack: with row generation, the rows within this distance of a bound (in the rows'
+        units: metres for the corridor QP) join the violated ones, which saves rounds.
       eps_gap_rel: the duality gap may also be this fraction of the objective's terms (it
         stops at gap <= eps_abs + eps_gap_rel * max(|x'Px|, |q'x|, ...), ProxQP's relative
         form). An absolute 1e-9 alone is below float64 rounding for the objectives of long
@@ -67,12 +71,14 @@ class QPConfig:
     check_duality_gap: bool = True
     eps_gap_rel: float = 1e-10
     row_generation: bool = True
+    row_slack: float = 0.05
 
     def __post_init__(self):
         check.one_of(self, "interface", ("qpsolvers", "proxsuite"))
         check.number(self, "eps_abs", positive=True)
         check.number(self, "eps_rel", low=0)
         check.number(self, "eps_gap_rel", low=0)
+        check.number(self, "row_slack", low=0)
         check.integer(self, "max_iter", low=1)
 
 
@@ -296,12 +302,41 @@ def _with_rows(problem: QPProblem, rows: sp.csr_matrix, chosen: np.ndarray) -> Q
     return problem._replace(C=rows[chosen].tocsc(), l=problem.l[chosen], u=problem.u[chosen])
 
 
+BANDED_LIMIT = 64  # widest band of P solved as a banded Cholesky in `_equality_minimizer`
+
+
+def _banded_minimizer(problem: QPProblem) -> np.ndarray | None:
+    """``P x = -q`` by a banded Cholesky when P's band is at most `BANDED_LIMIT` wide (the
+    trajectory QPs: joints in order), None otherwise or when P is not positive definite."""
+    entries = sp.coo_matrix(problem.P)
+    if entries.nnz == 0:
+        return None
+    band = int(np.max(np.abs(entries.row - entries.col)))
+    if band > BANDED_LIMIT:
+        return None
+    upper = entries.row <= entries.col
+    stored = np.zeros((band + 1, problem.q.shape[0]))
+    np.add.at(
+        stored,
+        (band + entries.row[upper] - entries.col[upper], entries.col[upper]),
+        entries.data[upper],
+    )
+    try:
+        return scipy.linalg.solveh_banded(stored, -problem.q, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+
+
 def _equality_minimizer(problem: QPProblem) -> np.ndarray | None:
-    """Minimizer of ``problem`` without C and boxes (one sparse KKT solve), None when the
-    KKT matrix is singular. Row generation's first round: ProxQP's dual-infeasibility test
-    fires on such problems when P has eigenvalues below its 1e-4 threshold."""
+    """Minimizer of ``problem`` without C and boxes (a banded Cholesky or one sparse KKT
+    solve), None when the KKT matrix is singular. Row generation's first round: ProxQP's
+    dual-infeasibility test fires on such problems when P has eigenvalues below its 1e-4
+    threshold."""
     n = problem.q.shape[0]
     if problem.A is None:
+        x = _banded_minimizer(problem)
+        if x is not None:
+            return x if np.all(np.isfinite(x)) else None
         kkt, rhs = _csc(problem.P), -problem.q
     else:
         a = _csc(problem.A)
@@ -337,7 +372,8 @@ def _solve_generating_rows(problem: QPProblem, config: QPConfig) -> QPResult:
         violated = ~chosen & (low | high)
         if not violated.any():
             break
-        chosen |= violated
+        near = (values < problem.l + config.row_slack) | (values > problem.u - config.row_slack)
+        chosen |= violated | near
         result = None
     return result._replace(iterations=iterations, time_s=time.perf_counter() - start)
 
