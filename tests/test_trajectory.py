@@ -319,8 +319,12 @@ def test_keep_radius_regions_keep_the_radius_and_hold_their_pieces(radius):
     )
     lo, hi, kept = [], [], []
     for start, end, box in zip(starts, ends, boxes, strict=True):
-        one = corridor.keep_radius(occupied, box[None], np.stack([start, end]), radius)
-        lo.append(one[0][0]), hi.append(one[1][0]), kept.append(one[2][0])
+        (box_lo,), (box_hi,), (box_kept,) = corridor.keep_radius(
+            occupied, box[None], np.stack([start, end]), radius
+        )
+        lo.append(box_lo)
+        hi.append(box_hi)
+        kept.append(box_kept)
     full_lo, full_hi = corridor.box_regions_uv(boxes)
     assert sum(kept) >= 20  # most boxes can keep it
     for k in range(len(boxes)):

@@ -61,11 +61,16 @@ def tracking_matrix(durations, config: TrajectoryConfig) -> sp.csr_matrix | None
     return sp.kron(sp.diags(w * np.asarray(durations, dtype=float)), gram_matrix(), format="csr")
 
 
+def jerk_matrix(durations) -> sp.csr_matrix:
+    """``J`` (6K, 6K): the squared-jerk matrix per axis, ``blockdiag(T_k^-5 Q)``."""
+    durations = np.asarray(durations, dtype=float)
+    return sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csr")
+
+
 def objective_terms(points, durations, config: TrajectoryConfig):
     """(M (6K, 6K) csr, t (6K, 2)): the objective per axis is ``c' M c - 2 t' c`` + const
     (``M = J + w D``, ``t = w D r``; module docstring)."""
-    durations = np.asarray(durations, dtype=float)
-    cost = sp.kron(sp.diags(durations**-5.0), jerk_cost_matrix(), format="csr")
+    cost = jerk_matrix(durations)
     track = tracking_matrix(durations, config)
     if track is None:
         return cost, np.zeros((cost.shape[0], 2))

@@ -198,14 +198,15 @@ def safe_corridor(
     """
     blocked = np.asarray(blocked, dtype=bool)
     points, fixed = corridor.points_uv, corridor.fixed
-    for depth in range(max_splits + 1):
+    splits = 0
+    while True:
         seeds = _seed_boxes(points[:-1], points[1:], blocked.shape).astype(np.int32)
         boxes = grow_boxes(blocked, seeds, max_growth)
         lo, hi, kept = keep_radius(occupied, boxes, points, radius_cells)
-        if kept.all() or depth == max_splits:
+        if kept.all() or splits == max_splits:
             return SafeCorridor(points, fixed, lo, hi, kept)
         points, fixed = _halve(points, fixed, ~kept)
-    raise AssertionError("unreachable")
+        splits += 1
 
 
 def blocked_count_table(blocked) -> np.ndarray:

@@ -19,7 +19,7 @@ from gapjax.core.status import Status
 from gapjax.trajectory.assemble import (
     build_hermite_qp,
     higher_continuity_matrix,
-    objective_terms,
+    jerk_matrix,
     tracking_matrix,
 )
 from gapjax.trajectory.bernstein import DEGREE, HERMITE_POWERS, hermite_unit
@@ -100,8 +100,8 @@ def _offset_cotangents(hermite, waypoints, durations, g_cp, adjoint: _Adjoint, c
     w_x, w_eq, w_act, at_lo, at_hi = adjoint
     k = len(durations)
     basis = hermite.basis
-    cost, _ = objective_terms(waypoints, durations, config)
     track = tracking_matrix(durations, config)
+    cost = jerk_matrix(durations) if track is None else jerk_matrix(durations) + track
     p_axis = basis.T @ cost @ basis
     scale = max(float(p_axis.diagonal().mean()), 1e-300)
     n_axis = basis.shape[1]
