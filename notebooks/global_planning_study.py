@@ -69,9 +69,10 @@ print(tabulate(rows, headers=["scenario", "pipeline", *KEYS], floatfmt=".3f"))
 # %% [markdown]
 # ## Cells expanded and path lengths, gap relative to conventional
 #
-# The conventional `expanded` is the minimum any best-first octile A* closes (the classical
-# planner's relaxation engine counts it exactly); the gap pipeline's is what its own search
-# (full grid, band 2) closed.
+# `expanded` follows one rule for both pipelines (`gapjax.search.best_first`): the cells a
+# best-first A* with the pipeline's heuristic closes, ties to the highest g, then the lowest
+# raster index. The gap pipeline's search is that best-first A*; the conventional one runs
+# the relaxation engine and counts with a best-first run of the octile heuristic.
 
 # %%
 for number in (1, 2, 3, 4):

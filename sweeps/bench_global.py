@@ -26,10 +26,17 @@ defaults (the settings of ``gapjax plan``) on the same queries: time per query, 
 and lengths of the gap planner relative to the classical one.
 
 Part 2 (paper-like): the paper's four reconstructed scenarios plus generated narrow-gap walls
-and random fields (30 x 30): cells closed and grid path length of each gap-mode preset
-relative to the exact classical search on the same query (best-first, band 0), and whether
-the issue-4 target holds (``goal_met``: expanded <= 50% of classical at <= 2% longer paths, on
-each paper scenario and for the median over all queries).
+and random fields (30 x 30): ``expanded`` (`gapjax.search.best_first`: the same rule for both
+planners) and grid path length of each gap-mode preset run by the best-first engine, relative
+to the classical octile A* on the same query, and whether the issue-4 target holds
+(``goal_met``: expanded <= 50% of classical at <= 2% longer paths, on each paper scenario and
+for the median over all queries). Presets with Eq 6 run the full-grid engine at band 0 and
+report its own ``closed`` (ties closed together): Eq 6's weight changes while the search
+runs, so no best-first count exists for them. The coefficients of these presets were chosen
+on these queries; ``sweeps/gap_search_study.py`` reports on maps they never saw.
+
+Part 1's timings are the search alone (``count_expanded=False``; the peers count nothing).
+``--part gap|planners|maps --merge`` keeps the other parts of an existing results file.
 """
 
 from __future__ import annotations
@@ -241,7 +248,8 @@ def interleaved_vs_scipy(occ, graph, starts, goals, config, weights, rounds, two
 def _speed_goal_config(shape):
     from gapjax.search import default_config
 
-    return dataclasses.replace(default_config("classical", shape), path_capacity=4 * sum(shape))
+    config = default_config("classical", shape)
+    return dataclasses.replace(config, path_capacity=4 * sum(shape), count_expanded=False)
 
 
 def one_xla_thread_goal(map_rel, scen_rel, n, rounds) -> dict:
@@ -320,8 +328,8 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
             "batch_s_per_query": batch_s,
             "max_err": float(np.max(np.abs(np.asarray(out.length) - optimal))),
             "all_ok": bool(np.all(np.asarray(out.status) == 0)),
-            "expanded_median": float(np.median(np.asarray(out.expanded))),
-            "expanded_median_slow": float(np.median([int(o.expanded) for o in outs])),
+            "closed_median": float(np.median(np.asarray(out.closed))),
+            "closed_median_slow": float(np.median([int(o.closed) for o in outs])),
             "iterations_median": float(np.median(np.asarray(out.iterations))),
             "ratio_single_vs_scipy": single_s / scipy_slow_s,
             "ratio_batch_vs_scipy": batch_s / scipy_s,
@@ -425,28 +433,29 @@ def paper_like(n_generated):
 def gap_presets(quick=False):
     from gapjax.search import AStarConfig, AStarWeights
 
-    gap_mode = AStarConfig(mode="gap")
+    gap_mode = AStarConfig(mode="gap", engine="best_first")
+    eq6 = AStarConfig(mode="gap")  # the full engine at band 0: ``closed``, not ``expanded``
     presets = {
         "routed": (gap_mode, AStarWeights.routed()),  # the gap planner's default
         "paper_literal": (AStarConfig(mode="gap", eq6="literal"), AStarWeights.paper()),
-        "paper_normalized": (gap_mode, AStarWeights.paper()),
+        "paper_normalized": (eq6, AStarWeights.paper()),
         "paper_static": (gap_mode, AStarWeights.paper_static()),
         "paper_static_pruned": (
-            AStarConfig(mode="gap", direction_pruning=True),
+            AStarConfig(mode="gap", engine="best_first", direction_pruning=True),
             AStarWeights.make(0, 1, 1, 1, 1, 0),
         ),
         "paper_static_k2_cap3": (gap_mode, AStarWeights.make(0, 1, 1, 2, 3, 0)),
         "octile_gap_ratio": (gap_mode, AStarWeights.make(1, 0, 0, 1, 1, 0)),
         "weighted_octile_x2": (gap_mode, AStarWeights.make(2, 0, 0, 0, 1, 0)),
-        # Ablations of the default: without the gap route, the paper's h1 + h2 with the route.
-        "routed_no_route": (gap_mode, AStarWeights.make(0, 1.3, 0.6, 0, 1, 0, 0)),
+        # The default before gap_search_study (1.3 h1 + 0.6 h2 with the route); ablations of
+        # the default: without the gap route, the paper's h1 + h2 with the route.
+        "routed_x1.0": (gap_mode, AStarWeights.routed(1.0)),
+        "routed_no_route": (gap_mode, AStarWeights.make(0, 0.91, 0.42, 0, 1, 0, 0)),
         "route_paper_h": (gap_mode, AStarWeights.make(0, 1, 1, 0, 1, 0, 1)),
         "route_paper_h_x0.9": (gap_mode, AStarWeights.make(0, 0.9, 0.9, 0, 1, 0, 1)),
-        # The default at `gapjax.search.default_config`'s band 2 (fewer iterations, more cells).
-        "routed_band2": (AStarConfig(mode="gap", band=2.0), AStarWeights.routed()),
     }
     if quick:
-        return {name: presets[name] for name in ("routed", "paper_normalized")}
+        return {name: presets[name] for name in ("routed", "routed_x1.0", "paper_normalized")}
     return presets
 
 
@@ -496,7 +505,7 @@ def bench_gap(n_generated, repeats, quick=False):
             times.append(time.perf_counter() - t0)
         return out, statistics.median(times) / len(names)
 
-    base, base_s = run(AStarConfig(), AStarWeights.classical())
+    base, base_s = run(AStarConfig(engine="best_first"), AStarWeights.classical())
     base_len, base_exp = np.asarray(base.length), np.asarray(base.expanded)
     result = {
         "queries": len(names),
@@ -509,9 +518,11 @@ def bench_gap(n_generated, repeats, quick=False):
     for name, (config, weights) in gap_presets(quick).items():
         out, secs = run(config, weights)
         ok = np.asarray(out.status) == 0
-        exp_ratio = np.asarray(out.expanded) / base_exp
+        counted = np.asarray(out.expanded if config.engine == "best_first" else out.closed)
+        exp_ratio = counted / base_exp
         len_ratio = np.where(ok, np.asarray(out.length) / base_len, np.nan)
         result[name] = {
+            "count": "expanded" if config.engine == "best_first" else "closed (Eq 6, band 0)",
             "success": float(np.mean(ok)),
             "expanded_ratio_median": float(np.median(exp_ratio)),
             "expanded_ratio_mean": float(np.mean(exp_ratio)),
@@ -522,7 +533,7 @@ def bench_gap(n_generated, repeats, quick=False):
         }
         result["paper_scenarios"][name] = [
             {
-                "expanded": int(out.expanded[k]),
+                "expanded": int(counted[k]),
                 "classical_expanded": int(base_exp[k]),
                 "length": float(out.length[k]),
                 "classical_length": float(base_len[k]),
@@ -557,7 +568,7 @@ def print_map_table(maps):
                 f"{b['single_s']:>10.2e}{b['ratio_single_vs_scipy']:>8.2f}"
                 f"{b['batch_s_per_query']:>10.2e}{b['ratio_batch_vs_scipy']:>8.2f}"
                 f"{b['map_s_per_query']:>10.2e}{b['ratio_map_vs_scipy']:>8.2f}"
-                f"{b['expanded_median_slow']:>8.0f}{row['heapq_expanded']:>8.0f}"
+                f"{b['closed_median_slow']:>8.0f}{row['heapq_expanded']:>8.0f}"
             )
 
 
@@ -616,9 +627,13 @@ def main(argv=None):
     )
     parser.add_argument(
         "--part",
-        choices=("all", "maps", "gap"),
+        choices=("all", "maps", "planners", "gap"),
         default="all",
-        help="run both parts (default), only part 1 (MovingAI) or only part 2 (gap mode)",
+        help="run both parts (default), only part 1 (MovingAI), only part 1b (planners) or "
+        "only part 2 (gap mode)",
+    )
+    parser.add_argument(
+        "--merge", action="store_true", help="keep the other part of an existing results file"
     )
     parser.add_argument("--speed-goal-child", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -633,6 +648,7 @@ def main(argv=None):
     planners = []
     if args.part in ("all", "maps"):
         maps = [bench_map(m, s, n, variants, repeats) for m, s, n in maps_spec]
+    if args.part in ("all", "maps", "planners"):
         planners = [bench_planners(m, s, n) for m, s, n in maps_spec]
     if args.part in ("all", "gap"):
         gap = bench_gap(0 if args.quick else 60, repeats, args.quick)
@@ -641,10 +657,21 @@ def main(argv=None):
         print_planner_table(planners)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    old = out / "bench_global.json"
+    kept = None
+    if args.merge and args.part != "all" and old.exists():
+        kept = json.loads(old.read_text())
+        if args.part != "maps":
+            maps = kept.get("maps", [])
+        if args.part == "gap":
+            planners = kept.get("planners", [])
+        else:
+            gap = kept.get("gap", {})
     report = {
         "quick": args.quick,
         "variants": args.variants.split(","),
         "machine": machine(),
+        "other_part_machine": None if kept is None else kept.get("machine"),
         "part": args.part,
         "maps": maps,
         "planners": planners,

@@ -69,13 +69,13 @@ def test_plan_queries_gap_planner():
         assert r["pruned_length"] <= r["length"] + 1e-9
 
 
-def test_plan_queries_tiled_gap_planner_and_eq6():
-    """Large maps: the gap planner runs the tiled engine; weights with Eq 6 keep the full grid
-    by default and are refused by an explicit tiled config."""
+def test_plan_queries_large_gap_planner_and_eq6():
+    """Large maps: the gap planner runs the best-first engine; weights with Eq 6 run the full
+    grid by default and are refused by an explicit tiled config."""
     occ = np.zeros((130, 130), bool)
     occ[:, 64] = True
     occ[60:64, 64] = False
-    assert default_config("gap", occ.shape).engine == "tiled"
+    assert default_config("gap", occ.shape).engine == "best_first"
     assert default_config("classical", occ.shape).engine == "relax_tiled"
     assert default_config("classical", (64, 64)).engine == "relax"
     assert default_config("classical", (512, 512)) == RELAX_TILING

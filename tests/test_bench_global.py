@@ -46,16 +46,20 @@ def test_bench_global_quick_gap_part(tmp_path):
     run_script("bench_global", "--quick", "--out", str(tmp_path), "--part", "gap")
     report = json.loads((tmp_path / "bench_global.json").read_text())
     assert report["part"] == "gap" and report["maps"] == []
-    assert report["gap"]["routed"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}
+    # issue 4's target per paper scenario: met by scale 1.0 (the old default), not by the
+    # default on scenario 1 (0.57, sweeps/gap_search_study.py chose the weaker stretch)
+    assert report["gap"]["routed_x1.0"]["goal_paper"] == {f"paper{k}": True for k in range(1, 5)}
+    assert report["gap"]["routed"]["goal_paper"]["paper2"]
     gap = report["gap"]
     assert gap["classical"]["expanded_median"] > 0
     assert gap["default"] == "routed"
-    for name in ("routed", "paper_normalized"):
+    for name in ("routed", "routed_x1.0", "paper_normalized"):
         assert 0 < gap[name]["expanded_ratio_median"]
         assert gap[name]["length_ratio_median"] >= 1 - 1e-9
         assert {"goal_met", "goal_met_paper", "goal_met_median", "goal_paper"} <= set(gap[name])
-    # Quick size: the four paper scenarios only; the default meets issue 4's target there.
-    assert gap["routed"]["goal_met_paper"] and gap["routed"]["goal_met"]
+    # Quick size: the four paper scenarios only.
+    assert gap["routed_x1.0"]["goal_met_paper"] and gap["routed_x1.0"]["goal_met"]
+    assert gap["routed"]["count"] == "expanded" and gap["paper_normalized"]["count"] != "expanded"
     assert len(gap["paper_scenarios"]["routed"]) == 4
 
 

@@ -119,7 +119,7 @@ def test_tiled_engine_length_equals_dijkstra(seed, density, band):
 
 @pytest.mark.parametrize("band", [0.0, 1.0, 3.0])
 @pytest.mark.parametrize("connectivity", [8, 4])
-def test_expanded_equals_set_reference(band, connectivity):
+def test_closed_equals_set_reference(band, connectivity):
     rng = np.random.default_rng(7)
     config = AStarConfig(band=band, connectivity=connectivity)
     for _ in range(6):
@@ -131,15 +131,15 @@ def test_expanded_equals_set_reference(band, connectivity):
             occ, start, goal, h, band, connectivity=connectivity
         )
         result = plan(occ, start, goal, config, AStarWeights.classical())
-        assert int(result.expanded) == ref_exp
+        assert int(result.closed) == ref_exp
         assert int(result.iterations) == ref_rounds
         if np.isfinite(ref_len):
             assert abs(float(result.length) - ref_len) < 1e-9
 
 
-def test_expanded_within_astar_bounds(data_dir):
+def test_closed_within_astar_bounds(data_dir):
     """Band 0 closes every cell with g* + h < C* and none with g* + h > C* (consistent h);
-    a textbook heapq A* lies in the same interval."""
+    a textbook heapq A* and ``expanded`` (the best-first rule) lie in the same interval."""
     occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)
     scen = load_scen(data_dir / "movingai/mapf/den312d-random-1.scen")
     graph = grid_graph(occ)
@@ -150,8 +150,9 @@ def test_expanded_within_astar_bounds(data_dir):
         result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
         ref_len, ref_closed = heapq_astar(occ, start, goal)
         assert abs(float(result.length) - c_star) < 1e-9 and abs(ref_len - c_star) < 1e-9
-        assert must < int(result.expanded) <= may
+        assert must < int(result.closed) <= may
         assert must < ref_closed <= may
+        assert must < int(result.expanded) <= min(ref_closed, int(result.closed))
 
 
 FAST_SCENS = [
@@ -509,23 +510,27 @@ def test_gap_route_with_unit_weights_is_exact(seed):
 
 
 @pytest.mark.parametrize("number", [1, 2, 3, 4])
-def test_routed_default_beats_classical_on_paper_scenarios(number):
-    """Issue 4's target on the reconstructed paper scenarios (measured: 0.17-0.26x the cells)."""
+def test_routed_beats_classical_on_paper_scenarios(number):
+    """The reconstructed paper scenarios, best-first engine, one ``expanded`` rule: the default
+    (scale 0.7; measured 0.30-0.57x the cells) closes <= 0.6x the classical cells at equal
+    length; scale 1.0 meets issue 4's target (<= 0.5x; measured 0.18-0.28x)."""
     sc = paper_scenario(number)
     occ = jnp.asarray(sc.grid.occupied)
     gap_config = GapConfig.from_robot(occ.shape, 0.5 / PAPER_RESOLUTION_M)
     guide = GapGuide.from_gapmap(gap_map(occ, gap_config))
     base = plan(occ, sc.start_ij, sc.goal_ij, AStarConfig(), AStarWeights.classical())
-    gap = plan(occ, sc.start_ij, sc.goal_ij, AStarConfig(mode="gap"), AStarWeights.routed(), guide)
-    assert int(gap.status) == Status.OK
-    assert int(gap.expanded) <= 0.5 * int(base.expanded)
-    assert float(gap.length) <= 1.02 * float(base.length) + 1e-9
+    config = AStarConfig(mode="gap", engine="best_first")
+    for weights, most in ((AStarWeights.routed(), 0.6), (AStarWeights.routed(1.0), 0.5)):
+        gap = plan(occ, sc.start_ij, sc.goal_ij, config, weights, guide)
+        assert int(gap.status) == Status.OK
+        assert int(gap.expanded) <= most * int(base.expanded)
+        assert float(gap.length) <= 1.02 * float(base.length) + 1e-9
 
 
 def test_inflation_bound_of_presets():
     assert AStarWeights.classical().inflation_bound() == 1.0
     assert AStarWeights.paper_static().inflation_bound() == pytest.approx(4.0)
-    assert AStarWeights.routed().inflation_bound() == pytest.approx(1.9)
+    assert AStarWeights.routed().inflation_bound() == pytest.approx(1.33)
     assert AStarWeights.make(1, 0, 0, 0, 1, 0, 2.0).inflation_bound() == pytest.approx(2.0)
 
 
@@ -564,7 +569,7 @@ def test_direction_pruning_drops_moves_away_from_gap():
         AStarWeights.paper(),
         guide,
     )
-    assert int(pruned2.expanded) == 1 + 5 and int(full2.expanded) == 1 + 8
+    assert int(pruned2.closed) == 1 + 5 and int(full2.closed) == 1 + 8
 
 
 def test_gap_guide_from_gapmap():

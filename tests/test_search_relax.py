@@ -61,9 +61,9 @@ def test_keys_order_pell_near_ties():
 
 
 @ENGINES
-def test_relax_expanded_is_what_every_astar_closes(data_dir, config):
-    """``expanded`` = the start, the goal and every cell with g* + h < C* (scipy distances);
-    a textbook heapq A* closes those and some ties g* + h = C* on top (both reported)."""
+def test_relax_closed_is_what_every_astar_closes(data_dir, config):
+    """``closed`` = the start, the goal and every cell with g* + h < C* (scipy distances);
+    a textbook heapq A* and ``expanded`` close those and some ties g* + h = C* on top."""
     occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)
     scen = load_scen(data_dir / "movingai/mapf/den312d-random-1.scen")
     graph = grid_graph(occ)
@@ -74,9 +74,10 @@ def test_relax_expanded_is_what_every_astar_closes(data_dir, config):
         must[start] = True
         result = plan(occ, start, goal, config, AStarWeights.classical())
         assert abs(float(result.length) - c_star) < 1e-9
-        assert int(result.expanded) == int(np.sum(must)) + 1
+        assert int(result.closed) == int(np.sum(must)) + 1
         _, heapq_closed = heapq_astar(occ, start, goal)
-        assert int(result.expanded) <= heapq_closed <= int(np.sum(f <= c_star + 1e-9))
+        assert int(result.closed) <= heapq_closed <= int(np.sum(f <= c_star + 1e-9))
+        assert int(result.closed) <= int(result.expanded) <= int(np.sum(f <= c_star + 1e-9))
 
 
 def test_relax_scen_subset_sequential_exact(data_dir):
@@ -181,5 +182,5 @@ def test_relax_tiled_equals_whole_grid_relaxation(seed, density, tiling):
     start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
     whole = plan(occ, start, goal, RELAX, AStarWeights.classical())
     tiled = plan(occ, start, goal, tiling, AStarWeights.classical())
-    for field in ("status", "length", "expanded", "path_len"):
+    for field in ("status", "length", "expanded", "closed", "path_len"):
         np.testing.assert_array_equal(np.asarray(getattr(tiled, field)), getattr(whole, field))

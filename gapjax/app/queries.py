@@ -183,9 +183,8 @@ def solve_queries(
       planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
         paper's gap-guided search, Eq 1-6 as read in `gapjax.search`, and gap-point pruning;
         computes the gap map unless ``guide`` is given).
-      config: search settings; default `default_config` (``expanded`` then counts the cells
-        closed by that engine, for the classical planner's relaxation engines the cells every
-        best-first A* closes; pass ``AStarConfig(mode=planner)`` for a best-first A*'s count).
+      config: search settings; default `default_config`. ``expanded`` is the same rule for
+        every engine (`gapjax.search.PlanResult.expanded`); ``count_expanded=False`` skips it.
       weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
         h stretched by the gap-route lower bound, without the r / R factor of Eq 4-5 and
         without Eq 6; ``docs/decisions.md`` says why).

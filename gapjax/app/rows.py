@@ -21,7 +21,8 @@ def path_row(path, time_s: float) -> dict:
     """The CLI contract's fields of one query's `gapjax.episode.GlobalPath` (no query axis).
 
     Returns:
-      dict with status, length, expanded, iterations, pruned_length, pruned_status,
+      dict with status, length, expanded (`gapjax.search.PlanResult.expanded`; None when not
+      counted), iterations, closed (the engine's own count), pruned_length, pruned_status,
       turning_points, time_s and pruned_xy (waypoints as [x, y] cells; empty without a path).
       Lengths and turning points are None without a path.
     """
@@ -31,8 +32,9 @@ def path_row(path, time_s: float) -> dict:
     return {
         "status": status_name(result.status),
         "length": finite_or_none(result.length),
-        "expanded": int(result.expanded),
+        "expanded": int(result.expanded) if int(result.expanded) >= 0 else None,
         "iterations": int(result.iterations),
+        "closed": int(result.closed),
         "pruned_length": finite_or_none(pruned.length) if ok else None,
         "pruned_status": status_name(pruned.status),
         "turning_points": int(turns) if ok else None,

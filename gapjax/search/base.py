@@ -42,17 +42,21 @@ class SearchOutcome(NamedTuple):
     Attributes:
       parent: (H, W) int8 index into `DIRECTIONS` of the move into each cell on its best
         known path, -1 where none (the start, unreached cells).
-      expanded: int32 cells the engine reports as expanded (see each engine).
+      closed: int32 the engine's own count of cells closed (its work; see each engine).
+        `gapjax.search.plan` reports ``expanded`` by one rule for every engine instead.
       iterations: int32 outer iterations run.
       done: bool, the search ended: the goal was settled or shown unreachable.
       found: bool, the goal was settled with a path.
+      g_keys: (H, W) int32 final cost keys of the relaxation engines (exact below the goal's
+        f once done), which `gapjax.search.best_first.count_expanded` resumes from; None.
     """
 
     parent: jax.Array
-    expanded: jax.Array
+    closed: jax.Array
     iterations: jax.Array
     done: jax.Array
     found: jax.Array
+    g_keys: jax.Array | None = None
 
 
 class PlanResult(NamedTuple):
@@ -65,8 +69,14 @@ class PlanResult(NamedTuple):
       path_ij: (path_capacity, 2) int32 cells start -> goal, padded with the goal. On
         PATH_OVERFLOW it holds the last path_capacity cells (ending at the goal).
       path_len: int32 number of valid cells in path_ij (0 without a path).
-      expanded: int32 cells expanded (`SearchOutcome.expanded` of the engine).
+      expanded: int32 cells a best-first A* with this query's heuristic closes, ties to the
+        highest g, then the lowest raster index (`gapjax.search.best_first`): the same rule
+        for every planner and engine; -1 when not counted (``AStarConfig.count_expanded``
+        False, or Eq 6's dynamic weight on: that heuristic changes while the search runs).
       iterations: int32 outer iterations of the engine.
+      closed: int32 the engine's own count (`SearchOutcome.closed`): cell closures of the
+        wavefronts (ties and band included), the relaxations' lower bound (the start, the
+        goal and the cells with g* + h < C*, which every best-first A* closes).
     """
 
     status: jax.Array
@@ -75,6 +85,7 @@ class PlanResult(NamedTuple):
     path_len: jax.Array
     expanded: jax.Array
     iterations: jax.Array
+    closed: jax.Array
 
 
 def move_masks(occupied: jax.Array, config: AStarConfig) -> jax.Array:

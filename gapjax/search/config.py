@@ -13,6 +13,8 @@ from gapjax.core import validate as check
 from gapjax.search.registry import check_support
 
 KEY_LIMIT = 2**29  # relaxation engines: int32 cost keys stay below this (no overflow in a sum)
+ROUTED_MIX = (1.3, 0.6)  # `AStarWeights.routed`: h = scale (1.3 h1 + 0.6 h2) ...
+ROUTED_SCALE = 0.7  # ... with this default scale (sweeps/gap_search_study.py)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,11 +41,16 @@ class AStarConfig:
         (`wavefront_tiled`: active tiles only; in gap mode without Eq 6 and without
         direction pruning), "relax" (`relax`: classical mode only, every cell relaxed per
         iteration in exact integer costs) or "relax_tiled" (`relax_tiled`: the same
-        relaxation on active tiles).
+        relaxation on active tiles) or "best_first" (`best_first`: one cell per iteration,
+        lowest f, ties to the highest g, then the lowest raster index; any mode without
+        Eq 6).
       tile: tile side [cells] of the tiled engines.
       tile_capacity: tiles visited per iteration by the tiled engines.
       local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
         or relaxation rounds that stop early once no visited tile changes).
+      count_expanded: report `PlanResult.expanded` (a best-first A* run after the engine's
+        search when the engine is not "best_first": one closure per iteration, about 1 ms
+        per 30 x 30 query); False reports -1 and costs nothing.
       key_limit: exclusive bound of the relaxation engines' int32 cost keys: a path of about
         ``key_limit / 19601`` moves or more ends BUDGET_EXHAUSTED (2**16 .. 2**29; small
         values are for tests).
@@ -61,6 +68,7 @@ class AStarConfig:
     tile: int = 8
     tile_capacity: int = 16
     local_steps: int = 8
+    count_expanded: bool = True
     key_limit: int = KEY_LIMIT
 
     def __post_init__(self):
@@ -136,10 +144,13 @@ class AStarWeights(NamedTuple):
         return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 0.0, dtype=dtype)
 
     @classmethod
-    def routed(cls, dtype=None) -> AStarWeights:
-        """The gap planner's default: h = 1.3 h1 + 0.6 h2 (Eq 1-3) stretched by the gap route,
-        no r / R factor and no Eq 6 (``docs/decisions.md``). Bound: 1.9 x the optimum."""
-        return cls.make(0.0, 1.3, 0.6, 0.0, 1.0, 0.0, 1.0, dtype=dtype)
+    def routed(cls, scale: float = ROUTED_SCALE, dtype=None) -> AStarWeights:
+        """The gap planner's default: h = scale (1.3 h1 + 0.6 h2) (Eq 1-3) stretched by the
+        gap route, no r / R factor and no Eq 6. ``scale`` 0.7 (h = 0.91 h1 + 0.42 h2, bound
+        1.33 x the optimum) was chosen by ``sweeps/gap_search_study.py``; 1.0 is the stronger
+        default before it (bound 1.9, fewer cells, longer worst cases; ``docs/decisions.md``)."""
+        h_euclid, h_cheb = (round(scale * c, 6) for c in ROUTED_MIX)
+        return cls.make(0.0, h_euclid, h_cheb, 0.0, 1.0, 0.0, 1.0, dtype=dtype)
 
     @classmethod
     def make(

@@ -1,9 +1,10 @@
 """The settings `gapjax.app.plan_queries` and ``gapjax plan`` use unless told otherwise.
 
-Chosen by measurement (``sweeps/bench_global.py``; the figures are in ``docs/decisions.md``):
-the classical planner runs the whole-grid relaxation up to 64 x 64 cells and the active-tile
-one above; the gap planner runs the full-grid wavefront at band 2 below 128 x 128 cells and
-the tiled one at band 6 from there (the full grid at every size when Eq 6 is on).
+Chosen by measurement (``sweeps/bench_global.py``, ``sweeps/gap_search_study.py``; the figures
+are in ``docs/decisions.md``): the classical planner runs the whole-grid relaxation up to
+64 x 64 cells and the active-tile one above; the gap planner runs the best-first engine (its
+closures are ``expanded``, so nothing is searched twice), the full-grid wavefront at band 2
+when Eq 6 is on (the only engine that applies it).
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from gapjax.gaps import GapConfig, gap_map
 from gapjax.search.config import AStarConfig, GapGuide
 
 PLANNERS = ("classical", "gap")
-TILED_MIN_CELLS = 128 * 128  # the gap planner's tiled engine from this size up
 RELAX_TILED_MIN_CELLS = 64 * 64 + 1  # the classical planner's tiled relaxation from here up
 # Up to 8 tiles of 8 x 8 cells per iteration, 8 rounds per visit, keys within 32 cells.
 RELAX_TILING = AStarConfig(engine="relax_tiled", tile=8, tile_capacity=8, local_steps=8, band=32.0)
@@ -27,17 +27,17 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
     Args:
       planner: "classical" (exact octile A*) or "gap" (the gap-guided search).
       shape: (H, W) of the grid.
-      eq6: the weights' ``dynamic`` is nonzero: the gap planner then keeps the full-grid
-        engine at every size (the only one that applies Eq 6).
+      eq6: the weights' ``dynamic`` is nonzero: the gap planner then runs the full-grid
+        engine (the only one that applies Eq 6).
     """
     cells = shape[0] * shape[1]
     if planner != "gap":
         if cells < RELAX_TILED_MIN_CELLS:
             return AStarConfig(engine="relax")
         return RELAX_TILING
-    if cells >= TILED_MIN_CELLS and not eq6:
-        return AStarConfig(mode="gap", engine="tiled", band=6.0)
-    return AStarConfig(mode="gap", band=2.0)
+    if eq6:
+        return AStarConfig(mode="gap", band=2.0)
+    return AStarConfig(mode="gap", engine="best_first")
 
 
 def default_guide(occupied, robot_width_cells: float = 1.0) -> GapGuide:

@@ -1,6 +1,7 @@
 """`plan`: one query through the engine its config names, then the path walk.
 
-Every engine registers itself on import (`gapjax.search.registry`); the imports below are
+``expanded`` follows one rule whatever the engine (`gapjax.search.best_first`). Every engine
+registers itself on import (`gapjax.search.registry`); the imports below are
 what makes them available.
 """
 
@@ -12,6 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+import gapjax.search.best_first  # noqa: F401  (registers "best_first")
 import gapjax.search.relax  # noqa: F401  (registers "relax")
 import gapjax.search.relax_tiled  # noqa: F401  (registers "relax_tiled")
 import gapjax.search.wavefront  # noqa: F401  (registers "full")
@@ -19,6 +21,7 @@ import gapjax.search.wavefront_tiled  # noqa: F401  (registers "tiled")
 from gapjax.core.grid_ops import SQRT2
 from gapjax.core.status import Status
 from gapjax.search.base import PlanResult, SearchProblem, extract_path
+from gapjax.search.best_first import count_expanded
 from gapjax.search.config import AStarConfig, AStarWeights, GapGuide
 from gapjax.search.registry import get as get_engine
 from gapjax.search.route import RoomGraph
@@ -74,9 +77,24 @@ def plan(
         jnp.where(outcome.found, length, jnp.inf),
         path.cells_ij,
         path.count,
-        outcome.expanded,
+        _expanded(problem, config, outcome),
         outcome.iterations,
+        outcome.closed,
     )
+
+
+def _expanded(problem: SearchProblem, config: AStarConfig, outcome) -> jax.Array:
+    """`PlanResult.expanded`: the best-first closures (the engine's own when it is
+    "best_first", else a best-first run of the same heuristic), -1 when not counted."""
+    if config.engine == "best_first":
+        counted = outcome.closed
+    elif config.count_expanded:
+        counted = count_expanded(problem, config, outcome.g_keys, outcome.done)
+    else:
+        return jnp.int32(-1)
+    if config.mode == "classical":
+        return counted
+    return jnp.where(problem.weights.dynamic != 0, jnp.int32(-1), counted)
 
 
 def check_query(occupied, start_ij, goal_ij) -> None:

@@ -90,9 +90,9 @@ def best_moves(g: jax.Array, steps: jax.Array, config: AStarConfig):
 
 
 def finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config) -> SearchOutcome:
-    """The pass after a relaxation search: parents, found, ``expanded``.
+    """The pass after a relaxation search: parents, found, ``closed``.
 
-    ``expanded`` counts the cells every best-first A* with this heuristic closes: the start,
+    ``closed`` counts the cells every best-first A* with this heuristic closes: the start,
     the goal and every cell with ``g + h`` below the goal's cost (an A* also closes some of
     the cells with ``g + h`` equal to it, depending on its tie-breaking).
 
@@ -117,4 +117,4 @@ def finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config) -> 
     is_start = cells == start_ij[0] * shape[1] + start_ij[1]
     closed = ((g + h_keys < g_goal) | is_start) & (g < unreached) & (cells != goal_flat)
     expanded = jnp.sum(closed, dtype=jnp.int32) + found.astype(jnp.int32)
-    return SearchOutcome(parent, expanded, iterations, settled, found)
+    return SearchOutcome(parent, expanded, iterations, settled, found, g)

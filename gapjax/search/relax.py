@@ -11,8 +11,8 @@ then exact, and so is every cell with ``g + h`` below it. Costs are exact intege
 There are no open/closed sets, no parents and no priority selection in the loop: the carry
 is the cost plane alone, and the goal test runs every ``CHECK_EVERY`` iterations (each test
 is a reduction over the grid). `gapjax.search.keys.finish` then picks the parents and counts
-``expanded``. Work is O(H W) per iteration and the iterations are about the optimal path's
-number of moves.
+``closed`` (the lower bound every A* closes). Work is O(H W) per iteration and the iterations
+are about the optimal path's number of moves.
 
 Under `jax.vmap` a batch shares one loop over a (H, W, B) stack (grid axes first: shifts move
 whole vectors) until every query is settled; a settled query's result no longer changes (a

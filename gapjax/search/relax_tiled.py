@@ -20,7 +20,7 @@ The goal is settled once its cost is at most the smallest key: with a consistent
 every later improvement passes through a cell counted in some key and costs at least that
 key. This is A*'s goal test, as in the full-grid engine, so the cost is exact, and so is every
 cell with ``g + h`` below it; `gapjax.search.keys.finish` then picks the parents and counts
-``expanded`` the same way for both relaxation engines.
+``closed`` the same way for both relaxation engines.
 
 Work is O(tile_capacity T^2 local_steps) per iteration, and only tiles near the front are
 visited. The per-query loop batches with plain `jax.vmap` (the batch runs until its slowest

@@ -40,14 +40,15 @@ class RoomGraph(NamedTuple):
       region: (H, W) int32 valid gap region, K where none.
       touches: (H*W + 1, K) bool, room r lies next to gap region k (last row: no room).
       links: (K, K) bool, regions k and j touch or share a room.
-      radius: (K,) float, largest grid-metric distance from a region's center to its cells.
+      box: (K, 4) float bounding box of each region's cells: first and last row, first and
+        last column (an empty slot: an inverted box, never used).
     """
 
     room: jax.Array
     region: jax.Array
     touches: jax.Array
     links: jax.Array
-    radius: jax.Array
+    box: jax.Array
 
 
 def _grid_metric_of(config: AStarConfig):
@@ -57,18 +58,50 @@ def _grid_metric_of(config: AStarConfig):
     return metric
 
 
+def _region_boxes(region, n_slots: int, dtype) -> jax.Array:
+    """(K, 4) first row, last row, first column, last column of each region's cells."""
+    rows, cols = jnp.indices(region.shape)
+    ids = region.ravel()
+    big = region.shape[0] + region.shape[1]
+
+    def low(x):
+        return jax.ops.segment_min(x.ravel(), ids, n_slots + 1)[:n_slots]
+
+    first_row, first_col = low(rows), low(cols)
+    last_row, last_col = -low(-rows), -low(-cols)
+    box = jnp.stack([first_row, last_row, first_col, last_col], axis=-1)
+    return jnp.clip(box, -big, big).astype(dtype)
+
+
+def _box_offsets(cells, box) -> jax.Array:
+    """(..., 2) per-axis distance from (row, col) points ``cells`` (..., 2) to the boxes
+    ``box`` (..., 4) (0 along an axis the point lies within)."""
+    d_row = jnp.maximum(jnp.maximum(box[..., 0] - cells[..., 0], cells[..., 0] - box[..., 1]), 0)
+    d_col = jnp.maximum(jnp.maximum(box[..., 2] - cells[..., 1], cells[..., 1] - box[..., 3]), 0)
+    return jnp.stack([d_row, d_col], axis=-1)
+
+
+def _box_gaps(box) -> jax.Array:
+    """(K, K, 2) per-axis distance between the boxes of regions k and j."""
+    a, b = box[:, None], box[None]
+    d_row = jnp.maximum(jnp.maximum(b[..., 0] - a[..., 1], a[..., 0] - b[..., 1]), 0)
+    d_col = jnp.maximum(jnp.maximum(b[..., 2] - a[..., 3], a[..., 2] - b[..., 3]), 0)
+    return jnp.stack([d_row, d_col], axis=-1)
+
+
 @functools.partial(jax.jit, static_argnames=("config", "dtype"))
 def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGraph:
     """Rooms, their gap regions and the region graph of one grid (`RoomGraph`).
 
     Args:
       occupied: (H, W) bool, True = obstacle (traced): the grid the search runs on.
-      guide: `GapGuide` (traced); region_label, region_center_ij, region_valid are used.
+      guide: `GapGuide` (traced); region_label and region_valid are used.
       config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
-      dtype: float dtype of ``radius``.
+      dtype: float dtype of ``box``.
 
     Returns:
-      `RoomGraph`. Cost: O(K H W) with K region slots (a loop over the used slots).
+      `RoomGraph` (``box`` in ``dtype``). Cost: O(K H W) with K region slots (a loop over
+      the used slots).
     """
     occupied = jnp.asarray(occupied, bool)
     guide = GapGuide(*(None if x is None else jnp.asarray(x) for x in guide))
@@ -79,13 +112,6 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
     region = jnp.where(in_gap, label, n_slots).astype(jnp.int32)
     room, _ = label_components(~occupied & ~in_gap, 8)
     room = jnp.where(room >= 0, room, size).astype(jnp.int32)
-    centers = guide.region_center_ij.astype(dtype)
-    own = _grid_metric_of(config)(
-        cell_coordinates(occupied.shape, dtype) - centers[jnp.minimum(region, n_slots - 1)]
-    )
-    radius = jax.ops.segment_max(
-        jnp.where(region < n_slots, own, 0.0).ravel(), region.ravel(), n_slots + 1
-    )
     valid = guide.region_valid
 
     def visit(k, carry):
@@ -102,22 +128,21 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
 
     init = (jnp.zeros((size + 1, n_slots), bool), jnp.zeros((n_slots, n_slots), bool))
     touches, links = jax.lax.fori_loop(0, used_slots(valid), visit, init)
-    return RoomGraph(room, region, touches, links, jnp.maximum(radius[:n_slots], 0.0))
+    return RoomGraph(room, region, touches, links, _region_boxes(region, n_slots, dtype))
 
 
-def _route_costs(rooms: RoomGraph, centers, goal_ij, valid, metric) -> jax.Array:
+def _route_costs(rooms: RoomGraph, goal_ij, valid, metric) -> jax.Array:
     """(K,) lower bound on the cost from any cell of each gap region to the goal.
 
     Graph: gap regions, linked when they touch or share a room; a link costs at least the
-    center distance minus both radii (shortest paths by K Bellman-Ford rounds).
+    grid metric between the two regions' bounding boxes, the last leg the metric from the
+    box to the goal (shortest paths by K Bellman-Ford rounds).
     """
-    radius = rooms.radius
     goal_room = rooms.room[goal_ij[0], goal_ij[1]]
     goal_region = rooms.region[goal_ij[0], goal_ij[1]]
     reaches = (rooms.touches[goal_room] | (jnp.arange(valid.shape[0]) == goal_region)) & valid
-    link_cost = metric(centers[:, None] - centers[None]) - radius[:, None] - radius[None]
-    link_cost = jnp.where(rooms.links, jnp.maximum(link_cost, 0.0), jnp.inf)
-    last = jnp.maximum(metric(centers - goal_ij.astype(centers.dtype)) - radius, 0.0)
+    link_cost = jnp.where(rooms.links, metric(_box_gaps(rooms.box)), jnp.inf)
+    last = metric(_box_offsets(goal_ij.astype(rooms.box.dtype), rooms.box))
     cost = jnp.where(reaches, last, jnp.inf)
 
     def relax(_, cost):
@@ -140,15 +165,15 @@ def gap_route_bound(
     Rooms are the 8-connected components of the free cells outside the gap regions; a path
     leaving a room enters a gap region touching it. So from a cell whose room is not the
     goal's, the cost is at least ``min_k d(n, region k) + D(k)`` over the regions k touching
-    the room (``d``: grid metric to the region's center minus its radius; ``D``: the same
-    bound from region k on, over the graph of gap regions). The relevant gap of a cell is the
+    the room (``d``: grid metric to the region's bounding box; ``D``: the same bound from
+    region k on, over the graph of gap regions). The relevant gap of a cell is the
     minimizing k. Elsewhere (the goal's room, no route) the bound is the grid metric. Always
     <= the true cost (admissible) for any guide. Cost: O(K H W) with K region slots.
 
     Args:
       occupied: (H, W) bool, True = obstacle (traced).
       goal_ij: (2,) int goal cell (row, col) (traced).
-      guide: `GapGuide` (traced); only region_label, region_center_ij, region_valid are used.
+      guide: `GapGuide` (traced); only region_label and region_valid are used.
       config: `AStarConfig` (static): connectivity picks octile or Manhattan distances.
       dtype: float dtype of the result.
       rooms: `gap_rooms` of (occupied, guide), to share between queries; None computes it.
@@ -162,13 +187,12 @@ def gap_route_bound(
     rooms = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
     metric = _grid_metric_of(config)
     cells = cell_coordinates(occupied.shape, dtype)
-    centers = guide.region_center_ij.astype(dtype)
     valid = guide.region_valid
-    cost = _route_costs(rooms, centers, goal_ij, valid, metric)
+    cost = _route_costs(rooms, goal_ij, valid, metric)
 
     def visit(k, best):
         touch = rooms.touches[rooms.room, k] | (rooms.region == k)
-        via = jnp.maximum(metric(cells - centers[k]) - rooms.radius[k], 0.0) + cost[k]
+        via = metric(_box_offsets(cells, rooms.box[k].astype(dtype))) + cost[k]
         return jnp.where(touch, jnp.minimum(best, via), best)
 
     init = jnp.full(occupied.shape, jnp.inf, dtype)

@@ -99,8 +99,8 @@ def _initial(occupied, start_ij, goal_ij, n_slots, dtype) -> _Search:
 def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> SearchOutcome:
     """Runs the full-grid wavefront for one query (the "full" engine).
 
-    ``expanded`` counts cell closures (a re-opened cell counts each time); with ``band=0``
-    it is a best-first A*'s closed count.
+    ``closed`` counts cell closures (a re-opened cell counts each time; ties and the band
+    closed together).
     """
     occupied, start_ij, goal_ij = problem.occupied, problem.start_ij, problem.goal_ij
     prio, allowed = priority(problem, config, dtype)

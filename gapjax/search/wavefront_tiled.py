@@ -178,7 +178,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
 
     The heuristic plane is fixed for the whole search (`gap_terms.priority`: the classical
     h, or the gap mode's Eq 1-5 h with the gap route; Eq 6 needs the full-grid engine).
-    ``expanded`` counts cell closures, in this engine's order.
+    ``closed`` counts cell closures, in this engine's order.
     """
     occupied, start_ij, goal_ij = problem.occupied, problem.start_ij, problem.goal_ij
     h = priority(problem, config, dtype)[0].h_eff

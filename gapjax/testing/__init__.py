@@ -4,6 +4,7 @@ gapjax against, and test helpers. Nothing in the library imports this package.""
 from gapjax.testing.gaps import bfs_labels, oracle_gap_map, scipy_gap_map
 from gapjax.testing.search import (
     astar_f_plane,
+    best_first_astar,
     dijkstra,
     free_cells,
     grid_graph,
@@ -21,6 +22,7 @@ from gapjax.testing.trajectory import bpoly, kkt_residual, solve_kkt
 
 __all__ = [
     "astar_f_plane",
+    "best_first_astar",
     "bfs_labels",
     "bpoly",
     "count_traces",

@@ -75,6 +75,37 @@ def heapq_astar(occ, start, goal) -> tuple[float, int]:
     return math.inf, len(closed)
 
 
+def best_first_astar(occ, start, goal, h_keys, connectivity=8, corner_cutting=False):
+    """heapq A* in integer keys (cardinal 13860, diagonal 19601) closing the open cell with
+    the lowest f, then the highest g, then the lowest raster index; a cell whose g improves
+    re-opens. ``h_keys``: (H, W) int heuristic keys. Returns (goal cost key or None, closures
+    with the goal, the goal's path cells start -> goal or [])."""
+    start, goal = tuple(int(x) for x in start), tuple(int(x) for x in goal)
+    width = occ.shape[1]
+    if occ[start] or occ[goal]:
+        return None, 0, []
+    g, parent = {start: 0}, {start: None}
+    heap = [(int(h_keys[start]), 0, start[0] * width + start[1])]
+    closures = 0
+    while heap:
+        _, neg_g, index = heapq.heappop(heap)
+        cell = divmod(index, width)
+        if -neg_g != g[cell]:
+            continue  # a stale entry: the cell was re-pushed with a lower g
+        closures += 1
+        if cell == goal:
+            path = [cell]
+            while parent[path[-1]] is not None:
+                path.append(parent[path[-1]])
+            return g[cell], closures, path[::-1]
+        for nxt, cost in neighbors(occ, cell, connectivity, corner_cutting):
+            cand = g[cell] + (19601 if cost > 1 else 13860)
+            if cand < g.get(nxt, math.inf):
+                g[nxt], parent[nxt] = cand, cell
+                heapq.heappush(heap, (cand + int(h_keys[nxt]), -cand, nxt[0] * width + nxt[1]))
+    return None, closures, []
+
+
 def layered_astar(occ, start, goal, h, band=0.0, tol=1e-9, connectivity=8):
     """Set-based A* closing every open cell with f <= min f + band per round (the
     wavefront's rule, written with Python sets): (length, expanded, rounds)."""

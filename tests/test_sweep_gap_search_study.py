@@ -1,0 +1,75 @@
+"""sweeps/gap_search_study.py: its maps, its choice rule, the default it chose, a smoke run."""
+
+import importlib.util
+import json
+import pathlib
+
+import numpy as np
+import pytest
+import scipy.ndimage
+from helpers import run_script
+
+from gapjax.search import AStarWeights
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "sweeps" / "gap_search_study.py"
+
+
+def _study():
+    spec = importlib.util.spec_from_file_location("gap_search_study", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_wall_maps_are_bordered_connected_and_reproducible():
+    study = _study()
+    maps = study.wall_maps(5, 6, 40, **study.FAMILY)
+    again = study.wall_maps(5, 6, 40, **study.FAMILY)
+    for (occ, start, goal), (occ2, start2, goal2) in zip(maps, again, strict=True):
+        assert occ.shape == (40, 40) and np.array_equal(occ, occ2)
+        assert (start, goal) == (start2, goal2)
+        assert occ[0].all() and occ[-1].all() and occ[:, 0].all() and occ[:, -1].all()
+        assert not occ[start] and not occ[goal] and start[1] < goal[1]
+        labels, _ = scipy.ndimage.label(~occ)
+        assert labels[start] == labels[goal]
+        walls = np.flatnonzero(occ[1:-1].mean(axis=0) > 0.5)  # mostly blocked columns
+        assert len(walls) >= 2 * study.FAMILY["walls"][0]  # two-cell walls
+
+
+def _row(expanded, length_median, length_max):
+    row = {
+        "expanded_ratio_median": expanded,
+        "length_ratio_median": length_median,
+        "length_ratio_max": length_max,
+    }
+    row["lengths_within_goal"] = length_median <= 1.02 and length_max <= 1.06
+    return row
+
+
+def test_choice_rule_takes_the_fewest_cells_within_the_length_goal():
+    study = _study()
+    rows = {"a": _row(0.4, 1.0, 1.07), "b": _row(0.7, 1.0, 1.05), "c": _row(0.9, 1.0, 1.0)}
+    assert study.choose(rows) == "b"  # a has fewer cells but a worst case above +6%
+    rows["d"] = _row(0.6, 1.021, 1.03)  # median above +2%
+    assert study.choose(rows) == "b"
+    assert study.choose({"a": _row(0.4, 1.0, 1.2)}) is None
+
+
+def test_default_weights_are_the_committed_choice():
+    """`AStarWeights.routed()` is the candidate the committed study chose."""
+    result = json.loads((ROOT / "sweeps" / "results" / "gap_search_study.json").read_text())
+    chosen = result["candidates"][result["chosen"]]
+    np.testing.assert_allclose([float(x) for x in AStarWeights.routed()], chosen, atol=1e-6)
+    assert result["choice"]["candidates"][result["chosen"]]["lengths_within_goal"]
+
+
+@pytest.mark.slow  # ~60 s (make test-slow)
+def test_smoke_run(tmp_path):
+    run_script("gap_search_study", "--count", "3", "--scen", "2", "--out", str(tmp_path))
+    result = json.loads((tmp_path / "gap_search_study.json").read_text())
+    assert set(result["report"]) >= {"report_fresh_seeds", "report_size_64", "report_paper"}
+    for row in result["choice"]["candidates"].values():
+        assert row["queries"] == 3 and 0 < row["expanded_ratio_median"]
+        assert row["length_ratio_median"] >= 1 - 1e-9
+    assert result["machine"]["cpu"]
