@@ -79,6 +79,7 @@ def test_length_equals_dijkstra(seed, size, density, variant):
         tile=3,  # the tiled relaxation: starts and goals on tile edges, halos, re-visits
         tile_capacity=2,
         local_steps=2,
+        count_expanded=False,  # lengths only (the count: tests/test_search_best_first.py)
     )
     result = plan(occ, start, goal, config, AStarWeights.classical())
     dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
@@ -409,7 +410,7 @@ def test_gap_mode_length_bound(seed, variant):
         occ,
         start,
         goal,
-        AStarConfig(mode="gap", eq6=eq6, band=band, path_capacity=200),
+        AStarConfig(mode="gap", eq6=eq6, band=band, path_capacity=200, count_expanded=False),
         weights,
         guide,
     )
@@ -426,7 +427,9 @@ def test_tiled_gap_mode_length_bound(seed, band):
     start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
     guide = _guide_for(occ, [c1, c2])
     weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), 0.0, rng.uniform(0, 1.5))
-    config = AStarConfig(mode="gap", engine="tiled", band=band, tile=4, path_capacity=300)
+    config = AStarConfig(
+        mode="gap", engine="tiled", band=band, tile=4, path_capacity=300, count_expanded=False
+    )
     result = plan(occ, start, goal, config, weights, guide)
     _assert_within_bound(occ, result, start, goal, weights)
 

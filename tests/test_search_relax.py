@@ -4,6 +4,8 @@ in `test_search.test_length_equals_dijkstra`)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import numpy as np
 import pytest
@@ -157,12 +159,25 @@ def test_relax_tiled_start_on_a_tile_edge_wakes_the_neighbour_tiles(connectivity
     assert abs(float(result.length) - dijkstra(occ, (3, 3), connectivity)[(7, 5)]) < 1e-9
 
 
+def _tiling(tile, capacity, steps, band):
+    """A tiled relaxation without the ``expanded`` count: these tests compare the engine's
+    own results (the count is one rule for every engine: tests/test_search_best_first.py)."""
+    return AStarConfig(
+        engine="relax_tiled",
+        tile=tile,
+        tile_capacity=capacity,
+        local_steps=steps,
+        band=band,
+        count_expanded=False,
+    )
+
+
 TILINGS = [
-    AStarConfig(engine="relax_tiled", tile=2, tile_capacity=1, local_steps=1, band=0.0),
-    AStarConfig(engine="relax_tiled", tile=3, tile_capacity=2, local_steps=4, band=1.0),
-    AStarConfig(engine="relax_tiled", tile=5, tile_capacity=8, local_steps=2, band=30.0),
-    AStarConfig(engine="relax_tiled", tile=16, tile_capacity=16, local_steps=16, band=32.0),
-    AStarConfig(engine="relax_tiled", tile=4, tile_capacity=4, local_steps=3, band=1e12),
+    _tiling(2, 1, 1, 0.0),
+    _tiling(3, 2, 4, 1.0),
+    _tiling(5, 8, 2, 30.0),
+    _tiling(16, 16, 16, 32.0),
+    _tiling(4, 4, 3, 1e12),
 ]
 
 
@@ -180,7 +195,9 @@ def test_relax_tiled_equals_whole_grid_relaxation(seed, density, tiling):
     free = np.argwhere(~occ)
     assume(len(free) > 0)
     start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
-    whole = plan(occ, start, goal, RELAX, AStarWeights.classical())
+    whole = plan(
+        occ, start, goal, dataclasses.replace(RELAX, count_expanded=False), AStarWeights.classical()
+    )
     tiled = plan(occ, start, goal, tiling, AStarWeights.classical())
-    for field in ("status", "length", "expanded", "closed", "path_len"):
+    for field in ("status", "length", "closed", "path_len"):
         np.testing.assert_array_equal(np.asarray(getattr(tiled, field)), getattr(whole, field))

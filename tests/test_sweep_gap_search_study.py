@@ -72,4 +72,23 @@ def test_smoke_run(tmp_path):
     for row in result["choice"]["candidates"].values():
         assert row["queries"] == 3 and 0 < row["expanded_ratio_median"]
         assert row["length_ratio_median"] >= 1 - 1e-9
+    for name in result["landmarks"]:  # admissible: optimal lengths, on every set
+        for part in (result["choice"], *result["report"].values()):
+            assert abs(part["candidates"][name]["length_ratio_max"] - 1.0) < 1e-9
+    assert result["chosen"] in result["candidates"]  # the choice is among the library's
     assert result["machine"]["cpu"]
+
+
+def test_landmark_heuristic_is_admissible_and_at_least_octile():
+    """The study's ALT keys lie between the octile keys and the exact distance (in keys)."""
+    from gapjax.testing import dijkstra, octile_plane
+
+    study = _study()
+    occ, start, goal = study.wall_maps(9, 1, 30, **study.FAMILY)[0]
+    keys = study.landmark_keys(occ, goal, ("corners", "gaps")).astype(float)
+    exact = dijkstra(occ, goal)
+    free = np.isfinite(exact)
+    per_cell = 19601 / np.sqrt(2)  # the most a path's key exceeds 13860 x its length, per cell
+    assert np.all(keys[free] <= exact[free] * per_cell + 1e-6)
+    assert np.all(keys[free] >= np.floor(octile_plane(occ.shape, goal)[free] * 13860) - 1)
+    assert np.mean(keys[free] > octile_plane(occ.shape, goal)[free] * 13860 + 1) > 0.2

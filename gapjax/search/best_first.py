@@ -8,8 +8,10 @@ exact and a heapq A* with the same keys and rule closes the same cells in the sa
 not (an inadmissible gap-mode heuristic needs it); the search ends when the goal is closed.
 
 This rule defines ``expanded`` for every planner and engine (`count_expanded`): the number of
-closures (a re-opened cell counts each time it is closed; the goal counts once).
-Work is one pass over the grid per closure: O(closures H W).
+closures (a re-opened cell counts each time it is closed; the goal counts once). The loop keeps
+each row's smallest key and recomputes the three rows a closure touches: O(H + W) per closure.
+After a relaxation engine (exact costs, consistent heuristic) the count resumes from the state
+in which every cell with ``f < C*`` is closed, so only the ties are closed one by one.
 """
 
 from __future__ import annotations
@@ -229,8 +231,9 @@ def count_expanded(
     """
     if g_exact is None or config.mode != "classical":
         return best_first(problem, config).closures
-    h_keys, out = query_keys(problem, config)
     into = step_keys(problem.occupied, config)
+    out = out_from_into(into, config)
+    h_keys = query_heuristic_keys(problem.occupied.shape, problem.goal_ij, config, problem.weights)
     w = problem.weights
     consistent = (w.h_euclid == 0) & (w.h_cheb == 0) & (w.h_grid >= 0) & (w.h_grid <= 1)
     consistent &= settled
