@@ -49,8 +49,9 @@ class AStarConfig:
       local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
         or relaxation rounds that stop early once no visited tile changes).
       count_expanded: report `PlanResult.expanded` (a best-first A* run after the engine's
-        search when the engine is not "best_first": one closure per iteration, about 1 ms
-        per 30 x 30 query); False reports -1 and costs nothing.
+        search when the engine is not "best_first", one closure per iteration; after the
+        relaxation engines it closes only the ties f = C*); False reports -1 and costs
+        nothing.
       key_limit: exclusive bound of the relaxation engines' int32 cost keys: a path of about
         ``key_limit / 19601`` moves or more ends BUDGET_EXHAUSTED (2**16 .. 2**29; small
         values are for tests).
@@ -144,7 +145,7 @@ class AStarWeights(NamedTuple):
         return cls.make(0.0, 1.0, 1.0, 1.0, 1.0, 0.0, dtype=dtype)
 
     @classmethod
-    def routed(cls, scale: float = ROUTED_SCALE, dtype=None) -> AStarWeights:
+    def routed(cls, scale: float = ROUTED_SCALE, *, dtype=None) -> AStarWeights:
         """The gap planner's default: h = scale (1.3 h1 + 0.6 h2) (Eq 1-3) stretched by the
         gap route, no r / R factor and no Eq 6. ``scale`` 0.7 (h = 0.91 h1 + 0.42 h2, bound
         1.33 x the optimum) was chosen by ``sweeps/gap_search_study.py``; 1.0 is the stronger
@@ -179,8 +180,8 @@ class GapGuide(NamedTuple):
     Attributes:
       gap_mask: (H, W) bool, True on gap cells.
       region_label: (H, W) int32, gap region index of each cell, -1 where none.
-      region_center_ij: (K, 2) float, centroid of each gap region's cells (row, col) [cells]:
-        the gap-route bound measures from it (`gapjax.search.route`).
+      region_center_ij: (K, 2) float, centroid of each gap region's cells (row, col) [cells]
+        (kept for callers; the gap-route bound measures to the regions' bounding boxes).
       region_middle_ij: (K, 2) float, "middle point" of each gap region (the middle of a
         narrowest cross-section), (row, col) cells: Eq 4's r measures to it.
       region_valid: (K,) bool, which of the K padded region slots are real.
