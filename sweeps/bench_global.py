@@ -435,8 +435,10 @@ def gap_presets(quick=False):
 
     gap_mode = AStarConfig(mode="gap", engine="best_first")
     eq6 = AStarConfig(mode="gap")  # the full engine at band 0: ``closed``, not ``expanded``
+    landmarks = AStarConfig(mode="gap", engine="best_first", landmarks=12)
     presets = {
-        "routed": (gap_mode, AStarWeights.routed()),  # the gap planner's default
+        "landmarked": (landmarks, AStarWeights.landmarked()),  # the default up to 128 x 128
+        "routed": (gap_mode, AStarWeights.routed()),  # the default above
         "paper_literal": (AStarConfig(mode="gap", eq6="literal"), AStarWeights.paper()),
         "paper_normalized": (eq6, AStarWeights.paper()),
         "paper_static": (gap_mode, AStarWeights.paper_static()),
@@ -455,7 +457,8 @@ def gap_presets(quick=False):
         "route_paper_h_x0.9": (gap_mode, AStarWeights.make(0, 0.9, 0.9, 0, 1, 0, 1)),
     }
     if quick:
-        return {name: presets[name] for name in ("routed", "routed_x1.0", "paper_normalized")}
+        names = ("landmarked", "routed", "routed_x1.0", "paper_normalized")
+        return {name: presets[name] for name in names}
     return presets
 
 
@@ -509,7 +512,7 @@ def bench_gap(n_generated, repeats, quick=False):
     base_len, base_exp = np.asarray(base.length), np.asarray(base.expanded)
     result = {
         "queries": len(names),
-        "default": "routed",
+        "default": "landmarked",
         "goal": {"expanded_ratio_max": GOAL_EXPANDED_RATIO, "length_ratio_max": GOAL_LENGTH_RATIO},
         "regions_median": float(np.median(guides.region_valid.sum(1))),
         "classical": {"expanded_median": float(np.median(base_exp)), "s_per_query": base_s},

@@ -17,14 +17,12 @@ Query sets (`query_sets`):
   `narrow_gap_scenarios` (seed 3); the paper scenarios 1-4; MovingAI maps (the longest
   queries of each scen file).
 
-Rule (`choose`): among the library's candidates whose choice-set lengths stay within the goal
-(median <= +2%, worst <= +6%), the lowest median ``expanded`` ratio. The goal (<= 0.5 at those
-lengths) is then judged on every report set separately. The landmark heuristics (`LANDMARKS`,
-ALT; computed here with scipy, not in the library) are measured the same way on every set,
-against the same loop with the octile heuristic, and take no part in the choice.
+Rule (`choose`): among the candidates whose choice-set lengths stay within the goal (median
+<= +2%, worst <= +6%), the lowest median ``expanded`` ratio. The goal (<= 0.5 at those
+lengths) is then judged on every report set separately.
 Writes ``sweeps/results/gap_search_study.json``.
 
-Usage: python sweeps/gap_search_study.py [--count N] [--scen N] [--out DIR] [--no-landmarks]
+Usage: python sweeps/gap_search_study.py [--count N] [--scen N] [--out DIR]
 """
 
 from __future__ import annotations
@@ -38,20 +36,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import scipy.ndimage
-import scipy.sparse.csgraph
 
 from gapjax.maps import load_map, load_scen, paper_scenario
 from gapjax.maps.generators import narrow_gap_scenarios
-from gapjax.search import AStarConfig, AStarWeights, GapGuide, best_first, plan
+from gapjax.search import AStarConfig, AStarWeights, GapGuide, plan
 from gapjax.search.config import ROUTED_MIX
 from gapjax.search.defaults import default_guide
-from gapjax.search.keys import CARDINAL_KEY, octile_keys
-from gapjax.testing import grid_graph
 from gapjax.testing.bench import machine
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "movingai"
 CHOICE_SEED = 0
+LANDMARK_SLOTS = 12  # gap-middle landmarks of the library's landmark bound (plus 4 corners)
 GOAL = {"expanded_ratio_median": 0.5, "length_ratio_median": 1.02, "length_ratio_max": 1.06}
 MOVINGAI = (
     ("mapf/room-32-32-4.map", "mapf/room-32-32-4-random-1.scen"),
@@ -61,11 +57,12 @@ MOVINGAI = (
     ("mapf/den312d.map", "mapf/den312d-random-1.scen"),
 )
 BEST_FIRST = AStarConfig(mode="gap", engine="best_first")
+BEST_FIRST_LANDMARKS = AStarConfig(mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS)
 CLASSICAL = (AStarConfig(engine="best_first"), AStarWeights.classical())
 
 
-def _w(h_grid, h_euclid, h_cheb, gap_ratio=0.0, gap_route=0.0):
-    return AStarWeights.make(h_grid, h_euclid, h_cheb, gap_ratio, 1.0, 0.0, gap_route)
+def _w(h_grid, h_euclid, h_cheb, gap_ratio=0.0, gap_route=0.0, landmark=0.0):
+    return AStarWeights.make(h_grid, h_euclid, h_cheb, gap_ratio, 1.0, 0.0, gap_route, landmark)
 
 
 def _routed_scaled(scale):
@@ -85,7 +82,16 @@ CANDIDATES = {
     "route_octile_x1.5": _w(1.5, 0, 0, gap_route=1),
     "octile_x1.2": _w(1.2, 0, 0),  # weighted A* without any gap term
     "octile_x1.5": _w(1.5, 0, 0),
+    # The library's landmark bound (`gapjax.search.landmarks`: 4 corners + gap middles):
+    "landmarks": _w(1.0, 0, 0, landmark=1),  # admissible: exact lengths
+    "landmarks_routed_x0.7": _w(0, 0.91, 0.42, gap_route=1, landmark=1),
+    "landmarks_octile_x1.2": _w(1.2, 0, 0, landmark=1),
 }
+
+
+def candidate_config(weights) -> AStarConfig:
+    """The search settings of a candidate: landmark planes when its weights use them."""
+    return BEST_FIRST_LANDMARKS if float(weights.landmark) else BEST_FIRST
 
 
 # ------------------------------------------------------------------------------ scenarios
@@ -219,75 +225,6 @@ def run_all(queries, config, weights):
     return status, length, expanded
 
 
-# ------------------------------------------------------------- landmarks (not in the library)
-# ALT (Goldberg and Harrelson 2005): h(n) = max over landmarks L of |d(L, goal) - d(L, n)|
-# and the octile distance, with d exact grid distances from each landmark (scipy Dijkstra,
-# once per map); admissible and consistent, so lengths stay optimal. Landmarks: the middles
-# of the gap regions of the command line's gap map ("gaps"), the free cells nearest the four
-# map corners ("corners"), or both. The same best-first loop counts the cells
-# (`gapjax.search.best_first.run_keys` on the heuristic's keys).
-LANDMARKS = {
-    "alt_gaps": ("gaps",),
-    "alt_corners": ("corners",),
-    "alt_corners_gaps": ("corners", "gaps"),
-}
-
-
-def landmark_cells(occ, kinds) -> list:
-    cells = []
-    if "gaps" in kinds:
-        guide = _guides(jnp.asarray(occ)[None])
-        middles = np.asarray(guide.region_middle_ij[0])[np.asarray(guide.region_valid[0])]
-        cells += [tuple(c) for c in np.rint(middles).astype(int) if not occ[tuple(c)]]
-    if "corners" in kinds:
-        free = np.argwhere(~occ)
-        for corner in ((0, 0), (0, occ.shape[1]), (occ.shape[0], 0), occ.shape):
-            cells.append(tuple(free[np.argmin(np.abs(free - corner).sum(axis=1))]))
-    return cells
-
-
-def landmark_keys(occ, goal, kinds) -> np.ndarray:
-    """(H, W) int32 keys of the ALT heuristic (rounded down, never below the octile keys;
-    the octile keys alone without landmarks)."""
-    octile = np.asarray(octile_keys(occ.shape, jnp.asarray(goal), CLASSICAL[0]), np.int64)
-    rows = [r * occ.shape[1] + c for r, c in landmark_cells(occ, kinds)]
-    if not rows:
-        return octile.astype(np.int32)
-    graph = grid_graph(occ)
-    dist = scipy.sparse.csgraph.dijkstra(graph, indices=rows).reshape(len(rows), *occ.shape)
-    dist = np.where(np.isfinite(dist), dist, 0.0)  # unreachable: no information
-    h = np.max(np.abs(dist[:, goal[0], goal[1]][:, None, None] - dist), axis=0)
-    keys = np.maximum(np.floor(h * CARDINAL_KEY * (1 - 1e-12)).astype(np.int64), octile)
-    return np.clip(keys, 0, CLASSICAL[0].key_limit - 1).astype(np.int32)
-
-
-@jax.jit
-def _keys_batch(occ, starts, goals, h_keys):
-    config = CLASSICAL[0]
-
-    def one(o, s, g, h):
-        state = best_first.run_keys(o, s, g, h, best_first.out_keys(o, config), config)
-        return state.found, state.g[g[0], g[1]], state.closures
-
-    return jax.vmap(one)(occ, starts, goals, h_keys)
-
-
-def run_landmarks(queries, kinds):
-    """(status, length, expanded) of the ALT best-first search (``kinds`` empty: the octile
-    heuristic, the same loop); the length is the goal's cost key / CARDINAL_KEY (octile
-    units up to 19601 / 13860 against sqrt 2, 3e-6 relative)."""
-    status, length, expanded = (np.zeros(len(queries), t) for t in (int, float, int))
-    for idx, part in by_shape(queries):
-        occ = np.stack([q[0] for q in part])
-        starts, goals = (np.array([q[k] for q in part], np.int32) for k in (1, 2))
-        h = np.stack([landmark_keys(q[0], q[2], kinds) for q in part])
-        found, g_goal, closures = _keys_batch(*(jnp.asarray(x) for x in (occ, starts, goals, h)))
-        status[idx] = np.where(np.asarray(found), 0, 1)
-        length[idx] = np.asarray(g_goal) / CARDINAL_KEY
-        expanded[idx] = np.asarray(closures)
-    return status, length, expanded
-
-
 def summarize(base, cand) -> dict:
     """Ratios of a candidate to the classical planner over one set."""
     ok = (cand[0] == 0) & (base[0] == 0)
@@ -327,12 +264,6 @@ def main(argv=None):
     parser.add_argument("--count", type=int, default=100, help="maps per generated set")
     parser.add_argument("--scen", type=int, default=20, help="longest queries per MovingAI map")
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
-    parser.add_argument(
-        "--landmarks",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="also measure the ALT landmark heuristics (outside the library)",
-    )
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     sets = query_sets(args.count, args.scen)
@@ -342,17 +273,12 @@ def main(argv=None):
         rows[set_name] = {
             "classical_expanded_median": float(np.median(base[2])),
             "candidates": {
-                name: summarize(base, run_all(queries, BEST_FIRST, weights))
+                name: summarize(base, run_all(queries, candidate_config(weights), weights))
                 for name, weights in CANDIDATES.items()
             },
         }
-        if args.landmarks:
-            base_keys = run_landmarks(queries, ())  # the octile keys alone: the same loop
-            for name, kinds in LANDMARKS.items():
-                cand = run_landmarks(queries, kinds)
-                rows[set_name]["candidates"][name] = summarize(base_keys, cand)
         print(f"{set_name}: {len(queries)} queries ({time.perf_counter() - t0:.0f} s)")
-    chosen = choose({k: rows["choice"]["candidates"][k] for k in CANDIDATES})
+    chosen = choose(rows["choice"]["candidates"])
     report = {k: v for k, v in rows.items() if k != "choice"}
     result = {
         "machine": machine(),
@@ -360,7 +286,6 @@ def main(argv=None):
         "rule": "lowest median expanded ratio on the choice set, lengths within the goal",
         "expanded": "gapjax.search.best_first: lowest f, then highest g, then lowest raster index",
         "candidates": {k: list(map(float, v)) for k, v in CANDIDATES.items()},
-        "landmarks": LANDMARKS if args.landmarks else {},
         "chosen": chosen,
         "choice": rows["choice"],
         "report": report,
@@ -375,7 +300,7 @@ def main(argv=None):
 
 
 def print_table(rows, chosen):
-    names = list(next(iter(rows.values()))["candidates"])
+    names = list(CANDIDATES)
     print(f"\nexpanded ratio median / length ratio median, max (chosen: {chosen})")
     print(f"{'set':<34}" + "".join(f"{n[:17]:>19}" for n in names))
     for set_name, row in rows.items():

@@ -52,7 +52,7 @@ def test_bench_global_quick_gap_part(tmp_path):
     assert report["gap"]["routed"]["goal_paper"]["paper2"]
     gap = report["gap"]
     assert gap["classical"]["expanded_median"] > 0
-    assert gap["default"] == "routed"
+    assert gap["default"] == "landmarked" and gap["landmarked"]["goal_met_median"]
     for name in ("routed", "routed_x1.0", "paper_normalized"):
         assert 0 < gap[name]["expanded_ratio_median"]
         assert gap[name]["length_ratio_median"] >= 1 - 1e-9

@@ -180,3 +180,42 @@ def test_vmap_equals_loop():
         one = plan(occ[k], starts[k], goals[k], config, weights)
         for field in ("status", "length", "expanded", "path_ij"):
             np.testing.assert_array_equal(getattr(batch, field)[k], getattr(one, field))
+
+
+def test_landmark_planes_are_exact_distances_and_the_bound_admissible():
+    """`gapjax.search.landmarks`: each plane == heapq Dijkstra from its landmark (keys / 13860
+    within 3e-6 relative), the bound <= the exact cost to go; with the landmark weight the
+    best-first search keeps optimal lengths and closes no more than the octile search."""
+    from gapjax.search import gap_rooms, landmarks
+
+    rng = np.random.default_rng(12)
+    config = AStarConfig(mode="gap", engine="best_first", landmarks=4)
+    for _ in range(3):
+        occ, start, goal = _query(rng, 0.25)
+        guide = _paper_like_guide(occ)
+        rooms = gap_rooms(occ, guide, config, jnp.float64)
+        cells, valid = landmarks.landmark_cells(jnp.asarray(occ), guide, 4)
+        for k in np.flatnonzero(np.asarray(valid)):
+            exact = dijkstra(occ, tuple(np.asarray(cells[k])))
+            keys = np.asarray(rooms.landmark_keys[k]).astype(float)
+            reach = np.isfinite(exact)
+            np.testing.assert_allclose(keys[reach] / 13860, exact[reach], rtol=3e-6)
+            assert np.all(keys[~reach] == config.key_limit)
+        bound = np.asarray(
+            landmarks.alt_bound(
+                rooms.landmark_keys,
+                rooms.landmark_valid,
+                jnp.asarray(goal),
+                config.key_limit,
+                jnp.float64,
+            )
+        )
+        to_goal = dijkstra(occ, goal)
+        reach = np.isfinite(to_goal)
+        assert np.all(bound[reach] <= to_goal[reach] * (1 + 3e-6) + 1e-9)
+        result = plan(occ, start, goal, config, AStarWeights.landmarked(), guide, rooms)
+        octile = plan(occ, start, goal, AStarConfig(engine="best_first"), AStarWeights.classical())
+        assert int(result.status) == int(octile.status)
+        if int(result.status) == Status.OK:
+            assert abs(float(result.length) - float(octile.length)) < 1e-9
+            assert int(result.expanded) <= int(octile.expanded)

@@ -9,7 +9,7 @@ import pytest
 import scipy.ndimage
 from helpers import run_script
 
-from gapjax.search import AStarWeights
+from gapjax.search import default_weights
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "sweeps" / "gap_search_study.py"
@@ -57,10 +57,12 @@ def test_choice_rule_takes_the_fewest_cells_within_the_length_goal():
 
 
 def test_default_weights_are_the_committed_choice():
-    """`AStarWeights.routed()` is the candidate the committed study chose."""
+    """The gap planner's default weights on the study's map sizes are the candidate the
+    committed study chose."""
     result = json.loads((ROOT / "sweeps" / "results" / "gap_search_study.json").read_text())
     chosen = result["candidates"][result["chosen"]]
-    np.testing.assert_allclose([float(x) for x in AStarWeights.routed()], chosen, atol=1e-6)
+    weights = default_weights("gap", (30, 30))
+    np.testing.assert_allclose([float(x) for x in weights], chosen, atol=1e-6)
     assert result["choice"]["candidates"][result["chosen"]]["lengths_within_goal"]
 
 
@@ -72,23 +74,6 @@ def test_smoke_run(tmp_path):
     for row in result["choice"]["candidates"].values():
         assert row["queries"] == 3 and 0 < row["expanded_ratio_median"]
         assert row["length_ratio_median"] >= 1 - 1e-9
-    for name in result["landmarks"]:  # admissible: optimal lengths, on every set
-        for part in (result["choice"], *result["report"].values()):
-            assert abs(part["candidates"][name]["length_ratio_max"] - 1.0) < 1e-9
-    assert result["chosen"] in result["candidates"]  # the choice is among the library's
+    for part in (result["choice"], *result["report"].values()):  # admissible: optimal lengths
+        assert abs(part["candidates"]["landmarks"]["length_ratio_max"] - 1.0) < 1e-9
     assert result["machine"]["cpu"]
-
-
-def test_landmark_heuristic_is_admissible_and_at_least_octile():
-    """The study's ALT keys lie between the octile keys and the exact distance (in keys)."""
-    from gapjax.testing import dijkstra, octile_plane
-
-    study = _study()
-    occ, start, goal = study.wall_maps(9, 1, 30, **study.FAMILY)[0]
-    keys = study.landmark_keys(occ, goal, ("corners", "gaps")).astype(float)
-    exact = dijkstra(occ, goal)
-    free = np.isfinite(exact)
-    per_cell = 19601 / np.sqrt(2)  # the most a path's key exceeds 13860 x its length, per cell
-    assert np.all(keys[free] <= exact[free] * per_cell + 1e-6)
-    assert np.all(keys[free] >= np.floor(octile_plane(occ.shape, goal)[free] * 13860) - 1)
-    assert np.mean(keys[free] > octile_plane(occ.shape, goal)[free] * 13860 + 1) > 0.2

@@ -24,7 +24,7 @@ from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_cle
 from gapjax.maps.grid import inflate
 from gapjax.path import PruneConfig, with_clearance
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
-from gapjax.search.defaults import default_config, default_guide
+from gapjax.search.defaults import default_config, default_guide, default_weights
 
 
 def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
@@ -185,9 +185,10 @@ def solve_queries(
         computes the gap map unless ``guide`` is given).
       config: search settings; default `default_config`. ``expanded`` is the same rule for
         every engine (`gapjax.search.PlanResult.expanded`); ``count_expanded=False`` skips it.
-      weights: default `AStarWeights.classical()` / `AStarWeights.routed()` (Eq 1-3's
-        h stretched by the gap-route lower bound, without the r / R factor of Eq 4-5 and
-        without Eq 6; ``docs/decisions.md`` says why).
+      weights: default `gapjax.search.default_weights`: `AStarWeights.classical()`; for the
+        gap planner `AStarWeights.landmarked()` (the octile distance raised to the landmark
+        bound) up to 128 x 128 cells and `AStarWeights.routed()` above
+        (``docs/decisions.md`` says why).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
       prune_config: `PruneConfig`; default `PruneConfig()`. Unless it sets
@@ -223,8 +224,7 @@ def solve_queries(
     if starts.shape != goals.shape:
         raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
     if weights is None:
-        gap = planner == "gap"
-        weights = AStarWeights.routed() if gap else AStarWeights.classical()
+        weights = default_weights(planner, occ.shape)
     validate_weights(weights)
     uses_eq6 = float(weights.dynamic) != 0.0
     config = config or default_config(planner, occ.shape, eq6=uses_eq6)

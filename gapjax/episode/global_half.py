@@ -33,7 +33,7 @@ from gapjax.path import (
     with_clearance,
 )
 from gapjax.search import AStarConfig, AStarWeights, GapGuide, PlanResult, gap_rooms, plan
-from gapjax.search.defaults import default_config
+from gapjax.search.defaults import default_config, default_weights
 from gapjax.trajectory import TrajectoryConfig, TrajectoryResult, fit_trajectory
 
 
@@ -258,7 +258,7 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
         gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))
         guide = GapGuide.from_gapmap(gapmap)
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
-    weights = AStarWeights.routed() if config.planner == "gap" else AStarWeights.classical()
+    weights = default_weights(config.planner, grid.shape)
     ends = (np.asarray(start_ij, np.int32)[None], np.asarray(goal_ij, np.int32)[None])
     prune = with_clearance(config.prune, radius_cells)
     static = (config.search_config(grid.shape), prune, config.planner, config.pruning)

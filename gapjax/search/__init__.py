@@ -3,7 +3,13 @@ exact classical mode and the paper's gap-weighted mode, with engines registered 
 
 from gapjax.search.base import PlanResult, SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig, AStarWeights, GapGuide
-from gapjax.search.defaults import PLANNERS, RELAX_TILING, default_config, default_guide
+from gapjax.search.defaults import (
+    PLANNERS,
+    RELAX_TILING,
+    default_config,
+    default_guide,
+    default_weights,
+)
 from gapjax.search.dispatch import check_query, plan
 from gapjax.search.gap_terms import dynamic_weight, relevant_gap
 from gapjax.search.route import RoomGraph, gap_rooms, gap_route_bound
@@ -21,6 +27,7 @@ __all__ = [
     "check_query",
     "default_config",
     "default_guide",
+    "default_weights",
     "dynamic_weight",
     "gap_rooms",
     "gap_route_bound",

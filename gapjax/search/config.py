@@ -48,6 +48,9 @@ class AStarConfig:
       tile_capacity: tiles visited per iteration by the tiled engines.
       local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
         or relaxation rounds that stop early once no visited tile changes).
+      landmarks: gap-middle landmark slots of the gap mode's landmark bound (besides the four
+        corner landmarks; `gapjax.search.landmarks`), 0 = no landmark planes (the weights'
+        ``landmark`` term then does nothing). One distance plane per landmark and map.
       count_expanded: report `PlanResult.expanded` (a best-first A* run after the engine's
         search when the engine is not "best_first", one closure per iteration; after the
         relaxation engines it closes only the ties f = C*); False reports -1 and costs
@@ -69,6 +72,7 @@ class AStarConfig:
     tile: int = 8
     tile_capacity: int = 16
     local_steps: int = 8
+    landmarks: int = 0
     count_expanded: bool = True
     key_limit: int = KEY_LIMIT
 
@@ -79,6 +83,7 @@ class AStarConfig:
         check.number(self, "band", low=0)
         for name in ("tile", "tile_capacity", "local_steps"):
             check.integer(self, name, low=1)
+        check.integer(self, "landmarks", low=0)
         for name in ("max_iterations", "path_capacity"):
             check.integer(self, name, low=1, optional=True)
         check.integer(self, "key_limit", low=2**16)
@@ -119,6 +124,9 @@ class AStarWeights(NamedTuple):
       dynamic: 1 applies the dynamic weight of Eq 6, 0 disables it (w = 1).
       gap_route: 1 stretches h by the gap-route lower bound (`gap_route_bound`), 0 disables
         it (tau = 1).
+      landmark: 1 raises h to the landmark bound where that is larger (``h = max(h,
+        landmark * alt)``, `gapjax.search.landmarks`; admissible), 0 disables it; needs
+        ``AStarConfig.landmarks > 0``.
     """
 
     h_grid: jax.Array
@@ -128,6 +136,7 @@ class AStarWeights(NamedTuple):
     ratio_cap: jax.Array
     dynamic: jax.Array
     gap_route: jax.Array
+    landmark: jax.Array
 
     @classmethod
     def classical(cls, dtype=None) -> AStarWeights:
@@ -154,11 +163,28 @@ class AStarWeights(NamedTuple):
         return cls.make(0.0, h_euclid, h_cheb, 0.0, 1.0, 0.0, 1.0, dtype=dtype)
 
     @classmethod
+    def landmarked(cls, dtype=None) -> AStarWeights:
+        """The gap planner's default on maps up to `LANDMARK_MAX_CELLS`: the octile distance
+        raised to the landmark bound (gap middles and corners, `gapjax.search.landmarks`; with
+        ``AStarConfig.landmarks > 0``). Admissible and consistent: exact lengths (chosen by
+        ``sweeps/gap_search_study.py``)."""
+        return cls.make(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, dtype=dtype)
+
+    @classmethod
     def make(
-        cls, h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route=0.0, dtype=None
+        cls,
+        h_grid,
+        h_euclid,
+        h_cheb,
+        gap_ratio,
+        ratio_cap,
+        dynamic,
+        gap_route=0.0,
+        landmark=0.0,
+        dtype=None,
     ):
         """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
-        values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route)
+        values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route, landmark)
         return cls(*(_leaf(v, dtype) for v in values))
 
     def inflation_bound(self) -> float:

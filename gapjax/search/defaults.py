@@ -13,9 +13,12 @@ import jax.numpy as jnp
 
 import gapjax.search.dispatch  # noqa: F401  (registers the engines first)
 from gapjax.gaps import GapConfig, gap_map
-from gapjax.search.config import AStarConfig, GapGuide
+from gapjax.search.config import AStarConfig, AStarWeights, GapGuide
 
 PLANNERS = ("classical", "gap")
+# The gap planner's landmark bound up to this size (one distance plane per landmark and map):
+LANDMARK_MAX_CELLS = 128 * 128
+LANDMARK_SLOTS = 12  # gap-middle landmarks (besides the four corners)
 RELAX_TILED_MIN_CELLS = 64 * 64 + 1  # the classical planner's tiled relaxation from here up
 # Up to 8 tiles of 8 x 8 cells per iteration, 8 rounds per visit, keys within 32 cells.
 RELAX_TILING = AStarConfig(engine="relax_tiled", tile=8, tile_capacity=8, local_steps=8, band=32.0)
@@ -37,7 +40,19 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
         return RELAX_TILING
     if eq6:
         return AStarConfig(mode="gap", band=2.0)
+    if cells <= LANDMARK_MAX_CELLS:
+        return AStarConfig(mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS)
     return AStarConfig(mode="gap", engine="best_first")
+
+
+def default_weights(planner: str, shape: tuple[int, int]) -> AStarWeights:
+    """The weights of ``planner`` on a grid of ``shape``: the octile heuristic (classical),
+    the landmark bound up to `LANDMARK_MAX_CELLS` and `AStarWeights.routed` above (gap)."""
+    if planner != "gap":
+        return AStarWeights.classical()
+    if shape[0] * shape[1] <= LANDMARK_MAX_CELLS:
+        return AStarWeights.landmarked()
+    return AStarWeights.routed()
 
 
 def default_guide(occupied, robot_width_cells: float = 1.0) -> GapGuide:

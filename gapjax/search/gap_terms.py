@@ -17,7 +17,8 @@ import jax.numpy as jnp
 from gapjax.core.grid_ops import cell_coordinates, grid_metric, moves
 from gapjax.search.base import SearchProblem, goal_offsets, heuristic
 from gapjax.search.config import AStarConfig, GapGuide
-from gapjax.search.route import gap_route_bound, used_slots
+from gapjax.search.landmarks import alt_bound
+from gapjax.search.route import gap_rooms, gap_route_bound, used_slots
 
 # cos(112.5 deg): a move points "away from the gap" when its angle to the gap exceeds this.
 _AWAY_COS = -math.cos(math.radians(67.5))
@@ -100,6 +101,20 @@ def _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype) -> ja
     return 1.0 + weights.gap_route.astype(dtype) * (stretch - 1.0)
 
 
+def _landmark_plane(problem: SearchProblem, config: AStarConfig, dtype) -> jax.Array:
+    """``landmark * alt``: the weighted landmark bound (`gapjax.search.landmarks.alt_bound`),
+    zeros unless the weight is nonzero (a `lax.cond`)."""
+    occupied, _, goal_ij, weights, guide, rooms = problem
+
+    def plane():
+        graph = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
+        alt = alt_bound(graph.landmark_keys, graph.landmark_valid, goal_ij, config.key_limit, dtype)
+        return weights.landmark.astype(dtype) * alt
+
+    zeros = jnp.zeros(occupied.shape, dtype)
+    return jax.lax.cond(weights.landmark != 0, plane, lambda: zeros)
+
+
 def priority(problem: SearchProblem, config: AStarConfig, dtype):
     """The `Priority` planes of one query and its per-source move masks (None unless
     direction pruning). Classical mode (or no guide): the base heuristic alone."""
@@ -125,6 +140,8 @@ def priority(problem: SearchProblem, config: AStarConfig, dtype):
     )
     cap = weights.ratio_cap.astype(dtype)
     h_eff = (1.0 + weights.gap_ratio.astype(dtype) * jnp.minimum(ratio, cap)) * tau * h
+    if config.landmarks > 0:
+        h_eff = jnp.maximum(h_eff, _landmark_plane(problem, config, dtype))
     n_slots = guide.region_valid.shape[0]
     labels = jnp.where(guide.region_label >= 0, guide.region_label, n_slots).astype(jnp.int32)
     if config.eq6 == "literal":

@@ -18,6 +18,7 @@ import jax.numpy as jnp
 from gapjax.core.components import label_components
 from gapjax.core.grid_ops import cell_coordinates, dilate, grid_metric
 from gapjax.search.config import AStarConfig, GapGuide
+from gapjax.search.landmarks import landmark_cells, landmark_keys
 
 
 def used_slots(valid: jax.Array) -> jax.Array:
@@ -42,6 +43,9 @@ class RoomGraph(NamedTuple):
       links: (K, K) bool, regions k and j touch or share a room.
       box: (K, 4) float bounding box of each region's cells: first and last row, first and
         last column (an empty slot: an inverted box, never used).
+      landmark_keys: (L, H, W) int32 grid distance keys from each landmark
+        (`gapjax.search.landmarks`), or None when ``AStarConfig.landmarks`` is 0.
+      landmark_valid: (L,) bool, or None.
     """
 
     room: jax.Array
@@ -49,6 +53,8 @@ class RoomGraph(NamedTuple):
     touches: jax.Array
     links: jax.Array
     box: jax.Array
+    landmark_keys: jax.Array | None = None
+    landmark_valid: jax.Array | None = None
 
 
 def _grid_metric_of(config: AStarConfig):
@@ -101,7 +107,7 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
 
     Returns:
       `RoomGraph` (``box`` in ``dtype``). Cost: O(K H W) with K region slots (a loop over
-      the used slots).
+      the used slots), plus one distance plane per landmark when ``config.landmarks > 0``.
     """
     occupied = jnp.asarray(occupied, bool)
     guide = GapGuide(*(None if x is None else jnp.asarray(x) for x in guide))
@@ -128,7 +134,13 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
 
     init = (jnp.zeros((size + 1, n_slots), bool), jnp.zeros((n_slots, n_slots), bool))
     touches, links = jax.lax.fori_loop(0, used_slots(valid), visit, init)
-    return RoomGraph(room, region, touches, links, _region_boxes(region, n_slots, dtype))
+    landmarks = (None, None)
+    if config.landmarks > 0:
+        cells, landmark_valid = landmark_cells(occupied, guide, min(config.landmarks, n_slots))
+        landmarks = (landmark_keys(occupied, cells, config), landmark_valid)
+    return RoomGraph(
+        room, region, touches, links, _region_boxes(region, n_slots, dtype), *landmarks
+    )
 
 
 def _route_costs(rooms: RoomGraph, goal_ij, valid, metric) -> jax.Array:
