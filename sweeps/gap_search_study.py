@@ -65,14 +65,10 @@ def _w(h_grid, h_euclid, h_cheb, gap_ratio=0.0, gap_route=0.0, landmark=0.0):
     return AStarWeights.make(h_grid, h_euclid, h_cheb, gap_ratio, 1.0, 0.0, gap_route, landmark)
 
 
-def _routed_scaled(scale):
-    return AStarWeights.routed(scale)
-
-
 CANDIDATES = {
     "paper_static": _w(0, 1, 1, gap_ratio=1),  # Eq 1-5 as written
     # s (1.3 h1 + 0.6 h2), stretched by the gap route (s = 1: the default before this study)
-    **{f"routed_x{s}": _routed_scaled(s) for s in (0.6, 0.7, 0.8, 0.9, 1.0)},
+    **{f"routed_x{s}": AStarWeights.routed(s) for s in (0.6, 0.7, 0.8, 0.9, 1.0)},
     "routed_x1.0_no_route": _w(0, *ROUTED_MIX),
     "routed_x0.7_no_route": _w(0, *(0.7 * c for c in ROUTED_MIX)),
     "route_h1_x1.2": _w(0, 1.2, 0, gap_route=1),
@@ -84,7 +80,7 @@ CANDIDATES = {
     "octile_x1.5": _w(1.5, 0, 0),
     # The library's landmark bound (`gapjax.search.landmarks`: 4 corners + gap middles):
     "landmarks": _w(1.0, 0, 0, landmark=1),  # admissible: exact lengths
-    "landmarks_routed_x0.7": _w(0, 0.91, 0.42, gap_route=1, landmark=1),
+    "landmarks_routed_x0.7": _w(0, *(round(0.7 * c, 6) for c in ROUTED_MIX), 0, 1, 1),
     "landmarks_octile_x1.2": _w(1.2, 0, 0, landmark=1),
 }
 

@@ -79,20 +79,17 @@ def _region_boxes(region, n_slots: int, dtype) -> jax.Array:
     return jnp.clip(box, -big, big).astype(dtype)
 
 
-def _box_offsets(cells, box) -> jax.Array:
-    """(..., 2) per-axis distance from (row, col) points ``cells`` (..., 2) to the boxes
-    ``box`` (..., 4) (0 along an axis the point lies within)."""
-    d_row = jnp.maximum(jnp.maximum(box[..., 0] - cells[..., 0], cells[..., 0] - box[..., 1]), 0)
-    d_col = jnp.maximum(jnp.maximum(box[..., 2] - cells[..., 1], cells[..., 1] - box[..., 3]), 0)
-    return jnp.stack([d_row, d_col], axis=-1)
-
-
-def _box_gaps(box) -> jax.Array:
-    """(K, K, 2) per-axis distance between the boxes of regions k and j."""
-    a, b = box[:, None], box[None]
+def _box_gaps(a, b) -> jax.Array:
+    """(..., 2) per-axis distance between boxes ``a`` and ``b`` (..., 4: first and last row,
+    first and last column; broadcast), 0 along an axis where they overlap."""
     d_row = jnp.maximum(jnp.maximum(b[..., 0] - a[..., 1], a[..., 0] - b[..., 1]), 0)
     d_col = jnp.maximum(jnp.maximum(b[..., 2] - a[..., 3], a[..., 2] - b[..., 3]), 0)
     return jnp.stack([d_row, d_col], axis=-1)
+
+
+def _point_box(cells) -> jax.Array:
+    """(..., 4) the box of single (row, col) points ``cells`` (..., 2)."""
+    return jnp.stack([cells[..., 0], cells[..., 0], cells[..., 1], cells[..., 1]], axis=-1)
 
 
 @functools.partial(jax.jit, static_argnames=("config", "dtype"))
@@ -153,8 +150,10 @@ def _route_costs(rooms: RoomGraph, goal_ij, valid, metric) -> jax.Array:
     goal_room = rooms.room[goal_ij[0], goal_ij[1]]
     goal_region = rooms.region[goal_ij[0], goal_ij[1]]
     reaches = (rooms.touches[goal_room] | (jnp.arange(valid.shape[0]) == goal_region)) & valid
-    link_cost = jnp.where(rooms.links, metric(_box_gaps(rooms.box)), jnp.inf)
-    last = metric(_box_offsets(goal_ij.astype(rooms.box.dtype), rooms.box))
+    link_cost = jnp.where(
+        rooms.links, metric(_box_gaps(rooms.box[:, None], rooms.box[None])), jnp.inf
+    )
+    last = metric(_box_gaps(_point_box(goal_ij.astype(rooms.box.dtype)), rooms.box))
     cost = jnp.where(reaches, last, jnp.inf)
 
     def relax(_, cost):
@@ -204,7 +203,7 @@ def gap_route_bound(
 
     def visit(k, best):
         touch = rooms.touches[rooms.room, k] | (rooms.region == k)
-        via = metric(_box_offsets(cells, rooms.box[k].astype(dtype))) + cost[k]
+        via = metric(_box_gaps(_point_box(cells), rooms.box[k].astype(dtype))) + cost[k]
         return jnp.where(touch, jnp.minimum(best, via), best)
 
     init = jnp.full(occupied.shape, jnp.inf, dtype)
