@@ -6,7 +6,9 @@ Part 1 (speed): a 200 x 200 map (a crop of MovingAI's Berlin_1_256 at 5 cm per c
 10 m), one robot state in free space; 100 x 100 samples (+ the current command) x 30 horizon
 points. gapjax runs `gapjax.local.dwa_step` (compile excluded and reported); the numpy
 reference (`gapjax.testing.local.reference_scores`) runs the same step vectorized; the loop
-(`loop_scores`) runs 101 samples one at a time and is scaled to the sample count. Both peers
+(`loop_scores`) runs 101 samples one at a time and is scaled to the sample count. Times are
+medians: of 100 calls for gapjax (40 in the size table, whose minimum is reported too), of 5
+for the numpy scorer. Both peers
 and gapjax must choose the same sample (exactness, float64). Also timed: 1,024 and 4,096
 samples, horizons 10-60, float32 against float64, and the gap term's cost (the same step with
 the map's gap regions against none).
@@ -21,6 +23,7 @@ Usage: python sweeps/bench_local.py [--quick] [--out DIR]
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import pathlib
@@ -64,13 +67,13 @@ def bench_inputs(dtype):
     return grid, with_gaps, without, state, subgoal
 
 
-def _median_s(fn, repeats: int) -> float:
+def _times_s(fn, repeats: int) -> list[float]:
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return times
 
 
 def time_gapjax(state, subgoal, world, weights, config, repeats: int) -> dict:
@@ -82,13 +85,15 @@ def time_gapjax(state, subgoal, world, weights, config, repeats: int) -> dict:
     def call():
         jax.block_until_ready(dwa_step(state, subgoal, world, weights, ROBOT, config))
 
-    step_s = _median_s(call, repeats)
+    times = _times_s(call, repeats)
+    step_s = statistics.median(times)
     sample_steps = config.num_samples * config.horizon_steps
     return {
         "samples": config.num_samples,
         "horizon_steps": config.horizon_steps,
         "compile_s": compile_s,
         "step_s": step_s,
+        "step_s_min": min(times),
         "sample_steps_per_s": sample_steps / step_s,
         "index": int(result.index),
     }
@@ -101,7 +106,7 @@ def _numpy_inputs(state, subgoal, world, weights):
 
 
 def speed_part(quick: bool) -> dict:
-    repeats = 5 if quick else 25
+    repeats = 5 if quick else 100
     size = (20, 20) if quick else (100, 100)
     steps = 10 if quick else 30
     out = {"rows": []}
@@ -116,9 +121,12 @@ def speed_part(quick: bool) -> dict:
             out["rows"].append(row)
             if dtype == jnp.float64:
                 args = _numpy_inputs(state, subgoal, world, weights)
-                start = time.perf_counter()
                 ref = reference_scores(*args, ROBOT, config)
-                numpy_s = time.perf_counter() - start
+                numpy_s = statistics.median(
+                    _times_s(
+                        functools.partial(reference_scores, *args, ROBOT, config), 1 if quick else 5
+                    )
+                )
                 row["numpy_s"], row["numpy_index"] = numpy_s, ref.choice
                 tie = abs(ref.score[row["index"]] - ref.score[ref.choice]) <= 1e-9
                 row["exact"] = bool(row["index"] == ref.choice or tie)
@@ -148,7 +156,7 @@ def _size_rows(quick: bool) -> list[dict]:
     for num_v, num_w in grids:
         for steps in horizons:
             config = DWAConfig(num_v=num_v, num_w=num_w, horizon_steps=steps, horizon_s=3.0)
-            rows.append(time_gapjax(state, subgoal, world, weights, config, 5 if quick else 15))
+            rows.append(time_gapjax(state, subgoal, world, weights, config, 5 if quick else 40))
     return rows
 
 

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from gapjax.core.angles import atan2
 from gapjax.local.config import ARCS
 from gapjax.local.robot import RobotConfig
 
@@ -59,7 +60,7 @@ def bearing(delta_xy):
     gradients there too."""
     x, y = delta_xy[..., 0], delta_xy[..., 1]
     zero = (x == 0) & (y == 0)
-    return jnp.where(zero, 0.0, jnp.arctan2(y, jnp.where(zero, 1.0, x)))
+    return jnp.where(zero, 0.0, atan2(y, jnp.where(zero, 1.0, x)))
 
 
 class Window(NamedTuple):

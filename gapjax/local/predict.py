@@ -17,7 +17,7 @@ from gapjax.local.config import DWAConfig
 from gapjax.local.model import RobotState, arc_table
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples
-from gapjax.local.world import LocalWorld, clearance_at
+from gapjax.local.world import LocalWorld, clearance_at_grid, grid_coordinates
 
 
 class Prediction(NamedTuple):
@@ -48,21 +48,40 @@ def predict(
     (``hit_distance_m``) is found only for ``admissibility="braking"`` (inf otherwise: the
     other rule does not read it)."""
     table = arc_table(state.yaw, samples.w_table, config.step_s, config.horizon_steps, config.arc)
+    # one per-yaw-rate table (J, T, 4), materialized once: each step's unit-speed
+    # displacement in grid coordinates (row, col; x right is col up, y up is row down) and its
+    # heading (cos, sin); every sample's values are a gather from it (were they computed from
+    # separate arrays, XLA would recompute the sines and cosines for each sample)
+    row0, col0 = grid_coordinates(world, state.xy)
+    per_m = 1.0 / world.resolution
+    steps = jnp.stack(
+        [
+            -table.unit[..., 1] * per_m,
+            table.unit[..., 0] * per_m,
+            jnp.cos(table.yaw),
+            jnp.sin(table.yaw),
+        ],
+        axis=-1,
+    )
     speed = samples.v[:, None]
-    points = state.xy + speed[..., None] * table.unit[samples.w_index]  # (K, T, 2)
-    clear = clearance_at(world, points) - robot.radius_m  # (K, T)
+    cells = steps[samples.w_index, :, :2]  # (K, T, 2)
+    clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
+    clear = clear - robot.radius_m  # (K, T)
     hit = jnp.full(samples.v.shape, jnp.inf, clear.dtype)
     if config.admissibility == "braking":
-        steps = jnp.arange(1, config.horizon_steps + 1)
-        first = jnp.min(jnp.where(clear <= 0, steps, config.horizon_steps + 1), axis=1)
+        first = jnp.min(
+            jnp.where(
+                clear <= 0, jnp.arange(1, config.horizon_steps + 1), config.horizon_steps + 1
+            ),
+            axis=1,
+        )
         reached = samples.v * (first * config.step_s)
         hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
-    # the end point from its own small gather: slicing ``points`` would keep the (K, T) array
-    end_xy = state.xy + speed * table.unit[samples.w_index, -1]
-    yaw = table.yaw[:, -1]  # per yaw rate, then per sample
-    heading = jnp.stack([jnp.cos(yaw), jnp.sin(yaw)], axis=-1)[samples.w_index]
+    # the end from its own small gather: slicing ``cells`` would keep the (K, T) array
+    end = steps[samples.w_index, -1]  # (K, 4)
+    end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
     lowest = jnp.min(clear, axis=1)
-    return Prediction(end_xy, yaw[samples.w_index], heading, lowest, hit)
+    return Prediction(end_xy, table.yaw[samples.w_index, -1], end[:, 2:], lowest, hit)
 
 
 def admissible(prediction: Prediction, samples: Samples, robot: RobotConfig, config: DWAConfig):

@@ -78,25 +78,38 @@ def corners_table(field: jax.Array, outside) -> jax.Array:
     return jnp.stack(quads, axis=-1).reshape((height + 1) * (width + 1), 4)
 
 
-def clearance_at(world: LocalWorld, xy: jax.Array) -> jax.Array:
-    """Bilinear interpolation of ``world.clearance_m`` at world points ``xy`` (..., 2) [m].
+def grid_coordinates(world: LocalWorld, xy: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(row, col): world points ``xy`` (..., 2) [m] as continuous coordinates of the
+    ring-padded field of `LocalWorld.corners`, where cell centres sit at integers and the
+    map's cell (0, 0) at (1, 1). Rows grow downward (y up is row down)."""
+    height = world.clearance_m.shape[0]
+    per_m = 1.0 / world.resolution  # cells per metre
+    col = (xy[..., 0] - world.origin_xy[0]) * per_m + 0.5
+    row = (height + 0.5) - (xy[..., 1] - world.origin_xy[1]) * per_m
+    return row, col
 
-    The field's samples sit at cell centres, and a ring of -resolution surrounds them one cell
-    outside the map: points off the map read -resolution, and across the map's outer half
-    cell the value falls toward it. One gather of `LocalWorld.corners` per point.
-    Differentiable in ``xy`` (piecewise bilinear).
-    """
+
+def clearance_at_grid(world: LocalWorld, row: jax.Array, col: jax.Array) -> jax.Array:
+    """Bilinear interpolation of the ring-padded field at continuous `grid_coordinates`
+    (row, col), clipped to the ring: one gather of `LocalWorld.corners` per point."""
     height, width = world.clearance_m.shape
-    # continuous (row, col) in the ring-padded field: cell centres at integers, the map's
-    # cell (0, 0) at (1, 1)
-    col = (xy[..., 0] - world.origin_xy[0]) / world.resolution + 0.5
-    row = (height + 0.5) - (xy[..., 1] - world.origin_xy[1]) / world.resolution
     row = jnp.clip(row, 0.0, height + 1.0)
     col = jnp.clip(col, 0.0, width + 1.0)
     r0 = jnp.minimum(jnp.floor(row), height).astype(jnp.int32)
     c0 = jnp.minimum(jnp.floor(col), width).astype(jnp.int32)
     fr, fc = row - r0, col - c0  # in [0, 1]
-    quad = jnp.asarray(world.corners)[r0 * (width + 1) + c0]
+    # unsigned: in bounds by the clips above, so no wrapping of negative indices
+    quad = jnp.asarray(world.corners)[(r0 * (width + 1) + c0).astype(jnp.uint32)]
     top = (1 - fc) * quad[..., 0] + fc * quad[..., 1]
     bottom = (1 - fc) * quad[..., 2] + fc * quad[..., 3]
     return (1 - fr) * top + fr * bottom
+
+
+def clearance_at(world: LocalWorld, xy: jax.Array) -> jax.Array:
+    """Bilinear interpolation of ``world.clearance_m`` at world points ``xy`` (..., 2) [m].
+
+    The field's samples sit at cell centres, and a ring of -resolution surrounds them one cell
+    outside the map: points off the map read -resolution, and across the map's outer half
+    cell the value falls toward it. Differentiable in ``xy`` (piecewise bilinear).
+    """
+    return clearance_at_grid(world, *grid_coordinates(world, xy))
