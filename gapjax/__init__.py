@@ -28,7 +28,7 @@ from gapjax.episode import (
     stack_episodes,
 )
 from gapjax.gaps import GapConfig, GapMap, gap_map, obstacle_labels
-from gapjax.local import DWAConfig, DWAWeights, LocalWorld, RobotConfig, local_world
+from gapjax.local import DWAConfig, DWAWeights, LocalWorld, RobotConfig, local_world, make_discs
 from gapjax.maps import (
     Grid,
     MapFormatError,
@@ -69,6 +69,7 @@ from gapjax.trajectory import (
 
 __all__ = [
     "local_world",
+    "make_discs",
     "LocalWorld",
     "stack_episodes",
     "run_episodes",

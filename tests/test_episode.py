@@ -21,7 +21,15 @@ from gapjax.episode import (
     stack_episodes,
     start_state,
 )
-from gapjax.local import DWAConfig, DWAWeights, RobotConfig, local_world
+from gapjax.local import (
+    DWAConfig,
+    DWAWeights,
+    RobotConfig,
+    clearance_at,
+    disc_centers,
+    local_world,
+    make_discs,
+)
 from gapjax.maps.grid import cell_to_world, make_grid
 from gapjax.maps.scenarios import paper_scenario
 
@@ -225,3 +233,51 @@ def test_gap_pipeline_arrives_on_paper_scenario_4():
     episode = _run(prepared)
     assert int(episode.status) == Status.OK, int(episode.status)
     assert float(episode.metrics.min_clearance_m) > 0
+
+
+def test_a_disc_on_the_start_is_a_collision_at_step_zero():
+    grid = _corridor()
+    start = cell_to_world(grid, np.array([4.0, 3.0]))
+    discs = make_discs([(*start, *start, 0.0, 0.3)])
+    prepared = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", SMALL, discs=discs)
+    episode = _run(prepared)
+    assert int(episode.status) == Status.COLLISION and int(episode.metrics.steps) == 0
+    assert not np.any(np.asarray(episode.trace.active))
+
+
+def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():
+    """A disc shuttles across the lower half of the corridor, reaching 0.1 m into the robot's
+    lane: the robot arrives without touching it, and every trace row's clearance is the
+    smaller of the map's and the disc's at that step's time (numpy)."""
+    grid = _corridor(length=40, height=13)  # the lane (row 6) at y = 1.3 m
+    config = dataclasses.replace(SMALL, max_steps=400)
+    x = float(cell_to_world(grid, np.array([6.0, 20.0]))[0])
+    discs = make_discs([(x, 0.35, x, 1.0, 0.5, 0.2)])  # its rim up to y = 1.2 m
+    prepared = prepare_episode(grid, (6, 3), (6, 36), 0.0, "gap", config, discs=discs)
+    episode = _run(prepared)
+    assert int(episode.status) == Status.OK
+    steps = int(episode.metrics.steps)
+    xy = np.asarray(episode.trace.xy)[:steps]
+    times = np.arange(1, steps + 1) * config.robot.dt
+    centres = np.asarray(disc_centers(discs, times))[:, 0]
+    to_disc = np.linalg.norm(xy - centres, axis=-1) - 0.2 - config.robot.radius_m
+    static = np.asarray(clearance_at(prepared.world, xy)) - config.robot.radius_m
+    np.testing.assert_allclose(
+        np.asarray(episode.trace.clearance_m)[:steps], np.minimum(static, to_disc), atol=1e-9
+    )
+    assert to_disc.min() > 0 and to_disc.min() < static.min()  # it came nearest to the disc
+
+
+def test_vmap_over_worlds_with_and_without_discs_equals_loop(corridor_episode):
+    grid, corridor, _ = corridor_episode
+    x = float(cell_to_world(grid, np.array([4.0, 15.0]))[0])
+    discs = make_discs([(x, 0.4, x, 1.4, 0.3, 0.2), (1.0, 1.0, 1.0, 1.0, 0.0, 0.1)])
+    moving = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", SMALL, discs=discs)
+    worlds, references = stack_episodes([corridor, moving])
+    assert worlds.discs.radius_m.shape == (2, 2)
+    weights = pipeline_weights("gap", jnp.float64)
+    batch = run_episodes(worlds, references, SMALL, weights)
+    for k, prepared in enumerate([corridor, moving]):
+        alone = _run(prepared)
+        np.testing.assert_array_equal(np.asarray(batch.trace.xy[k]), np.asarray(alone.trace.xy))
+        assert int(batch.status[k]) == int(alone.status)

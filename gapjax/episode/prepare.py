@@ -25,6 +25,7 @@ from gapjax.episode.global_half import GlobalPlan, PipelineConfig, plan_global
 from gapjax.episode.pipelines import SCORERS, parts
 from gapjax.episode.reference import Reference, make_reference
 from gapjax.episode.rollout import Episode, run_episode
+from gapjax.local.discs import Discs, make_discs, pad_discs
 from gapjax.local.world import LocalWorld, corners_table, local_world
 from gapjax.maps.grid import Grid, cell_to_world
 from gapjax.trajectory import evaluate, sample_times
@@ -86,6 +87,7 @@ def prepare_episode(
     start_yaw: float,
     pipeline: str,
     config: EpisodeConfig | None = None,
+    discs: Discs | None = None,
 ) -> Prepared:
     """The global half of one episode and its inputs (module docstring).
 
@@ -96,6 +98,8 @@ def prepare_episode(
       pipeline: a key of `gapjax.episode.PIPELINES`.
       config: the `EpisodeConfig` (robot, DWA, guidance; None = the defaults); the pipeline
         sets the DWA scorer.
+      discs: scripted moving discs (`gapjax.local.make_discs`) the local half sees and can
+        collide with, or None. The global half plans on the map alone.
     """
     part = parts(pipeline)
     config = pipeline_config(pipeline, config or EpisodeConfig())
@@ -104,7 +108,7 @@ def prepare_episode(
     global_s = plan.time_s + qp_s
     gapmap = plan.gapmap if part.local == "gap" else None
     dtype = jnp.result_type(float)
-    world = local_world(grid, gapmap, dtype)
+    world = local_world(grid, gapmap, dtype, discs)
     points, status = _polyline(grid, plan, start_ij, goal_ij, part.reference)
     padded = np.zeros((_bucket(len(points)), 2))
     padded[: len(points)] = points
@@ -121,9 +125,10 @@ def prepare_episode(
     return Prepared(world, reference, plan, config, global_s, qp_s)
 
 
-def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int) -> LocalWorld:
+def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int, discs: int = 0) -> LocalWorld:
     """``world`` padded to ``shape`` cells (obstacles at the bottom and right, the origin
-    moved down so that world coordinates are unchanged) and to ``gaps`` gap slots."""
+    moved down so that world coordinates are unchanged), to ``gaps`` gap slots and, when
+    ``discs`` > 0, to that many disc slots (a world without discs gets padding discs)."""
     height, width = world.clearance_m.shape
     if height > shape[0] or width > shape[1] or world.gap_valid.shape[0] > gaps:
         raise ValueError(f"cannot pad a {height}x{width} world to the smaller {shape}")
@@ -131,6 +136,11 @@ def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int) -> LocalWorl
     pad_rows, pad_cols = shape[0] - height, shape[1] - width
     clearance = jnp.pad(world.clearance_m, ((0, pad_rows), (0, pad_cols)), constant_values=-res)
     extra = gaps - world.gap_valid.shape[0]
+    moving, time_s = world.discs, world.time_s
+    if discs > 0:
+        dtype = world.clearance_m.dtype
+        moving = pad_discs(moving if moving is not None else make_discs([], dtype), discs)
+        time_s = jnp.zeros((), dtype) if time_s is None else time_s
     return LocalWorld(
         clearance_m=clearance,
         corners=jax.jit(corners_table)(clearance, -res),
@@ -139,19 +149,24 @@ def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int) -> LocalWorl
         gap_center_xy=jnp.pad(world.gap_center_xy, ((0, extra), (0, 0))),
         gap_width_m=jnp.pad(world.gap_width_m, (0, extra)),
         gap_valid=jnp.pad(world.gap_valid, (0, extra)),
+        discs=moving,
+        time_s=time_s,
     )
 
 
 def stack_episodes(prepared) -> tuple[LocalWorld, Reference]:
     """(worlds, references) of ``prepared`` episodes stacked on a leading axis, worlds padded
-    to the largest map and gap count."""
+    to the largest map, gap count and disc count."""
     prepared = list(prepared)
     if not prepared:
         raise ValueError("stack_episodes needs at least one episode")
     height = max(p.world.clearance_m.shape[0] for p in prepared)
     width = max(p.world.clearance_m.shape[1] for p in prepared)
     gaps = max(p.world.gap_valid.shape[0] for p in prepared)
-    worlds = [pad_world(p.world, (height, width), gaps) for p in prepared]
+    discs = max(0 if p.world.discs is None else p.world.discs.radius_m.shape[0] for p in prepared)
+    if any(p.world.discs is not None for p in prepared):
+        discs = max(discs, 1)
+    worlds = [pad_world(p.world, (height, width), gaps, discs) for p in prepared]
     stack = functools.partial(jax.tree.map, lambda *leaves: jnp.stack(leaves))
     return stack(*worlds), stack(*(p.reference for p in prepared))
 

@@ -1,10 +1,11 @@
 """One closed-loop episode as a `lax.scan` over control steps (Sec 2.2.2, Sec 3.2).
 
-Each step: the current guidance sub-goal -> one DWA step (hard choice, or its soft twin) ->
-the unicycle advances one control period -> collision, arrival, progress along the reference,
-sub-goal switch, stuck and time-out checks. Once an episode has ended its state is frozen
-(done-masking), so every episode of a batch runs the same number of steps and `jax.vmap`
-batches them.
+Each step: the current guidance sub-goal -> one DWA step (hard choice, or its soft twin; it
+sees the world's moving discs where they are at the step's time and predicts them along its
+arcs) -> the unicycle advances one control period -> collision (with the map or a disc),
+arrival, progress along the reference, sub-goal switch, stuck and time-out checks. Once an
+episode has ended its state is frozen (done-masking), so every episode of a batch runs the
+same number of steps and `jax.vmap` batches them.
 
 With the soft choice (``EpisodeConfig.soft``, for gradients) the loop is one `lax.scan` over
 the whole step budget, its step wrapped in `jax.checkpoint` so that gradients through long
@@ -29,7 +30,7 @@ from gapjax.episode.reference import Reference
 from gapjax.local.dwa import dwa_step, soft_command
 from gapjax.local.model import RobotState, advance
 from gapjax.local.weights import DWAWeights
-from gapjax.local.world import LocalWorld, clearance_at
+from gapjax.local.world import LocalWorld, at_time, clearance_now
 from gapjax.trajectory.guidance import distance_to_polyline, next_subgoal_index, path_progress
 
 
@@ -115,9 +116,11 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
     """One control step (the body of the scan): the new carry and the step's trace row."""
     robot = config.robot
     subgoal_xy = reference.subgoals_xy[carry.subgoal]
-    v, w, dwa_status = _command(carry.robot, subgoal_xy, world, weights, config)
+    now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
+    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
-    clear = clearance_at(world, moved.xy) - robot.radius_m
+    after = at_time(world, (carry.step + 1) * robot.dt)
+    clear = clearance_now(after, moved.xy) - robot.radius_m
     progress = path_progress(
         reference.path_xy, reference.arc_m, moved.xy, carry.progress_m, config.progress_window_m
     )
@@ -154,7 +157,8 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         status=kept.status,
         active=active,
         tracking_error_m=distance_to_polyline(reference.path_xy, kept.robot.xy),
-        clearance_m=clearance_at(world, kept.robot.xy) - robot.radius_m,
+        clearance_m=clearance_now(at_time(world, kept.step * robot.dt), kept.robot.xy)
+        - robot.radius_m,
     )
     return kept, row
 
@@ -199,7 +203,8 @@ def run_episode(
     """Runs one closed-loop episode: ``config.max_steps`` DWA steps with done-masking.
 
     Args:
-      world: the `LocalWorld` (clearance field and gap regions; traced).
+      world: the `LocalWorld` (clearance field, gap regions, optional moving discs, which
+        step k sees at time k * dt; traced).
       reference: the `Reference` from the global half (traced).
       config: static `EpisodeConfig` (one compile per shape and config).
       weights: `DWAWeights` (traced: new values do not recompile).
@@ -213,7 +218,7 @@ def run_episode(
     """
     dtype = reference.path_xy.dtype
     start = start_state(reference)
-    start_clearance = clearance_at(world, start.xy) - config.robot.radius_m
+    start_clearance = clearance_now(at_time(world, 0.0), start.xy) - config.robot.radius_m
     carry = _Carry(
         robot=start,
         subgoal=jnp.int32(0),

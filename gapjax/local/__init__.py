@@ -1,7 +1,8 @@
 """The local half (Sec 2.2): the unicycle model, the dynamic window and its samples, the
-critics, and one DWA control step with hard and soft selection."""
+critics, and one DWA control step with hard and soft selection; scripted moving discs."""
 
 from gapjax.local.config import DWAConfig
+from gapjax.local.discs import Discs, disc_centers, disc_clearance, make_discs, pad_discs
 from gapjax.local.dwa import (
     TERMS,
     DWAResult,
@@ -18,13 +19,14 @@ from gapjax.local.predict import Prediction, admissible, predict
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples, window_samples
 from gapjax.local.weights import DWAWeights
-from gapjax.local.world import LocalWorld, clearance_at, local_world
+from gapjax.local.world import LocalWorld, at_time, clearance_at, clearance_now, local_world
 
 __all__ = [
     "TERMS",
     "DWAConfig",
     "DWAResult",
     "DWAWeights",
+    "Discs",
     "LocalWorld",
     "Prediction",
     "RobotConfig",
@@ -35,11 +37,17 @@ __all__ = [
     "admissible",
     "advance",
     "arc_table",
+    "at_time",
     "choose",
     "clearance_at",
+    "clearance_now",
+    "disc_centers",
+    "disc_clearance",
     "dwa_step",
     "dynamic_window",
     "local_world",
+    "make_discs",
+    "pad_discs",
     "predict",
     "recovery_command",
     "score_samples",

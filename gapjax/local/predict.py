@@ -1,5 +1,6 @@
 """Every sample's predicted arc, reduced to what the critics read: where it ends, its heading
-there, its smallest clearance and how far it runs before it first touches an obstacle.
+there, its smallest clearance (to the map, and to the world's moving discs where they will be
+when the robot gets there) and how far it runs before it first touches an obstacle.
 
 The (K, T) lookups are one array expression with a minimum over T. In a process started with
 `gapjax.core.xla.NO_YNN_FUSION` (as ``gapjax dwa`` and ``gapjax run`` are) XLA:CPU fuses the
@@ -14,6 +15,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.local.config import DWAConfig
+from gapjax.local.discs import disc_clearance
 from gapjax.local.model import RobotState, arc_table
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples
@@ -66,6 +68,8 @@ def predict(
     speed = samples.v[:, None]
     cells = steps[samples.w_index, :, :2]  # (K, T, 2)
     clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
+    if world.discs is not None:  # each point against the discs where they will be then
+        clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
     clear = clear - robot.radius_m  # (K, T)
     hit = jnp.full(samples.v.shape, jnp.inf, clear.dtype)
     if config.admissibility == "braking":
@@ -82,6 +86,14 @@ def predict(
     end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
     lowest = jnp.min(clear, axis=1)
     return Prediction(end_xy, table.yaw[samples.w_index, -1], end[:, 2:], lowest, hit)
+
+
+def _disc_clearance(state, speed, cells, world: LocalWorld, config: DWAConfig) -> jax.Array:
+    """(K, T) clearance of the arcs' points to the moving discs at the points' times."""
+    step = speed * world.resolution  # grid coordinates back to metres
+    xy = state.xy + jnp.stack([step * cells[..., 1], -step * cells[..., 0]], axis=-1)
+    times = world.time_s + config.step_s * jnp.arange(1, config.horizon_steps + 1)
+    return disc_clearance(world.discs, xy, times)
 
 
 def admissible(prediction: Prediction, samples: Samples, robot: RobotConfig, config: DWAConfig):

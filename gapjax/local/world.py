@@ -1,4 +1,5 @@
-"""What the local planner sees of a map: a clearance field in metres and the gap regions.
+"""What the local planner sees of a map: a clearance field in metres, the gap regions and,
+optionally, scripted moving discs at a time.
 
 `LocalWorld` is a pytree of arrays (batch it with a leading axis under `jax.vmap`); build it
 eagerly with `local_world`. Positions are world metres (x right, y up, as `gapjax.maps.Grid`).
@@ -13,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from gapjax.core import programs
+from gapjax.local.discs import Discs, disc_clearance
 from gapjax.maps.grid import SQUARE_REACH, Grid, cell_to_world, distance_field
 
 
@@ -33,6 +35,9 @@ class LocalWorld(NamedTuple):
       gap_center_xy: (K, 2) float, world position [m] of each gap region's middle point.
       gap_width_m: (K,) float, each region's width [m].
       gap_valid: (K,) bool, which of the K region slots are real.
+      discs: `gapjax.local.discs.Discs` (moving obstacles), or None for a static world.
+      time_s: () float, the time [s] the discs are seen at (None without discs;
+        `at_time` sets it).
     """
 
     clearance_m: jax.Array
@@ -42,11 +47,14 @@ class LocalWorld(NamedTuple):
     gap_center_xy: jax.Array
     gap_width_m: jax.Array
     gap_valid: jax.Array
+    discs: Discs | None = None
+    time_s: jax.Array | None = None
 
 
-def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
+def local_world(grid: Grid, gapmap=None, dtype=None, discs: Discs | None = None) -> LocalWorld:
     """The `LocalWorld` of ``grid`` with the gap regions of ``gapmap`` (a `gapjax.gaps.GapMap`
-    of that grid), or with no gap regions when ``gapmap`` is None."""
+    of that grid), or with no gap regions when ``gapmap`` is None, and the moving ``discs``
+    (seen at time 0) or none."""
     dtype = dtype or jnp.result_type(float)
     res = np.asarray(grid.resolution).astype(dtype)  # numpy: eager jnp ops compile each
     clearance, corners = _fields(jnp.asarray(grid.occupied, bool), jnp.asarray(res))
@@ -59,7 +67,18 @@ def local_world(grid: Grid, gapmap=None, dtype=None) -> LocalWorld:
         valid = np.asarray(gapmap.region_valid, bool)
     origin = np.asarray(grid.origin_xy).astype(dtype)
     arrays = (res, origin, gap_xy, width, valid)
-    return LocalWorld(clearance, corners, *(jax.device_put(a) for a in arrays))
+    world = LocalWorld(clearance, corners, *(jax.device_put(a) for a in arrays))
+    if discs is None:
+        return world
+    discs = Discs(*(jnp.asarray(leaf, dtype) for leaf in discs))
+    return world._replace(discs=discs, time_s=jnp.zeros((), dtype))
+
+
+def at_time(world: LocalWorld, time_s) -> LocalWorld:
+    """``world`` with its discs seen at ``time_s`` [s] (``world`` itself without discs)."""
+    if world.discs is None:
+        return world
+    return world._replace(time_s=jnp.asarray(time_s, world.clearance_m.dtype))
 
 
 @programs.jit
@@ -113,3 +132,11 @@ def clearance_at(world: LocalWorld, xy: jax.Array) -> jax.Array:
     cell the value falls toward it. Differentiable in ``xy`` (piecewise bilinear).
     """
     return clearance_at_grid(world, *grid_coordinates(world, xy))
+
+
+def clearance_now(world: LocalWorld, xy: jax.Array) -> jax.Array:
+    """`clearance_at` of the map, or less where a disc (at ``world.time_s``) is nearer."""
+    clear = clearance_at(world, xy)
+    if world.discs is None:
+        return clear
+    return jnp.minimum(clear, disc_clearance(world.discs, xy, world.time_s))

@@ -97,14 +97,16 @@ _SCENARIO_RECTS = {
     ],
     # Hybrid planning, scenario 4 (Fig 8): a chain of continuous narrow gaps: three 1-cell
     # walls 7 cells apart (the rooms between them are wider than the 5-cell gap threshold),
-    # each pierced by one 3-cell (1 m) gap, the gaps alternating high, low, high.
+    # each pierced by one 3-cell (1 m) gap, the gaps alternating above, below and above the
+    # start's row, so that the shortest path (37.0 cells for a point robot) is of the order
+    # of the paper's Table 4 (37.01).
     4: [
-        (1, 4, 7, 8),
-        (7, 29, 7, 8),
-        (1, 22, 14, 15),
-        (25, 29, 14, 15),
-        (1, 5, 21, 22),
-        (8, 29, 21, 22),
+        (1, 9, 7, 8),
+        (12, 29, 7, 8),
+        (1, 19, 14, 15),
+        (22, 29, 14, 15),
+        (1, 9, 21, 22),
+        (12, 29, 21, 22),
     ],
 }
 _SCENARIO_ENDS = {
