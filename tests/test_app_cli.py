@@ -259,6 +259,25 @@ def test_run_json_fields_and_plot(tmp_path, capsys):
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_run_with_a_disc_on_the_start_is_a_collision(tmp_path, capsys):
+    """A disc parked on the start: the episode ends at step 0 with COLLISION (a status, not
+    an error); the plot draws the disc."""
+    room = _corridor_npy(tmp_path)
+    argv = ["run", str(room), "--resolution", "0.1", "--start", "5,18,0", "--goal", "34,18"]
+    argv += [
+        "--samples",
+        "401",
+        "--robot-radius",
+        "0.1",
+        "--json",
+        "--plot",
+        str(tmp_path / "d.png"),
+    ]
+    assert main([*argv, "--disc", "0.55,2.15,0.55,2.15,0,0.1"]) == 0  # cell (5, 18)'s centre
+    (row,) = _json_rows(capsys)
+    assert row["status"] == "COLLISION" and row["steps"] == 0 and row["collision"]
+
+
 @pytest.mark.slow  # ~10 s of matplotlib frames (make test-slow)
 def test_run_gif(tmp_path):
     room = _corridor_npy(tmp_path)
@@ -277,6 +296,10 @@ def test_run_gif(tmp_path):
         (["--start", "5,18,0,1"], "X,Y or X,Y,YAW"),
         (["--goal", "50,18"], "outside the 40x40 map"),
         (["--max-steps", "0"], "positive integer"),
+        (["--disc", "1,2,3"], "6 numbers"),
+        (["--disc", "1,2,3,4,fast,0.2"], "6 numbers"),
+        (["--disc", "1,2,3,4,-1,0.2"], "speed >= 0"),
+        (["--disc", "1,2,3,4,1,nan"], "finite"),
     ],
 )
 def test_run_bad_input(tmp_path, extra, fragment, capsys):

@@ -250,7 +250,9 @@ def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():
     lane: the robot arrives without touching it, and every trace row's clearance is the
     smaller of the map's and the disc's at that step's time (numpy)."""
     grid = _corridor(length=40, height=13)  # the lane (row 6) at y = 1.3 m
-    config = dataclasses.replace(SMALL, max_steps=400)
+    # arc points every control period (0.1 s), so that the disc cannot pass between two
+    dwa = dataclasses.replace(SMALL.dwa, horizon_steps=20)
+    config = dataclasses.replace(SMALL, max_steps=400, dwa=dwa)
     x = float(cell_to_world(grid, np.array([6.0, 20.0]))[0])
     discs = make_discs([(x, 0.35, x, 1.0, 0.5, 0.2)])  # its rim up to y = 1.2 m
     prepared = prepare_episode(grid, (6, 3), (6, 36), 0.0, "gap", config, discs=discs)
@@ -268,6 +270,7 @@ def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():
     assert to_disc.min() > 0 and to_disc.min() < static.min()  # it came nearest to the disc
 
 
+@pytest.mark.slow  # a compile of its own for the disc slots (make test-slow)
 def test_vmap_over_worlds_with_and_without_discs_equals_loop(corridor_episode):
     grid, corridor, _ = corridor_episode
     x = float(cell_to_world(grid, np.array([4.0, 15.0]))[0])

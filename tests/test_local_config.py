@@ -2,6 +2,7 @@
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import pytest
 
 from gapjax.core.validate import validate_weights
@@ -45,10 +46,19 @@ def test_configs_are_hashable_and_validated():
     assert hash(DWAConfig()) == hash(DWAConfig()) and hash(RobotConfig()) == hash(RobotConfig())
     assert DWAConfig(num_v=10, num_w=100).num_samples == 1001  # the grid + the current command
     assert DWAConfig().num_samples >= 4096  # the default size
-    for bad in ({"num_w": 1}, {"arc": "spline"}, {"scorer": "x"}, {"gap_reward": "inverse"}):
+    bad_fields = ({"num_w": 1}, {"arc": "spline"}, {"scorer": "x"}, {"gap_reward": "inverse"})
+    for bad in (*bad_fields, {"clearance_scale": "max"}):
         with pytest.raises(ValueError, match=next(iter(bad))):
             DWAConfig(**bad)
     with pytest.raises(ValueError, match="radius_m"):
         RobotConfig(radius_m=float("nan"))
     with pytest.raises(ValueError, match="v_min"):
         RobotConfig(v_min=2.0, v_max=1.0)
+    from gapjax.episode import EpisodeConfig
+    from gapjax.local import local_world
+    from gapjax.maps import make_grid
+
+    with pytest.raises(ValueError, match="clearance_field"):
+        EpisodeConfig(clearance_field="centres")
+    with pytest.raises(ValueError, match="field"):
+        local_world(make_grid(np.zeros((3, 3), bool), 1.0), field="centres")

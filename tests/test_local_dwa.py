@@ -132,6 +132,26 @@ def test_hard_choice_equals_numpy_reference_on_1000_cases(scorer):
     assert 0 < recoveries <= count - 1000
 
 
+def test_clearance_scaled_by_its_cap_equals_numpy_reference():
+    """``clearance_scale="cap"``: the same choice as the numpy reference on 300 cases."""
+    config = dataclasses.replace(SMALL, clearance_scale="cap")
+    worlds = _worlds()
+    states, goals, maps, weights = _random_cases(np.random.default_rng(5), 300, 8)
+    world_of = jax.tree.map(lambda x: x[maps], worlds)
+    out, scored = _step_and_scores(states, goals, world_of, weights, config)
+    chosen = 0
+    for k in range(300):
+        ref = _reference(states, goals, worlds, maps, weights, k, config)
+        np.testing.assert_allclose(
+            np.asarray(scored.score[k])[ref.admissible], ref.score[ref.admissible], atol=1e-9
+        )
+        if ref.choice >= 0:
+            pick = int(out.index[k])
+            assert pick == ref.choice or abs(ref.score[pick] - ref.score[ref.choice]) <= 1e-9
+            chosen += 1
+    assert chosen >= 200
+
+
 @pytest.mark.parametrize("arc", ["exact", "euler"])
 def test_pythonrobotics_loop_and_vectorized_reference_agree(arc):
     """The per-sample Python loop (the benchmark's PythonRobotics-style peer) and the
@@ -326,21 +346,24 @@ def test_braking_admissibility_is_fox_rule():
     np.testing.assert_array_equal(np.asarray(fox.admissible), ref.admissible)
 
 
-def test_clearance_field_is_a_lower_bound_at_cell_centres():
-    """At every free cell centre, `clearance_m` <= the exact distance to the nearest obstacle
-    square (brute force), within sqrt(2) / 2 cells of it; off the map it reads -resolution;
-    between centres it is the bilinear interpolation (numpy reference)."""
+def test_clearance_field_at_cell_centres_and_between_them():
+    """At every free cell centre, `clearance_m` is the exact distance to the nearest obstacle
+    square (brute force; ``field="bound"``: at most that, within sqrt(2) / 2 cells of it); off
+    the map it reads -resolution; between centres it is the bilinear interpolation (numpy
+    reference)."""
     rng = np.random.default_rng(7)
     occ = rng.random((12, 15)) < 0.15
     occ[0, 0] = True
     world = local_world(make_grid(occ, RES, (1.0, -2.0)))
     field = np.asarray(world.clearance_m)
+    bound = np.asarray(local_world(make_grid(occ, RES, (1.0, -2.0)), field="bound").clearance_m)
     squares = np.argwhere(occ)
     for i, j in np.argwhere(~occ):
         gap = np.maximum(np.abs(squares - (i, j)) - 0.5, 0.0)
         exact = np.min(np.hypot(gap[:, 0], gap[:, 1])) * RES
-        assert field[i, j] <= exact + 1e-12
-        assert field[i, j] >= exact - np.sqrt(0.5) * RES - 1e-12
+        assert field[i, j] == pytest.approx(exact, abs=1e-12)
+        assert exact - np.sqrt(0.5) * RES - 1e-12 <= bound[i, j] <= exact + 1e-12
+    assert np.all(field[occ] == -RES) and np.all(bound[occ] == -RES)
     points = rng.uniform((0.5, -2.5), (5.5, 1.5), (200, 2))
     expected = clearance(jax.tree.map(np.asarray, world), points[:, 0], points[:, 1])
     looked_up = np.asarray(clearance_at(world, jnp.asarray(points)))

@@ -8,12 +8,13 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from gapjax.maps.grid import distance_field, inflate, make_grid, reachable
+from gapjax.maps.grid import distance_field, inflate, make_grid, reachable, square_distance_field
 
 # a few fixed shapes (thin, square, odd) so that jit compiles once per shape
 SHAPES = st.sampled_from([(1, 1), (1, 7), (6, 1), (9, 11)])
 grids = SHAPES.flatmap(lambda shape: arrays(bool, shape, elements=st.booleans()))
 jit_distance_field = jax.jit(distance_field)
+jit_square_distance_field = jax.jit(square_distance_field)
 jit_reachable = jax.jit(reachable)
 
 
@@ -24,6 +25,23 @@ def test_distance_field_matches_scipy(occupied):
         occupied[0, 0] = True
     expected = ndi.distance_transform_edt(~occupied)
     np.testing.assert_allclose(np.asarray(jit_distance_field(occupied)), expected, atol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(grids)
+def test_square_distance_field_matches_brute_force(occupied):
+    """Distance from each centre to the nearest obstacle square, by brute force over every
+    obstacle cell: per axis the gap max(|offset| - 1/2, 0)."""
+    if not occupied.any():
+        occupied[0, 0] = True
+    rows, cols = np.nonzero(occupied)
+    i, j = np.indices(occupied.shape)
+    gap_i = np.maximum(np.abs(i[..., None] - rows) - 0.5, 0.0)
+    gap_j = np.maximum(np.abs(j[..., None] - cols) - 0.5, 0.0)
+    expected = np.min(np.hypot(gap_i, gap_j), axis=-1)
+    got = np.asarray(jit_square_distance_field(occupied))
+    np.testing.assert_allclose(got, expected, atol=1e-9)
+    assert np.all(got[occupied] == 0)
 
 
 def test_distance_field_jit_equals_eager_and_vmap_equals_loop():

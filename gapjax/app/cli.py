@@ -343,6 +343,28 @@ def _check_room(grid, cell_ij, robot, flag: str, text: str) -> None:
         )
 
 
+def _discs(texts: list[str]):
+    """`Discs` of the ``--disc X0,Y0,X1,Y1,SPEED,RADIUS`` flags (metres, world frame), or
+    None without any."""
+    if not texts:
+        return None
+    from gapjax.local.discs import make_discs
+
+    rows = []
+    for text in texts:
+        try:
+            row = [float(part) for part in text.split(",")]
+        except ValueError:
+            row = []
+        if len(row) != 6:
+            raise CliError(f"--disc {text}: expected X0,Y0,X1,Y1,SPEED,RADIUS (6 numbers)")
+        rows.append(row)
+    try:
+        return make_discs(rows)
+    except ValueError as error:
+        raise CliError(f"--disc: {error}") from None
+
+
 def cmd_run(args) -> None:
     from gapjax.app.episode_run import episode_config, run_report
 
@@ -354,8 +376,17 @@ def cmd_run(args) -> None:
     _check_room(grid, goal_ij, robot, "--goal", args.goal)
     weights = _weights(args)
     config = episode_config(robot, args.samples, args.max_steps)
+    discs = _discs(args.disc or [])
     report = run_report(
-        grid, start_ij, goal_ij, yaw, args.pipeline, weights, config, args.max_steps is None
+        grid,
+        start_ij,
+        goal_ij,
+        yaw,
+        args.pipeline,
+        weights,
+        config,
+        args.max_steps is None,
+        discs=discs,
     )
     if args.plot is not None:
         from gapjax.plot.episode import episode_figure
@@ -531,6 +562,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=None,
         help="control steps (default: 3x the reference at full speed, plus 200)",
+    )
+    run.add_argument(
+        "--disc",
+        action="append",
+        metavar="X0,Y0,X1,Y1,SPEED,RADIUS",
+        help="a scripted moving disc [m, m/s, world frame]: it shuttles between the two points"
+        " from time 0; repeat for more (the global plan ignores them)",
     )
     run.add_argument("--json", action="store_true", help="one JSON object")
     run.add_argument("--plot", type=pathlib.Path, help="figure of the episode (PNG)")

@@ -91,14 +91,16 @@ def run_report(
     config: EpisodeConfig,
     auto_budget: bool = True,
     timed_runs: int = TIMED_RUNS,
+    discs=None,
 ) -> RunReport:
     """Plans, runs the episode (compiled once, then timed) and makes its row.
 
     ``control_time_s`` is the median over ``timed_runs`` runs of the episode's wall time
     divided by the steps its loop ran. With ``auto_budget`` the step budget comes from the
-    reference's length (`step_budget`).
+    reference's length (`step_budget`). ``discs``: scripted moving discs
+    (`gapjax.local.make_discs`) or None.
     """
-    prepared = prepare_episode(grid, start_ij, goal_ij, start_yaw, pipeline, config)
+    prepared = prepare_episode(grid, start_ij, goal_ij, start_yaw, pipeline, config, discs)
     if auto_budget:
         length = float(np.asarray(prepared.reference.arc_m)[-1])
         budget = dataclasses.replace(prepared.config, max_steps=step_budget(length, config))

@@ -7,6 +7,7 @@ import dataclasses
 from gapjax.core import validate as check
 from gapjax.local.config import DWAConfig
 from gapjax.local.robot import RobotConfig
+from gapjax.local.world import FIELDS
 
 GUIDANCE = ("clear", "equal_arc", "waypoints")
 
@@ -34,6 +35,8 @@ class EpisodeConfig:
         one step [m] (a window, so that a path that folds back on itself is not skipped).
       stuck_steps, stuck_distance_m: an episode whose robot moved less than
         ``stuck_distance_m`` over ``stuck_steps`` steps ends as STUCK.
+      clearance_field: the local world's clearance at cell centres (`gapjax.local.local_world`'s
+        ``field``): "squares" (exact distance to the nearest obstacle square) or "bound".
       soft: drive with the DWA's soft (differentiable) choice instead of the hard one.
       chunk_steps: with the hard choice, steps run between checks for the end of the episode
         (the loop stops after the chunk in which every episode ended).
@@ -53,6 +56,7 @@ class EpisodeConfig:
     progress_window_m: float = 1.5
     stuck_steps: int = 60
     stuck_distance_m: float = 0.1
+    clearance_field: str = "squares"
     soft: bool = False
     chunk_steps: int = 50
 
@@ -66,6 +70,7 @@ class EpisodeConfig:
         for name in ("subgoal_margin_m", "progress_window_m", "stuck_distance_m"):
             check.number(self, name, low=0)
         check.one_of(self, "guidance", GUIDANCE)
+        check.one_of(self, "clearance_field", FIELDS)
 
     @property
     def duration_s(self) -> float:

@@ -108,7 +108,7 @@ def prepare_episode(
     global_s = plan.time_s + qp_s
     gapmap = plan.gapmap if part.local == "gap" else None
     dtype = jnp.result_type(float)
-    world = local_world(grid, gapmap, dtype, discs)
+    world = local_world(grid, gapmap, dtype, discs, field=config.clearance_field)
     points, status = _polyline(grid, plan, start_ij, goal_ij, part.reference)
     padded = np.zeros((_bucket(len(points)), 2))
     padded[: len(points)] = points

@@ -11,6 +11,7 @@ ARCS = ("exact", "euler")
 ADMISSIBILITY = ("horizon", "braking")
 GAP_REWARDS = ("bounded", "reciprocal")
 NORMALIZE = ("window", "fixed")
+CLEARANCE_SCALES = ("window", "cap")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,7 +24,9 @@ class DWAConfig:
         included); one more sample is the current command, so ``num_v * num_w + 1`` arcs are
         scored at once.
       horizon_s: prediction horizon of each constant-(v, w) arc [s].
-      horizon_steps: points checked along each arc (every ``horizon_s / horizon_steps`` s).
+      horizon_steps: points checked along each arc (every ``horizon_s / horizon_steps`` s;
+        keep that at most the control period, or a moving disc can pass between two points
+        unseen, as can a wall corner at speed).
       arc: "exact" (closed-form circular arcs) or "euler" (Eq 14-16 read literally, stepped
         as PythonRobotics does); see `gapjax.local.model`.
       scorer: "gap" (Eq 10: heading, clearance, velocity and the gap term, each normalized
@@ -34,6 +37,9 @@ class DWAConfig:
         largest possible value: clearance by ``clearance_cap_m``, speed by v_max, the
         reciprocal gap reward by 1 / ``gap_eps``; heading and the bounded gap reward are in
         [0, 1] already).
+      clearance_scale: with ``normalize="window"``, how the clearance term is scaled:
+        "window" (by its largest value over the admissible samples, like the other terms) or
+        "cap" (by ``clearance_cap_m``, so that it weighs metres, not shares of the best arc).
       admissibility: "horizon" (a sample whose arc comes within the robot radius of an
         obstacle anywhere on the horizon is out) or "braking" (Fox et al. 1997: out when the
         robot could not stop before the first such point, v > sqrt(2 a_max d)).
@@ -51,6 +57,7 @@ class DWAConfig:
     arc: str = "exact"
     scorer: str = "gap"
     normalize: str = "window"
+    clearance_scale: str = "cap"
     admissibility: str = "horizon"
     clearance_cap_m: float = 1.0
     sensor_range_m: float = 5.0
@@ -66,6 +73,7 @@ class DWAConfig:
         check.one_of(self, "arc", ARCS)
         check.one_of(self, "scorer", SCORERS)
         check.one_of(self, "normalize", NORMALIZE)
+        check.one_of(self, "clearance_scale", CLEARANCE_SCALES)
         check.one_of(self, "admissibility", ADMISSIBILITY)
         check.one_of(self, "gap_reward", GAP_REWARDS)
 

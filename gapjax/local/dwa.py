@@ -107,6 +107,8 @@ def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, sof
     )
     if config.normalize == "window":
         terms = [_normalized(term, ok) for term in raw]
+        if config.clearance_scale == "cap":
+            terms[1] = raw[1] / config.clearance_cap_m
     else:
         terms = [
             term / scale for term, scale in zip(raw, _fixed_scales(robot, config), strict=True)

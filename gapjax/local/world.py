@@ -15,17 +15,23 @@ import numpy as np
 
 from gapjax.core import programs
 from gapjax.local.discs import Discs, disc_clearance
-from gapjax.maps.grid import SQUARE_REACH, Grid, cell_to_world, distance_field
+from gapjax.maps.grid import (
+    SQUARE_REACH,
+    Grid,
+    cell_to_world,
+    distance_field,
+    square_distance_field,
+)
 
 
 class LocalWorld(NamedTuple):
     """The local planner's view of one map.
 
     Attributes:
-      clearance_m: (H, W) float, a lower bound on the distance [m] from each cell centre to the
-        nearest obstacle cell's square: (centre-to-centre distance - sqrt(2) / 2 cells) x
-        resolution (a square's points lie within sqrt(2) / 2 cells of its centre); negative
-        on obstacles.
+      clearance_m: (H, W) float, the distance [m] from each free cell centre to the nearest
+        obstacle cell's square (`local_world`'s ``field="squares"``, exact; or
+        ``field="bound"``: (centre-to-centre distance - sqrt(2) / 2 cells) x resolution, a
+        lower bound on it); -resolution on obstacles.
       corners: ((H + 1) * (W + 1), 4) float: the field with a ring of -resolution around it
         (the outside of the map counts as an obstacle), and for each cell (i, j) of that
         ring-padded field the values at (i, j), (i, j + 1), (i + 1, j), (i + 1, j + 1): one
@@ -51,13 +57,22 @@ class LocalWorld(NamedTuple):
     time_s: jax.Array | None = None
 
 
-def local_world(grid: Grid, gapmap=None, dtype=None, discs: Discs | None = None) -> LocalWorld:
+FIELDS = ("squares", "bound")
+
+
+def local_world(
+    grid: Grid, gapmap=None, dtype=None, discs: Discs | None = None, field: str = "squares"
+) -> LocalWorld:
     """The `LocalWorld` of ``grid`` with the gap regions of ``gapmap`` (a `gapjax.gaps.GapMap`
     of that grid), or with no gap regions when ``gapmap`` is None, and the moving ``discs``
-    (seen at time 0) or none."""
+    (seen at time 0) or none. ``field``: the clearance at each free cell centre, "squares"
+    (the exact distance to the nearest obstacle cell's square) or "bound" (the distance to
+    the nearest obstacle centre minus sqrt(2) / 2 cells, a lower bound on it)."""
+    if field not in FIELDS:
+        raise ValueError(f"field must be one of {FIELDS}, got {field!r}")
     dtype = dtype or jnp.result_type(float)
     res = np.asarray(grid.resolution).astype(dtype)  # numpy: eager jnp ops compile each
-    clearance, corners = _fields(jnp.asarray(grid.occupied, bool), jnp.asarray(res))
+    clearance, corners = _fields(jnp.asarray(grid.occupied, bool), jnp.asarray(res), field)
     if gapmap is None:
         gap_xy, width, valid = np.zeros((1, 2), dtype), np.zeros(1, dtype), np.zeros(1, bool)
     else:
@@ -81,11 +96,14 @@ def at_time(world: LocalWorld, time_s) -> LocalWorld:
     return world._replace(time_s=jnp.asarray(time_s, world.clearance_m.dtype))
 
 
-@programs.jit
-def _fields(occupied, res):
+@programs.jit(static_argnames="field")
+def _fields(occupied, res, field: str):
     """(`LocalWorld.clearance_m`, `LocalWorld.corners`) of a grid."""
-    centres = distance_field(occupied).astype(res.dtype)
-    clearance = jnp.where(occupied, -res, (centres - SQUARE_REACH) * res)
+    if field == "squares":
+        cells = square_distance_field(occupied).astype(res.dtype)
+    else:
+        cells = distance_field(occupied).astype(res.dtype) - SQUARE_REACH
+    clearance = jnp.where(occupied, -res, cells * res)
     return clearance, corners_table(clearance, -res)
 
 

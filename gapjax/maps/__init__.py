@@ -18,6 +18,7 @@ from gapjax.maps.grid import (
     inflate,
     make_grid,
     reachable,
+    square_distance_field,
     world_to_cell,
     world_to_cell_float,
 )
@@ -46,6 +47,7 @@ __all__ = [
     "corridor_maze",
     "default_scenario",
     "distance_field",
+    "square_distance_field",
     "in_bounds",
     "inflate",
     "load_map",

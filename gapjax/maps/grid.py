@@ -127,6 +127,23 @@ def _column_distance(occupied: jax.Array) -> jax.Array:
     return jnp.minimum(rows - last_above, next_below - rows)
 
 
+def _separable_distance(occupied: jax.Array, reach) -> jax.Array:
+    """min over obstacle cells of sqrt(reach(|di|)^2 + reach(|dj|)^2) for each cell, where
+    ``reach`` maps a whole-cell offset to a distance [cells] (the separable exact transform:
+    a column pass, then per row a minimum over columns)."""
+    occupied = jnp.asarray(occupied, dtype=bool)
+    width = occupied.shape[1]
+    dtype = jnp.result_type(float)
+    col_dist = reach(_column_distance(occupied).astype(dtype))
+    cols = jnp.arange(width, dtype=dtype)
+    offset_sq = reach(jnp.abs(cols[:, None] - cols[None, :])) ** 2  # (j, j')
+
+    def row_min(g_row):
+        return jnp.min(g_row[None, :] ** 2 + offset_sq, axis=1)
+
+    return jnp.sqrt(jax.lax.map(row_min, col_dist))
+
+
 @programs.jit
 def distance_field(occupied: jax.Array) -> jax.Array:
     """Exact Euclidean distance [cells] from each cell centre to the nearest obstacle centre.
@@ -143,17 +160,19 @@ def distance_field(occupied: jax.Array) -> jax.Array:
       (H, W) float32 (float64 under x64), 0 on obstacle cells. Not differentiable (a geometric
       query on a boolean map).
     """
-    occupied = jnp.asarray(occupied, dtype=bool)
-    width = occupied.shape[1]
-    dtype = jnp.result_type(float)
-    col_dist = _column_distance(occupied).astype(dtype)
-    cols = jnp.arange(width, dtype=dtype)
-    offset_sq = (cols[:, None] - cols[None, :]) ** 2  # (j, j')
+    return _separable_distance(occupied, lambda offset: offset)
 
-    def row_min(g_row):
-        return jnp.min(g_row[None, :] ** 2 + offset_sq, axis=1)
 
-    return jnp.sqrt(jax.lax.map(row_min, col_dist))
+@programs.jit
+def square_distance_field(occupied: jax.Array) -> jax.Array:
+    """Exact Euclidean distance [cells] from each cell centre to the nearest point of an
+    obstacle cell's square (the squares are closed: 0 on obstacle cells, 0.5 next to one).
+
+    The same separable transform as `distance_field`, with each whole-cell offset d along an
+    axis counted as the gap max(d - 1/2, 0) between the centre and the square's side: the
+    nearest square of a column is the one nearest vertically, as for centres.
+    """
+    return _separable_distance(occupied, lambda offset: jnp.maximum(offset - 0.5, 0.0))
 
 
 SQUARE_REACH = math.sqrt(0.5)  # a cell square's farthest point from its centre [cells]

@@ -1,5 +1,6 @@
-"""Figures of closed-loop episodes: map, gaps, global path, reference, sub-goals, driven path;
-and an animation of one episode. Cell coordinates (x = column, y = row, row 0 at the top)."""
+"""Figures of closed-loop episodes: map, gaps, global path, reference, sub-goals, driven path,
+moving discs; and an animation of one episode. Cell coordinates (x = column, y = row, row 0
+at the top)."""
 
 from __future__ import annotations
 
@@ -44,7 +45,34 @@ def plot_episode(ax, grid, prepared, episode, label: str, color: str, draw_map: 
     )
     driven = _cells(grid, driven)
     ax.plot(driven[:, 1], driven[:, 0], "-", color=color, lw=2, label=f"{label}: driven")
+    plot_discs(ax, grid, prepared.world, steps * prepared.config.robot.dt)
     return ax
+
+
+def _disc_circles(grid, world, time_s):
+    """(centres (D, 2) row, col; radii (D,) cells) of the world's real discs at ``time_s``."""
+    from gapjax.local.discs import disc_centers
+
+    real = np.isfinite(np.asarray(world.discs.radius_m))
+    centres = _cells(grid, np.asarray(disc_centers(world.discs, time_s))[real])
+    return centres, np.asarray(world.discs.radius_m)[real] / float(grid.resolution)
+
+
+def plot_discs(ax, grid, world, time_s: float):
+    """The world's moving discs (if any): each one's segment, dashed, and the disc where it is
+    at ``time_s``."""
+    import matplotlib.pyplot as plt
+
+    if world.discs is None:
+        return
+    real = np.isfinite(np.asarray(world.discs.radius_m))
+    ends = [
+        _cells(grid, np.asarray(end)[real]) for end in (world.discs.start_xy, world.discs.end_xy)
+    ]
+    for (r0, c0), (r1, c1) in zip(*ends, strict=True):
+        ax.plot([c0, c1], [r0, r1], "--", color="tab:red", lw=1, alpha=0.7)
+    for (row, col), radius in zip(*_disc_circles(grid, world, time_s), strict=True):
+        ax.add_patch(plt.Circle((col, row), radius, color="tab:red", alpha=0.35))
 
 
 def episode_figure(grid, runs: dict, title: str | None = None):
@@ -89,15 +117,27 @@ def save_animation(grid, prepared, episode, path, robot_radius_m: float, frames:
     disc = plt.Circle((xy[0, 1], xy[0, 0]), radius, color="tab:red", alpha=0.6)
     ax.add_patch(disc)
     (heading,) = ax.plot([], [], "-", color="black", lw=1.5)
+    moving = []
+    if prepared.world.discs is not None:
+        centres, radii = _disc_circles(grid, prepared.world, 0.0)
+        moving = [
+            ax.add_patch(plt.Circle((c, r), rad, color="tab:red"))
+            for (r, c), rad in zip(centres, radii, strict=True)
+        ]
+    dt = prepared.config.robot.dt
 
     def draw(k):
         row, col = xy[k]
         disc.center = (col, row)
+        if moving:
+            centres, _ = _disc_circles(grid, prepared.world, (k + 1) * dt)
+            for patch, (r, c) in zip(moving, centres, strict=True):
+                patch.center = (c, r)
         # the world's +y is up, the figure's rows grow downward
         heading.set_data(
             [col, col + 2 * radius * np.cos(yaw[k])], [row, row - 2 * radius * np.sin(yaw[k])]
         )
-        return disc, heading
+        return disc, heading, *moving
 
     shown = np.unique(np.linspace(0, steps - 1, min(frames, steps)).astype(int))
     animation = FuncAnimation(fig, draw, frames=shown, blit=True)

@@ -154,6 +154,8 @@ def reference_scores(state, subgoal, world, weights, robot, config) -> Reference
         gains = (weights.heading, weights.clearance, weights.velocity, weights.gap)
         if config.normalize == "window":
             scaled = [_normalize(t, ok) for t in terms]
+            if config.clearance_scale == "cap":
+                scaled[1] = terms[1] / config.clearance_cap_m
         else:
             top = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
             scales = (1.0, config.clearance_cap_m, robot.v_max, top)

@@ -1,0 +1,148 @@
+"""Closed-loop episodes on real maps, as ``gapjax run`` runs them (issue 14: "try it as a user
+would").
+
+Maps: MovingAI's room-32-32-4, maze-32-32-2, random-32-32-20, random-64-64-10 and den312d at
+their full size and 1 m per cell (`gapjax.maps.load_map`); ``--queries`` rows of each map's
+scen file, evenly spaced over its rows (so short and long queries), whose start and goal leave
+room for the default 0.25 m robot. Every query runs the "gap" and the "conventional" pipeline
+with the defaults of ``gapjax run`` (`gapjax.app.episode_run.episode_config`: 4,097 samples,
+the step budget from the reference's length), float64, batched per map
+(`gapjax.episode.run_episodes`). ``--field`` and ``--clearance-scale`` set
+`EpisodeConfig.clearance_field` and `DWAConfig.clearance_scale` (for comparisons; unset, the
+library's defaults). Reported per (map, pipeline): arrivals, statuses, median motion time over the
+arrivals. Writes ``sweeps/results/closed_loop_maps.json`` (``--name``).
+
+Usage: python sweeps/closed_loop_maps.py [--queries N] [--field F] [--clearance-scale S]
+       [--name NAME] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import statistics
+import time
+
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+
+add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from gapjax.app.episode_run import episode_config, step_budget  # noqa: E402
+from gapjax.core.status import status_name  # noqa: E402
+from gapjax.episode import (  # noqa: E402
+    pipeline_weights,
+    prepare_episode,
+    run_episodes,
+    stack_episodes,  # noqa: E402
+)
+from gapjax.local import RobotConfig  # noqa: E402
+from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
+from gapjax.testing.bench import machine  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+MAPS = ROOT / "tests" / "data" / "movingai" / "mapf"
+NAMES = ("room-32-32-4", "maze-32-32-2", "random-32-32-20", "random-64-64-10", "den312d")
+PIPELINES = ("gap", "conventional")
+
+
+def queries(name: str, count: int, robot: RobotConfig):
+    """(grid, [(start_ij, goal_ij)]): ``count`` scen rows spread evenly over the file, kept
+    when both ends leave room for the robot."""
+    grid = load_map(MAPS / f"{name}.map")
+    scen = load_scen(MAPS / f"{name}-random-1.scen", grid.occupied.shape)
+    blocked = np.asarray(inflate(grid.occupied, robot.radius_m / float(grid.resolution)))
+    rows = []
+    for k in np.linspace(0, len(scen.start_xy) - 1, 4 * count).astype(int):
+        start = (int(scen.start_xy[k, 1]), int(scen.start_xy[k, 0]))
+        goal = (int(scen.goal_xy[k, 1]), int(scen.goal_xy[k, 0]))
+        if not blocked[start] and not blocked[goal] and start != goal:
+            rows.append((start, goal))
+    picked = np.linspace(0, len(rows) - 1, min(count, len(rows))).astype(int)
+    return grid, [rows[k] for k in picked]
+
+
+def run_map(grid, pairs, pipeline: str, config) -> list[dict]:
+    """Rows of one map's queries for one pipeline, in one batch."""
+    prepared = [prepare_episode(grid, s, g, 0.0, pipeline, config) for s, g in pairs]
+    longest = max(float(np.asarray(p.reference.arc_m)[-1]) for p in prepared)
+    budget = dataclasses.replace(prepared[0].config, max_steps=step_budget(longest, config))
+    worlds, references = stack_episodes(prepared)
+    weights = pipeline_weights(pipeline, jnp.float64)
+    episodes = jax.block_until_ready(run_episodes(worlds, references, budget, weights))
+    out = []
+    for k, (start, goal) in enumerate(pairs):
+        out.append(
+            {
+                "start_ij": list(start),
+                "goal_ij": list(goal),
+                "status": status_name(int(episodes.status[k])),
+                "motion_time_s": float(episodes.metrics.motion_time_s[k]),
+                "min_clearance_m": float(episodes.metrics.min_clearance_m[k]),
+            }
+        )
+    return out
+
+
+def summarize(rows: list[dict]) -> dict:
+    statuses = [r["status"] for r in rows]
+    times = [r["motion_time_s"] for r in rows if r["status"] == "OK"]
+    return {
+        "queries": len(rows),
+        "arrived": statuses.count("OK"),
+        "statuses": {s: statuses.count(s) for s in sorted(set(statuses))},
+        "median_motion_time_s": statistics.median(times) if times else None,
+    }
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--queries", type=int, default=8, help="queries per map")
+    parser.add_argument("--field", default=None, help="EpisodeConfig.clearance_field")
+    parser.add_argument("--clearance-scale", default=None, help="DWAConfig.clearance_scale")
+    parser.add_argument("--maps", default=",".join(NAMES))
+    parser.add_argument("--name", default="closed_loop_maps")
+    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)
+    t0 = time.perf_counter()
+    robot = RobotConfig()
+    config = episode_config(robot, 4097)
+    if args.clearance_scale is not None:
+        dwa = dataclasses.replace(config.dwa, clearance_scale=args.clearance_scale)
+        config = dataclasses.replace(config, dwa=dwa)
+    if args.field is not None:
+        config = dataclasses.replace(config, clearance_field=args.field)
+    report = {
+        "machine": machine(),
+        "field": config.clearance_field,
+        "clearance_scale": config.dwa.clearance_scale,
+    }
+    report["maps"] = {}
+    for name in args.maps.split(","):
+        grid, pairs = queries(name, args.queries, robot)
+        entry = {}
+        for pipeline in PIPELINES:
+            rows = run_map(grid, pairs, pipeline, config)
+            entry[pipeline] = {"summary": summarize(rows), "rows": rows}
+            print(name, pipeline, json.dumps(entry[pipeline]["summary"]), flush=True)
+        report["maps"][name] = entry
+    report["total"] = {
+        p: sum(m[p]["summary"]["arrived"] for m in report["maps"].values()) for p in PIPELINES
+    }
+    report["queries"] = sum(m["gap"]["summary"]["queries"] for m in report["maps"].values())
+    report["wall_s"] = time.perf_counter() - t0
+    print("arrived:", report["total"], "of", report["queries"])
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{args.name}.json").write_text(json.dumps(report, indent=1))
+    return report
+
+
+if __name__ == "__main__":
+    main()
