@@ -7,8 +7,10 @@ Part 1 (speed): a 200 x 200 map (a crop of MovingAI's Berlin_1_256 at 5 cm per c
 points. gapjax runs `gapjax.local.dwa_step` (compile excluded and reported); the numpy
 reference (`gapjax.testing.local.reference_scores`) runs the same step vectorized; the loop
 (`loop_scores`) runs 101 samples one at a time and is scaled to the sample count. Times are
-medians: of 100 calls for gapjax (40 in the size table, whose minimum is reported too), of 5
-for the numpy scorer. Both peers
+medians: of 100 calls for gapjax (40 in the size table; minima are reported too), of 5 for the
+numpy scorer. The goal's pair (the float32 gap step and the float64 numpy scorer) is also timed
+in 10 alternating rounds, so that both see the same phases of a machine whose speed moves
+within a run; the goals read that pair. Both peers
 and gapjax must choose the same sample (exactness, float64). Also timed: 1,024 and 4,096
 samples, horizons 10-60, float32 against float64, and the gap term's cost (the same step with
 the map's gap regions against none).
@@ -142,8 +144,42 @@ def speed_part(quick: bool) -> dict:
             if scorer == "gap":
                 cost = time_gapjax(state, subgoal, no_gaps, weights, config, repeats)
                 row["step_s_without_gaps"] = cost["step_s"]
+    out["goal"] = interleaved_goal(quick)
     out["sizes"] = _size_rows(quick)
     return out
+
+
+def interleaved_goal(quick: bool) -> dict:
+    """The goal's two timings in alternating rounds, so that both see the same phases of the
+    machine: per round, 20 calls of the float32 gap step and one of the float64 numpy scorer
+    (10 rounds; 2 with ``quick``)."""
+    size = (20, 20) if quick else (100, 100)
+    config = DWAConfig(
+        num_v=size[0], num_w=size[1], horizon_steps=10 if quick else 30, horizon_s=3.0
+    )
+    _, world, _, state, subgoal = bench_inputs(jnp.float32)
+    weights = DWAWeights.paper(jnp.float32)
+
+    def call():
+        jax.block_until_ready(dwa_step(state, subgoal, world, weights, ROBOT, config))
+
+    call()  # compiled outside the timing
+    _, world64, _, state64, subgoal64 = bench_inputs(jnp.float64)
+    args = _numpy_inputs(state64, subgoal64, world64, DWAWeights.paper(jnp.float64))
+    numpy = functools.partial(reference_scores, *args, ROBOT, config)
+    gapjax_times, numpy_times = [], []
+    for _ in range(2 if quick else 10):
+        gapjax_times += _times_s(call, 20)
+        numpy_times += _times_s(numpy, 1)
+    step_s, numpy_s = statistics.median(gapjax_times), statistics.median(numpy_times)
+    return {
+        "samples": config.num_samples,
+        "horizon_steps": config.horizon_steps,
+        "step_s": step_s,
+        "step_s_min": min(gapjax_times),
+        "numpy_s": numpy_s,
+        "ratio_numpy": numpy_s / step_s,
+    }
 
 
 def _size_rows(quick: bool) -> list[dict]:
@@ -195,23 +231,27 @@ def print_tables(report: dict) -> None:
         rate = r["sample_steps_per_s"] / 1e6
         size = f"{r['samples']:>6} x {r['horizon_steps']:>3}"
         print(f"  {size}: {r['step_s'] * 1e3:7.3f} ms ({rate:.0f} M sample-steps/s)")
+    goal = report["speed"]["goal"]
+    print(
+        f"goal pair, alternating rounds: {goal['step_s'] * 1e3:.3f} ms (min"
+        f" {goal['step_s_min'] * 1e3:.3f}), numpy {goal['numpy_s'] * 1e3:.2f} ms"
+    )
     print("goals:", report["goals"])
 
 
 def goals(speed: dict) -> dict:
-    """Issue 13's goals from this run: 10,000 x 30 in float32 (time, and its ratio to the
-    float64 numpy scorer); exactness in float64."""
-    rows = {(r["dtype"], r["scorer"]): r for r in speed["rows"]}
-    fast = rows[("float32", "gap")]
+    """Issue 13's goals from this run: 10,000 x 30 in float32, its time and its ratio to the
+    float64 numpy scorer from the interleaved rounds (`interleaved_goal`); exactness in
+    float64."""
+    goal = speed["goal"]
     exact = [r["exact"] for r in speed["rows"] if "exact" in r]
-    ratio = rows[("float64", "gap")]["numpy_s"] / fast["step_s"]  # numpy (float64) / gapjax
     return {
-        "step_ms_float32": fast["step_s"] * 1e3,
-        "step_le_1ms": bool(fast["step_s"] * 1e3 <= GOAL_MS),
+        "step_ms_float32": goal["step_s"] * 1e3,
+        "step_min_ms_float32": goal["step_s_min"] * 1e3,
+        "step_le_1ms": bool(goal["step_s"] * 1e3 <= GOAL_MS),
         "exact": bool(all(exact)),
-        "ratio_numpy_float32": ratio,
-        "ratio_numpy_float64": rows[("float64", "gap")]["ratio_numpy"],
-        "ge_10x_numpy": bool(ratio >= GOAL_NUMPY_RATIO),
+        "ratio_numpy_float32": goal["ratio_numpy"],
+        "ge_10x_numpy": bool(goal["ratio_numpy"] >= GOAL_NUMPY_RATIO),
     }
 
 

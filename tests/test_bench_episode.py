@@ -1,4 +1,5 @@
-"""Smoke runs of sweeps/bench_episode.py and sweeps/paper_hybrid.py (quick sizes), slow."""
+"""Smoke runs of sweeps/bench_episode.py, sweeps/paper_hybrid.py and sweeps/closed_loop_maps.py
+(quick sizes), slow."""
 
 import json
 
@@ -36,3 +37,18 @@ def test_paper_hybrid_quick(tmp_path):
         assert ("motion_time_s_diff" in row) == (name != "conventional")
     assert set(report["paper"]["gap"][0]) >= {"status", "motion_time_s", "success"}
     assert len(report["rows"]["gap"]) == 4  # paper 3, paper 4, two generated
+
+
+@pytest.mark.slow  # ~40 s: two batched episodes on a MovingAI map, 4,097 samples (make test-slow)
+def test_closed_loop_maps_smoke(tmp_path):
+    run_script(
+        "closed_loop_maps", "--queries", "2", "--maps", "room-32-32-4", "--out", str(tmp_path)
+    )
+    report = json.loads((tmp_path / "closed_loop_maps.json").read_text())
+    assert report["field"] == "squares" and report["clearance_scale"] == "cap"  # the defaults
+    rows = report["maps"]["room-32-32-4"]["gap"]["rows"]
+    assert len(rows) == 2 and report["queries"] == 2
+    for pipeline in ("gap", "conventional"):
+        summary = report["maps"]["room-32-32-4"][pipeline]["summary"]
+        assert sum(summary["statuses"].values()) == 2
+        assert report["total"][pipeline] == summary["arrived"]

@@ -22,5 +22,8 @@ def test_bench_local_quick(tmp_path):
         assert rows[("float64", "pythonrobotics")]["loop_s_per_sample"] > 0
         assert all(r["step_s"] > 0 and r["compile_s"] > 0 for r in part["rows"])
         assert part["sizes"] and all(r["sample_steps_per_s"] > 0 for r in part["sizes"])
+        goal = part["goal"]
+        assert goal["step_s"] >= goal["step_s_min"] > 0 and goal["numpy_s"] > 0
+        assert goal["ratio_numpy"] == goal["numpy_s"] / goal["step_s"]
     assert report["goals"]["exact"] and report["no_ynn"]["goals"]["exact"]
     assert report["no_ynn"]["flag"] == "--xla_cpu_experimental_ynn_fusion_type="

@@ -56,7 +56,7 @@ def predict(
     # separate arrays, XLA would recompute the sines and cosines for each sample)
     row0, col0 = grid_coordinates(world, state.xy)
     per_m = 1.0 / world.resolution
-    steps = jnp.stack(
+    per_yaw_rate = jnp.stack(
         [
             -table.unit[..., 1] * per_m,
             table.unit[..., 0] * per_m,
@@ -66,23 +66,19 @@ def predict(
         axis=-1,
     )
     speed = samples.v[:, None]
-    cells = steps[samples.w_index, :, :2]  # (K, T, 2)
+    cells = per_yaw_rate[samples.w_index, :, :2]  # (K, T, 2)
     clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
     if world.discs is not None:  # each point against the discs where they will be then
         clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
     clear = clear - robot.radius_m  # (K, T)
     hit = jnp.full(samples.v.shape, jnp.inf, clear.dtype)
     if config.admissibility == "braking":
-        first = jnp.min(
-            jnp.where(
-                clear <= 0, jnp.arange(1, config.horizon_steps + 1), config.horizon_steps + 1
-            ),
-            axis=1,
-        )
+        steps = jnp.arange(1, config.horizon_steps + 1)
+        first = jnp.min(jnp.where(clear <= 0, steps, config.horizon_steps + 1), axis=1)
         reached = samples.v * (first * config.step_s)
         hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
     # the end from its own small gather: slicing ``cells`` would keep the (K, T) array
-    end = steps[samples.w_index, -1]  # (K, 4)
+    end = per_yaw_rate[samples.w_index, -1]  # (K, 4)
     end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
     lowest = jnp.min(clear, axis=1)
     return Prediction(end_xy, table.yaw[samples.w_index, -1], end[:, 2:], lowest, hit)
