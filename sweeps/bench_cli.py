@@ -160,7 +160,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
-    from gapjax.testing.bench import machine
+    from gapjax.testing.bench import machine, write_report
 
     repeats = 1 if args.quick else args.repeats
     base_env = dict(os.environ)
@@ -192,9 +192,7 @@ def main(argv=None) -> dict:
     report["padding"] = padding_rows(args.quick)
     report["goals"] = goals(report)
     print_tables(report)
-    args.out.mkdir(parents=True, exist_ok=True)
-    name = "bench_cli_quick.json" if args.quick else "bench_cli.json"
-    (args.out / name).write_text(json.dumps(report, indent=1) + "\n")
+    write_report(report, args.out, "bench_cli_quick.json" if args.quick else "bench_cli.json")
     return report
 
 

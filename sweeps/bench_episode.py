@@ -50,7 +50,7 @@ from gapjax.episode import (  # noqa: E402
 )
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
-from gapjax.testing.bench import machine  # noqa: E402
+from gapjax.testing.bench import machine, write_report  # noqa: E402
 from gapjax.testing.local import reference_scores  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -232,9 +232,7 @@ def main(argv=None) -> dict:
     }
     report["wall_s"] = time.perf_counter() - t0
     print(json.dumps({k: report[k] for k in ("loop", "goals")}, indent=1))
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_episode.json").write_text(json.dumps(report, indent=1))
+    write_report(report, args.out, "bench_episode.json")
     return report
 
 

@@ -43,7 +43,7 @@ from gapjax.episode import gap_config_for
 from gapjax.gaps import gap_map
 from gapjax.local import DWAConfig, DWAWeights, RobotConfig, RobotState, dwa_step, local_world
 from gapjax.maps import cell_to_world, load_map, make_grid
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import machine, write_report
 from gapjax.testing.local import loop_scores, reference_scores
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -275,9 +275,7 @@ def main(argv=None):
     print_tables(report)
     print("\nwith YNN fusions off:")
     print_tables({"speed": report["no_ynn"]["speed"], "goals": report["no_ynn"]["goals"]})
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "bench_local.json").write_text(json.dumps(report, indent=1))
+    write_report(report, args.out, "bench_local.json")
     return report
 
 

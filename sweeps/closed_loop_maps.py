@@ -43,7 +43,7 @@ from gapjax.episode import (  # noqa: E402
 )
 from gapjax.local import RobotConfig  # noqa: E402
 from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
-from gapjax.testing.bench import machine  # noqa: E402
+from gapjax.testing.bench import machine, write_report  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPS = ROOT / "tests" / "data" / "movingai" / "mapf"
@@ -138,9 +138,7 @@ def main(argv=None) -> dict:
     report["queries"] = sum(m["gap"]["summary"]["queries"] for m in report["maps"].values())
     report["wall_s"] = time.perf_counter() - t0
     print("arrived:", report["total"], "of", report["queries"])
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"{args.name}.json").write_text(json.dumps(report, indent=1))
+    write_report(report, args.out, f"{args.name}.json")
     return report
 
 

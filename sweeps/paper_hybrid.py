@@ -53,7 +53,7 @@ from gapjax.episode import (  # noqa: E402
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
 from gapjax.maps.scenarios import paper_scenario  # noqa: E402
-from gapjax.testing.bench import machine  # noqa: E402
+from gapjax.testing.bench import machine, write_report  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 METRICS = ("motion_time_s", "path_length_m", "avg_curvature", "tracking_error_m")
@@ -229,9 +229,7 @@ def main(argv=None) -> dict:
         "wall_s": time.perf_counter() - t0,
     }
     print_table(report)
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / f"{args.name}.json").write_text(json.dumps(report, indent=1))
+    write_report(report, args.out, f"{args.name}.json")
     return report
 
 

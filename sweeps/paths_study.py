@@ -54,7 +54,7 @@ from gapjax.maps import load_map, load_scen, make_grid, paper_scenario
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polyline_clearance
 from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.path import PruneConfig
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import machine, write_report
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPF = ROOT / "tests" / "data" / "movingai" / "mapf"
@@ -272,10 +272,8 @@ def main(argv=None) -> dict:
         per_pipeline = {p: rows[(name, p)] for p in readings}
         report["sets"][name] = {"summary": summarize(per_pipeline), "rows": per_pipeline}
         print(name, json.dumps(report["sets"][name]["summary"], indent=1))
-    args.out.mkdir(parents=True, exist_ok=True)
     stem = "paths_study" + ("" if not args.readings else "_" + "_".join(readings[1:]))
-    file = f"{stem}_quick.json" if args.quick else f"{stem}.json"
-    (args.out / file).write_text(json.dumps(report, indent=1) + "\n")
+    write_report(report, args.out, f"{stem}_quick.json" if args.quick else f"{stem}.json")
     return report
 
 

@@ -3,6 +3,9 @@ issues set, and the names of search-engine variants."""
 
 from __future__ import annotations
 
+import json
+import pathlib
+
 from gapjax.search import AStarConfig
 
 # Issue 4, gap mode: <= 50% of the classical search's closed cells at <= 2% longer paths.
@@ -71,3 +74,12 @@ def machine() -> dict:
         "jax": jax.__version__,
         "device": jax.devices()[0].device_kind,
     }
+
+
+def write_report(report: dict, folder, name: str) -> pathlib.Path:
+    """Writes ``report`` as indented JSON to ``folder / name`` (the folder made if needed)
+    and returns the path."""
+    path = pathlib.Path(folder) / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(report, indent=1) + "\n")
+    return path
