@@ -66,7 +66,13 @@ def test_disc_clearance_is_the_nearest_rim_and_padding_is_inf():
 
 @pytest.mark.parametrize(
     "row",
-    [(0, 0, 1, 1, -1.0, 0.2), (0, 0, 1, 1, 1.0, 0.0), (0, 0, 1, np.nan, 1.0, 0.2), (0, 0, 1)],
+    [
+        (0, 0, 1, 1, -1.0, 0.2),
+        (0, 0, 1, 1, 1.0, 0.0),
+        (0, 0, 1, np.nan, 1.0, 0.2),
+        (0, 0, 1),
+        (0, 0, 1, 1, 1.0, 0.2, 5, 5, 6, 6, 1.0, 0.2),  # two discs in one row
+    ],
 )
 def test_make_discs_rejects_bad_rows(row):
     with pytest.raises(ValueError):

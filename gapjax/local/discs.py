@@ -37,7 +37,9 @@ def make_discs(rows, dtype=None) -> Discs:
     (D, 6) array). Raises ValueError on a malformed row, a non-finite value, a negative speed
     or a non-positive radius."""
     dtype = dtype or jnp.result_type(float)
-    table = np.asarray(rows, float).reshape(-1, 6) if len(rows) else np.zeros((0, 6))
+    table = np.asarray(rows, float) if len(rows) else np.zeros((0, 6))
+    if table.ndim != 2 or table.shape[1] != 6:
+        raise ValueError(f"disc rows need 6 numbers each, got an array of shape {table.shape}")
     if not np.isfinite(table).all():
         raise ValueError("disc rows must be finite numbers")
     if (table[:, 4] < 0).any() or (table[:, 5] <= 0).any():

@@ -184,8 +184,9 @@ def inflate(occupied: jax.Array, radius_cells, reach: str = "squares") -> jax.Ar
     ``reach="squares"`` (the default): a cell becomes occupied when a disc of ``radius_cells``
     at its centre may touch an obstacle cell's square: centre-to-centre distance
     <= radius + sqrt(2) / 2 (a square's points lie within sqrt(2) / 2 of its centre). This is
-    conservative by at most 0.21 cells, and it is the clearance bound that
-    `gapjax.local.LocalWorld` uses, so the global and local halves agree on what is free.
+    conservative by at most 0.21 cells against the exact distance to the squares
+    (`square_distance_field`, what `gapjax.local.LocalWorld` holds by default), so a cell free
+    here has positive clearance for the local half.
     ``reach="centres"``: centre-to-centre distance <= radius (obstacles as points; a radius
     below one cell inflates nothing).
 
