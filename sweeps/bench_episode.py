@@ -3,20 +3,23 @@ episodes (global half included) per minute on 30 x 30 scenarios.
 
 Part 1 (loop): one generated narrow-gap scenario, 300 control steps x 4,097 samples x 20
 horizon steps (``chunk_steps = max_steps``: every step runs, none skipped after the end),
-float32. Timed: one episode (`gapjax.episode.run_episode`), a vmapped batch of 8
-(`run_episodes`), and two processes at once, one per core, each running batches of 8
-(episodes per second over both). The peer: the vectorized numpy DWA scorer
+float32. Timed: one episode (`gapjax.episode.run_episode`), a vmapped batch of 16
+(`run_episodes`), and two processes at once, each pinned to one core, each running batches
+of 16 (episodes per second over both). The peer: the vectorized numpy DWA scorer
 (`gapjax.testing.local.reference_scores`) for one step, times 300 (scoring only: an estimate
 of a numpy loop's episode from below).
 
-Part 2 (pipeline): 32 generated scenarios with the default `EpisodeConfig` (step budget 1,000,
-episodes end when they arrive, collide or stall), the gap pipeline: the global half per
-scenario (gap map, A*, pruning, trajectory QP: `prepare_episode`) and the episodes in
-vmapped batches of 16, in two processes at once (16 scenarios each). Reported: episodes per
-minute and the cost split (global half, of which QP, local loop), and compile times.
+Part 2 (pipeline): 96 generated scenarios with the default `EpisodeConfig` (step budget
+1,000, episodes end when they arrive, collide or stall), the gap pipeline: the scenarios
+drawn first (untimed), then the global half per scenario (gap map, A*, pruning, trajectory
+QP: `prepare_episode`) and the episodes in vmapped batches of 16 by reference length
+(`gapjax.episode.run_in_batches`), in two processes at once, each pinned to one core (48
+scenarios each, after a warm-up batch of 16 other scenarios that compiles). Reported:
+episodes per minute and the cost split (global half, of which QP, local loop), and compile
+times.
 
-Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`) and XLA's
-default threading. Writes ``sweeps/results/bench_episode.json``.
+Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`); a pinned
+child's XLA runs one thread. Writes ``sweeps/results/bench_episode.json``.
 
 Usage: python sweeps/bench_episode.py [--quick] [--out DIR]
 """
@@ -24,6 +27,7 @@ Usage: python sweeps/bench_episode.py [--quick] [--out DIR]
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import pathlib
@@ -46,6 +50,7 @@ from gapjax.episode import (  # noqa: E402
     prepare_episode,
     run_episode,
     run_episodes,
+    run_in_batches,
     stack_episodes,
 )
 from gapjax.local import DWAConfig  # noqa: E402
@@ -57,7 +62,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 GOAL_LOOP_EPISODES_PER_S = 20.0  # issue 14: 300 x 4,096 x 20 episodes, both cores
 GOAL_PIPELINE_EPISODES_PER_MIN = 1000.0  # issue 14: 30 x 30 scenarios, global half included
 GOAL_SUCCESS = 0.95  # issue 14: gap pipeline on generated narrow gaps, zero collisions
-BATCH_LOOP, BATCH_PIPELINE = 8, 16
+BATCH_LOOP, BATCH_PIPELINE = 16, 16
+PIPELINE_SHARE = 48  # scenarios per child in part 2
 
 
 def loop_config(quick: bool) -> EpisodeConfig:
@@ -66,13 +72,18 @@ def loop_config(quick: bool) -> EpisodeConfig:
     return EpisodeConfig(dwa=dwa, max_steps=steps, chunk_steps=steps)
 
 
-def _prepared(count: int, seed: int, config: EpisodeConfig, part: slice = slice(None)):
-    """The gap pipeline's prepared episodes of scenarios ``part`` of ``count`` generated."""
+def _prepare(scenarios, config: EpisodeConfig):
+    """The gap pipeline's prepared episodes of ``scenarios``."""
     out = []
-    for s in narrow_gap_scenarios(seed, count)[part]:
+    for s in scenarios:
         start, goal, yaw = np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw)
         out.append(prepare_episode(s.grid, start, goal, yaw, "gap", config))
     return out
+
+
+def _prepared(count: int, seed: int, config: EpisodeConfig):
+    """The gap pipeline's prepared episodes of ``count`` generated scenarios."""
+    return _prepare(narrow_gap_scenarios(seed, count), config)
 
 
 def _timed(fn, repeats: int) -> float:
@@ -86,7 +97,7 @@ def _timed(fn, repeats: int) -> float:
 
 
 def loop_part(quick: bool) -> dict:
-    """One episode, a batch of 8, and the numpy scorer's estimate, in this process."""
+    """One episode, a batch of 16, and the numpy scorer's estimate, in this process."""
     config = loop_config(quick)
     (one,) = _prepared(1, 3, config)
     weights = pipeline_weights("gap", jnp.float32)
@@ -94,7 +105,8 @@ def loop_part(quick: bool) -> dict:
     run_episode.lower(one.world, one.reference, one.config, weights).compile()
     compile_one = time.perf_counter() - t0
     single = _timed(lambda: run_episode(one.world, one.reference, one.config, weights), 3)
-    worlds, refs = stack_episodes([one] * BATCH_LOOP)
+    (_, *others) = _prepared(BATCH_LOOP // 2, 3, config)  # the batch: 2 x 8 scenarios
+    worlds, refs = stack_episodes([one, *others] * 2)
     t0 = time.perf_counter()
     run_episodes.lower(worlds, refs, one.config, weights).compile()
     compile_batch = time.perf_counter() - t0
@@ -115,7 +127,8 @@ def loop_part(quick: bool) -> dict:
         "compile_single_s": compile_one,
         "compile_batch_s": compile_batch,
         "single_s": single,
-        "batch8_s_per_episode": batch / BATCH_LOOP,
+        "batch": BATCH_LOOP,
+        "batch_s_per_episode": batch / BATCH_LOOP,
         "numpy_step_s": numpy_step,
         "numpy_episode_s_estimate": numpy_step * config.max_steps,
         "ratio_numpy_vs_single": numpy_step * config.max_steps / single,
@@ -123,9 +136,9 @@ def loop_part(quick: bool) -> dict:
 
 
 def loop_child(quick: bool, batches: int) -> dict:
-    """A child's share of the two-process run: ``batches`` batches of 8, timed together."""
+    """A child's share of the two-process run: ``batches`` batches of 16, timed together."""
     config = loop_config(quick)
-    prepared = _prepared(BATCH_LOOP, 3, config)
+    prepared = _prepared(BATCH_LOOP // 2, 3, config) * 2
     worlds, refs = stack_episodes(prepared)
     weights = pipeline_weights("gap", jnp.float32)
     jax.block_until_ready(run_episodes(worlds, refs, prepared[0].config, weights))
@@ -145,17 +158,15 @@ def pipeline_child(quick: bool, share: int) -> dict:
     jax.block_until_ready(run_episodes(worlds, refs, warm[0].config, weights))
     compile_s = time.perf_counter() - t0
     offset = int(os.environ.get("GAPJAX_BENCH_SHARE", "0"))
+    scenarios = narrow_gap_scenarios(4, 2 * share)[offset * share : (offset + 1) * share]
     t0 = time.perf_counter()
-    prepared = _prepared(2 * share, 4, config, slice(offset * share, (offset + 1) * share))
+    prepared = _prepare(scenarios, config)
     global_wall = time.perf_counter() - t0
-    local_s, success = 0.0, 0
-    for begin in range(0, share, BATCH_PIPELINE):
-        chunk = prepared[begin : begin + BATCH_PIPELINE]
-        worlds, refs = stack_episodes(chunk)
-        t1 = time.perf_counter()
-        episodes = jax.block_until_ready(run_episodes(worlds, refs, chunk[0].config, weights))
-        local_s += time.perf_counter() - t1
-        success += int(np.sum(np.asarray(episodes.metrics.success)))
+    t1 = time.perf_counter()
+    episodes = run_in_batches(prepared, weights, BATCH_PIPELINE)
+    local_s = time.perf_counter() - t1
+    success = sum(int(e.metrics.success) for e in episodes)
+    steps = [int(e.metrics.steps) for e in episodes]
     return {
         "episodes": share,
         "s": time.perf_counter() - t0,
@@ -165,11 +176,21 @@ def pipeline_child(quick: bool, share: int) -> dict:
         "local_s": local_s,
         "warm_batch_s": compile_s,
         "success": success,
+        "mean_steps": statistics.mean(steps),
+        "max_steps": max(steps),
     }
 
 
+def _pin(share: int) -> None:
+    """Pins a child to core ``share`` (where the platform can), before JAX starts: its XLA
+    then runs one thread, and the two children do not compete for both cores."""
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    if len(cores) >= 2:
+        os.sched_setaffinity(0, {cores[share % len(cores)]})
+
+
 def two_processes(mode: str, quick: bool, amount: int) -> dict:
-    """Runs two children at once (one per core); episodes per second over both."""
+    """Runs two children at once, each pinned to a core; episodes per second over both."""
     env = dict(os.environ)
     children = []
     t0 = time.perf_counter()
@@ -177,7 +198,10 @@ def two_processes(mode: str, quick: bool, amount: int) -> dict:
         env_k = dict(env, GAPJAX_BENCH_SHARE=str(share))
         args = [sys.executable, __file__, f"--{mode}-child", str(amount)]
         args += ["--quick"] if quick else []
-        children.append(subprocess.Popen(args, env=env_k, stdout=subprocess.PIPE, text=True))
+        pin = functools.partial(_pin, share)
+        children.append(
+            subprocess.Popen(args, env=env_k, stdout=subprocess.PIPE, text=True, preexec_fn=pin)
+        )
     results = [json.loads(c.communicate()[0].splitlines()[-1]) for c in children]
     wall = time.perf_counter() - t0
     if any(c.returncode for c in children):
@@ -210,7 +234,7 @@ def main(argv=None) -> dict:
     report = {"quick": args.quick, "machine": machine()}
     report["loop"] = loop_part(args.quick)
     report["loop_two_processes"] = two_processes("loop", args.quick, 1 if args.quick else 4)
-    pipeline = two_processes("pipeline", args.quick, 2 if args.quick else 16)
+    pipeline = two_processes("pipeline", args.quick, 2 if args.quick else PIPELINE_SHARE)
     per_min = 60 * pipeline["episodes_per_s"]
     pipeline["episodes_per_min"] = per_min
     report["pipeline_two_processes"] = pipeline

@@ -16,11 +16,12 @@ def test_bench_episode_quick(tmp_path):
     )
     loop = report["loop"]
     assert loop["single_s"] > 0 and loop["numpy_episode_s_estimate"] > 0
-    assert report["loop_two_processes"]["episodes"] == 16
+    assert report["loop_two_processes"]["episodes"] == 32  # a batch of 16 per child
     pipeline = report["pipeline_two_processes"]
     assert pipeline["episodes"] == 4 and pipeline["episodes_per_min"] > 0
     for child in pipeline["children"]:
         assert child["global_s"] > 0 and child["local_s"] > 0
+        assert 0 < child["mean_steps"] <= child["max_steps"]
     assert report["goals"]["loop_goal_met"] == (report["goals"]["loop_episodes_per_s"] >= 20)
 
 

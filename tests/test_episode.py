@@ -18,6 +18,7 @@ from gapjax.episode import (
     prepare_episode,
     run_episode,
     run_episodes,
+    run_in_batches,
     stack_episodes,
     start_state,
 )
@@ -117,6 +118,25 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     stacked = jax.tree.map(lambda x: jnp.stack([x] * 3), weights)
     per_episode = run_episodes(worlds, references, SMALL, stacked, batched_weights=True)
     np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
+
+
+def test_run_in_batches_keeps_the_order_and_equals_single_runs(corridor_episode):
+    """Three episodes of different reference lengths in batches of two (the last one filled
+    up): each result is its own episode's, in the order given."""
+    _, corridor, _ = corridor_episode
+    short = prepare_episode(_corridor(), (4, 3), (4, 12), 0.0, "gap", SMALL)
+    prepared = [corridor, _prepared(paper_scenario(3)), short]
+    weights = pipeline_weights("gap", jnp.float64)
+    results = run_in_batches(prepared, weights, batch_size=2)
+    assert len(results) == 3
+    for one, result in zip(prepared, results, strict=True):
+        single = _run(one, weights)
+        for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(result), strict=True):
+            np.testing.assert_allclose(np.asarray(a), b, rtol=1e-9, atol=1e-9)
+    assert int(results[2].metrics.steps) < int(results[0].metrics.steps)  # not swapped
+    with pytest.raises(ValueError, match="one EpisodeConfig"):
+        other = dataclasses.replace(SMALL, max_steps=10)
+        run_in_batches([corridor, corridor._replace(config=other)], weights)
 
 
 def test_a_budget_too_small_is_a_timeout(corridor_episode):

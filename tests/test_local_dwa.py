@@ -28,6 +28,7 @@ from gapjax.local import (
     soft_command,
     window_samples,
 )
+from gapjax.local.world import clearance_at_grid
 from gapjax.maps import make_grid
 from gapjax.testing.local import clearance, loop_scores, reference_scores
 from gapjax.testing.traces import count_traces
@@ -370,3 +371,20 @@ def test_clearance_field_at_cell_centres_and_between_them():
     np.testing.assert_allclose(looked_up, expected, atol=1e-12)
     far = clearance_at(world, jnp.asarray([[-5.0, 0.0], [1.5, 30.0]]))
     np.testing.assert_allclose(np.asarray(far), -RES)
+
+
+def test_lookups_index_by_integers_where_the_float_type_cannot_count_the_cells():
+    """Grids with more cells than the coordinates' float type counts exactly (float16 here:
+    2,048) take the integer index; both ways read the field's bilinear interpolation, and a
+    NaN coordinate reads the ring, not NaN."""
+    rng = np.random.default_rng(8)
+    occ = rng.random((60, 70)) < 0.1
+    world = local_world(make_grid(occ, RES))
+    row = rng.uniform(-1.0, 62.0, 300)
+    col = rng.uniform(-1.0, 72.0, 300)
+    half = (jnp.asarray(row, jnp.float16), jnp.asarray(col, jnp.float16))
+    looked_up = np.asarray(clearance_at_grid(world, *half), float)
+    exact = np.asarray(clearance_at_grid(world, *(h.astype(jnp.float64) for h in half)))
+    np.testing.assert_allclose(looked_up, exact, atol=5e-3)  # float16 weights
+    ring = clearance_at_grid(world, jnp.asarray([jnp.nan, 5.0]), jnp.asarray([3.0, jnp.nan]))
+    np.testing.assert_array_equal(np.asarray(ring), -RES)

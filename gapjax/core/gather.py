@@ -20,7 +20,8 @@ def batch_axis(x: jax.Array, batched: bool, size: int) -> jax.Array:
 
 @jax.custom_batching.custom_vmap
 def take(table: jax.Array, index: jax.Array) -> jax.Array:
-    """``table[index]`` for a 1-D ``table`` and in-bounds int ``index`` of any shape."""
+    """``table[index]`` for a ``table`` of shape (N, ...) and in-bounds int ``index`` of any
+    shape: (*index.shape, ...)."""
     return table.at[index].get(mode="promise_in_bounds")
 
 
@@ -32,7 +33,7 @@ def _take_vmap(axis_size, in_batched, table, index):
     index = batch_axis(index, index_batched, axis_size).astype(jnp.int32)
     offset = jnp.arange(axis_size, dtype=jnp.int32) * table.shape[1]
     offset = offset.reshape((axis_size,) + (1,) * (index.ndim - 1))
-    return take(table.ravel(), index + offset), True
+    return take(table.reshape((-1, *table.shape[2:])), index + offset), True
 
 
 @functools.cache

@@ -19,6 +19,7 @@ from gapjax.episode.prepare import (
     pipeline_config,
     prepare_episode,
     run_episodes,
+    run_in_batches,
     stack_episodes,
 )
 from gapjax.episode.reference import Reference, make_reference
@@ -50,6 +51,7 @@ __all__ = [
     "prepare_episode",
     "run_episode",
     "run_episodes",
+    "run_in_batches",
     "stack_episodes",
     "start_state",
 ]

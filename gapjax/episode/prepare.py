@@ -28,7 +28,7 @@ from gapjax.episode.rollout import Episode, run_episode
 from gapjax.local.discs import Discs, make_discs, pad_discs
 from gapjax.local.world import LocalWorld, corners_table, local_world
 from gapjax.maps.grid import Grid, cell_to_world
-from gapjax.trajectory import evaluate, sample_times
+from gapjax.trajectory.bernstein import basis
 
 TRAJECTORY_SAMPLES_PER_SEGMENT = 16  # dense samples of the quintic per segment
 
@@ -75,9 +75,10 @@ def _polyline(grid: Grid, plan: GlobalPlan, start_ij, goal_ij, reference: str):
         return waypoints, Status.OK
     if plan.trajectory.status != Status.OK:
         return waypoints, int(plan.trajectory.status)
-    traj = plan.trajectory.trajectory
-    dense = evaluate(traj, sample_times(traj, TRAJECTORY_SAMPLES_PER_SEGMENT))[0]
-    return np.asarray(dense), Status.OK
+    # in numpy (eager glue): a jitted evaluation would compile once per segment count
+    along = basis(np.linspace(0.0, 1.0, TRAJECTORY_SAMPLES_PER_SEGMENT))  # (S, 6)
+    points = np.asarray(plan.trajectory.trajectory.control_points, float)  # (N, 6, 2)
+    return np.einsum("si,nid->nsd", along, points).reshape(-1, 2), Status.OK
 
 
 def prepare_episode(
@@ -179,3 +180,32 @@ def run_episodes(
     for all, or one per episode with ``batched_weights``)."""
     axes = (0, 0, None, 0 if batched_weights else None)
     return jax.vmap(run_episode, in_axes=axes)(worlds, references, config, weights)
+
+
+def run_in_batches(prepared, weights, batch_size: int = 16) -> list[Episode]:
+    """Runs ``prepared`` episodes (one `EpisodeConfig`) in vmapped batches of ``batch_size``
+    and returns their `Episode`s (numpy leaves) in the order given.
+
+    A batch runs until its last episode ends, so episodes are batched by the length of their
+    reference (similar lengths, similar step counts); the last batch is filled up with copies
+    of one of its episodes, so that every batch of worlds of one size has one shape (one
+    compile; `stack_episodes` pads each batch to its largest map)."""
+    prepared = list(prepared)
+    if not prepared:
+        return []
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    config = prepared[0].config
+    if any(p.config != config for p in prepared):
+        raise ValueError("run_in_batches needs episodes of one EpisodeConfig")
+    length = [float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
+    order = np.argsort(length, kind="stable")
+    results: list[Episode | None] = [None] * len(prepared)
+    for begin in range(0, len(order), batch_size):
+        members = list(order[begin : begin + batch_size])
+        filled = members + [members[-1]] * (batch_size - len(members))
+        worlds, references = stack_episodes([prepared[k] for k in filled])
+        batch = jax.device_get(run_episodes(worlds, references, config, weights))
+        for slot, k in enumerate(members):
+            results[k] = jax.tree.map(lambda leaf, slot=slot: leaf[slot], batch)
+    return results

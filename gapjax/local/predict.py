@@ -14,6 +14,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from gapjax.core.gather import take
 from gapjax.local.config import DWAConfig
 from gapjax.local.discs import disc_clearance
 from gapjax.local.model import RobotState, arc_table
@@ -53,7 +54,8 @@ def predict(
     # one per-yaw-rate table (J, T, 4), materialized once: each step's unit-speed
     # displacement in grid coordinates (row, col; x right is col up, y up is row down) and its
     # heading (cos, sin); every sample's values are a gather from it (were they computed from
-    # separate arrays, XLA would recompute the sines and cosines for each sample)
+    # separate arrays, XLA would recompute the sines and cosines for each sample), through
+    # `take`, whose vmap rule gathers a batch of tables as one flat table
     row0, col0 = grid_coordinates(world, state.xy)
     per_m = 1.0 / world.resolution
     per_yaw_rate = jnp.stack(
@@ -66,7 +68,7 @@ def predict(
         axis=-1,
     )
     speed = samples.v[:, None]
-    cells = per_yaw_rate[samples.w_index, :, :2]  # (K, T, 2)
+    cells = take(per_yaw_rate, samples.w_index)[..., :2]  # (K, T, 2)
     clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
     if world.discs is not None:  # each point against the discs where they will be then
         clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
@@ -78,10 +80,11 @@ def predict(
         reached = samples.v * (first * config.step_s)
         hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
     # the end from its own small gather: slicing ``cells`` would keep the (K, T) array
-    end = per_yaw_rate[samples.w_index, -1]  # (K, 4)
+    end = take(per_yaw_rate[:, -1], samples.w_index)  # (K, 4)
     end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
     lowest = jnp.min(clear, axis=1)
-    return Prediction(end_xy, table.yaw[samples.w_index, -1], end[:, 2:], lowest, hit)
+    end_yaw = take(table.yaw[:, -1], samples.w_index)
+    return Prediction(end_xy, end_yaw, end[:, 2:], lowest, hit)
 
 
 def _disc_clearance(state, speed, cells, world: LocalWorld, config: DWAConfig) -> jax.Array:

@@ -14,6 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from gapjax.core import programs
+from gapjax.core.gather import take
 from gapjax.local.discs import Discs, disc_clearance
 from gapjax.maps.grid import (
     SQUARE_REACH,
@@ -128,18 +129,35 @@ def grid_coordinates(world: LocalWorld, xy: jax.Array) -> tuple[jax.Array, jax.A
 
 def clearance_at_grid(world: LocalWorld, row: jax.Array, col: jax.Array) -> jax.Array:
     """Bilinear interpolation of the ring-padded field at continuous `grid_coordinates`
-    (row, col), clipped to the ring: one gather of `LocalWorld.corners` per point."""
+    (row, col), clipped to the ring (a NaN coordinate reads the ring's corner): one gather of
+    `LocalWorld.corners` per point."""
     height, width = world.clearance_m.shape
-    row = jnp.clip(row, 0.0, height + 1.0)
-    col = jnp.clip(col, 0.0, width + 1.0)
-    r0 = jnp.minimum(jnp.floor(row), height).astype(jnp.int32)
-    c0 = jnp.minimum(jnp.floor(col), width).astype(jnp.int32)
+    # selects rather than jnp.clip / jnp.minimum, and the cell index formed in floats: XLA
+    # emits NaN-propagating min / max and saturating float-to-int conversions otherwise,
+    # about 7% of the DWA step (docs/decisions.md)
+    row = _below(_above(row, 0.0), height + 1.0)
+    col = _below(_above(col, 0.0), width + 1.0)
+    r0, c0 = _below(jnp.floor(row), height), _below(jnp.floor(col), width)
     fr, fc = row - r0, col - c0  # in [0, 1]
-    # unsigned: in bounds by the clips above, so no wrapping of negative indices
-    quad = jnp.asarray(world.corners)[(r0 * (width + 1) + c0).astype(jnp.uint32)]
+    cells = (height + 1) * (width + 1)
+    if cells <= 2 ** (jnp.finfo(row.dtype).nmant + 1):  # every index exact in the float type
+        index = (r0 * (width + 1) + c0).astype(jnp.uint32)
+    else:
+        index = r0.astype(jnp.uint32) * (width + 1) + c0.astype(jnp.uint32)
+    quad = take(jnp.asarray(world.corners), index)
     top = (1 - fc) * quad[..., 0] + fc * quad[..., 1]
     bottom = (1 - fc) * quad[..., 2] + fc * quad[..., 3]
     return (1 - fr) * top + fr * bottom
+
+
+def _above(x, low):
+    """``x`` where it is above ``low``, else ``low`` (NaN too)."""
+    return jnp.where(x > low, x, low)
+
+
+def _below(x, high):
+    """``x`` where it is below ``high``, else ``high``."""
+    return jnp.where(x < high, x, high)
 
 
 def clearance_at(world: LocalWorld, xy: jax.Array) -> jax.Array:

@@ -132,12 +132,17 @@ def narrow_gap_walls(key, config: NarrowGapConfig) -> tuple[Scenario, jax.Array]
     first wall, goal right of the last, both free for the robot (outside the obstacles
     inflated by its radius, `gapjax.maps.grid.inflate`); ``ok`` says they are connected for
     it. Jit-able; ``config`` is static."""
+    return _walls_with_gap(key, config.gap_cells, config)
+
+
+def _walls_with_gap(key, gap, config: NarrowGapConfig) -> tuple[Scenario, jax.Array]:
+    """`narrow_gap_walls` with the gap width ``gap`` [cells] given (traced or static) in place
+    of ``config.gap_multiple``'s."""
     shape, n = (config.height, config.width), config.num_walls
     k_jitter, k_gap, k_start, k_goal = jax.random.split(key, 4)
     spacing = (config.width - 2) / (n + 1)
     jitter = jax.random.randint(k_jitter, (n,), -int(spacing // 4), int(spacing // 4) + 1)
     cols = (1 + spacing * jnp.arange(1, n + 1)).astype(jnp.int32) + jitter
-    gap = config.gap_cells
     gap_rows = jax.random.randint(k_gap, (n,), 1, config.height - 1 - gap + 1)
     occupied = _border(shape)
     for w in range(n):  # static unroll over walls (n is a Python int)
@@ -253,10 +258,12 @@ def narrow_gap_scenarios(
             gap_multiple=gap, num_walls=int(rng.integers(walls[0], walls[1] + 1)), **config
         )
         key = jax.random.key(int(rng.integers(1 << 30)))
-        scenario, ok = _narrow_gap_walls_jit(key, settings)
+        # the width as a traced argument: one compile per wall count, not per drawn width
+        same_shape = dataclasses.replace(settings, gap_multiple=1.0)
+        scenario, ok = _walls_with_gap_jit(key, np.int32(settings.gap_cells), same_shape)
         if bool(ok):
             out.append(scenario)
     return out
 
 
-_narrow_gap_walls_jit = jax.jit(narrow_gap_walls, static_argnums=1)
+_walls_with_gap_jit = jax.jit(_walls_with_gap, static_argnums=2)

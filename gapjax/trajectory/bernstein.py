@@ -32,6 +32,14 @@ def frozen(array: np.ndarray) -> np.ndarray:
     return array
 
 
+def basis(s, xp=np):
+    """(S, 6) the degree-5 Bernstein basis at local parameters ``s`` (S,) in [0, 1], in the
+    array module ``xp`` (numpy, or jax.numpy inside a trace)."""
+    s = xp.asarray(s)
+    terms = [math.comb(DEGREE, i) * s**i * (1 - s) ** (DEGREE - i) for i in range(DEGREE + 1)]
+    return xp.stack(terms, -1)
+
+
 @functools.cache
 def hermite_unit() -> np.ndarray:
     """`hermite_to_bernstein` at T = 1, as a numpy constant."""

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core import programs
-from gapjax.trajectory.bernstein import DEGREE, bernstein_to_monomial
+from gapjax.trajectory.bernstein import DEGREE, basis, bernstein_to_monomial
 from gapjax.trajectory.config import Trajectory
 
 
@@ -86,10 +86,7 @@ def curvature(traj: Trajectory, t, signed: bool = False, eps: float = 1e-12):
 def evaluate_segments(traj: Trajectory, s) -> jax.Array:
     """Positions (N, S, 2) of every segment at local parameters ``s`` (S,) in [0, 1]."""
     s = jnp.asarray(s, dtype=traj.control_points.dtype)
-    basis = jnp.stack(
-        [math.comb(DEGREE, i) * s**i * (1 - s) ** (DEGREE - i) for i in range(DEGREE + 1)], -1
-    )
-    return jnp.einsum("si,nid->nsd", basis, traj.control_points)
+    return jnp.einsum("si,nid->nsd", basis(s, jnp), traj.control_points)
 
 
 @programs.jit(static_argnames="per_segment")
