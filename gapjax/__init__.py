@@ -25,6 +25,7 @@ from gapjax.episode import (
     prepare_episode,
     run_episode,
     run_episodes,
+    run_in_batches,
     stack_episodes,
 )
 from gapjax.gaps import GapConfig, GapMap, gap_map, obstacle_labels
@@ -73,6 +74,7 @@ __all__ = [
     "LocalWorld",
     "stack_episodes",
     "run_episodes",
+    "run_in_batches",
     "run_episode",
     "prepare_episode",
     "Reference",

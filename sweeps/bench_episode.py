@@ -27,7 +27,6 @@ Usage: python sweeps/bench_episode.py [--quick] [--out DIR]
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import os
 import pathlib
@@ -38,6 +37,18 @@ import time
 
 from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
 
+
+def _pin_child() -> None:
+    """Pins a child (``GAPJAX_BENCH_SHARE`` set) to one core, where the platform can, before
+    JAX starts its backend: its XLA then runs one thread, and the two children do not compete
+    for both cores."""
+    share = os.environ.get("GAPJAX_BENCH_SHARE")
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    if share is not None and len(cores) >= 2:
+        os.sched_setaffinity(0, {cores[int(share) % len(cores)]})
+
+
+_pin_child()
 add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend
 
 import jax  # noqa: E402
@@ -181,14 +192,6 @@ def pipeline_child(quick: bool, share: int) -> dict:
     }
 
 
-def _pin(share: int) -> None:
-    """Pins a child to core ``share`` (where the platform can), before JAX starts: its XLA
-    then runs one thread, and the two children do not compete for both cores."""
-    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
-    if len(cores) >= 2:
-        os.sched_setaffinity(0, {cores[share % len(cores)]})
-
-
 def two_processes(mode: str, quick: bool, amount: int) -> dict:
     """Runs two children at once, each pinned to a core; episodes per second over both."""
     env = dict(os.environ)
@@ -198,10 +201,7 @@ def two_processes(mode: str, quick: bool, amount: int) -> dict:
         env_k = dict(env, GAPJAX_BENCH_SHARE=str(share))
         args = [sys.executable, __file__, f"--{mode}-child", str(amount)]
         args += ["--quick"] if quick else []
-        pin = functools.partial(_pin, share)
-        children.append(
-            subprocess.Popen(args, env=env_k, stdout=subprocess.PIPE, text=True, preexec_fn=pin)
-        )
+        children.append(subprocess.Popen(args, env=env_k, stdout=subprocess.PIPE, text=True))
     results = [json.loads(c.communicate()[0].splitlines()[-1]) for c in children]
     wall = time.perf_counter() - t0
     if any(c.returncode for c in children):

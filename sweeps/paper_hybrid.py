@@ -8,12 +8,12 @@ Scenarios: paper 3 and 4 (`gapjax.maps.paper_scenario`), and ``--count`` generat
 the set the episode defaults were chosen on (docs/decisions.md).
 
 Every pipeline of `gapjax.episode.PIPELINES` runs every scenario with its default weights,
-the default `EpisodeConfig`, float64 (``--float32`` for single precision), in batches
-(`gapjax.episode.run_episodes`). Reported per pipeline: success rate with a 95% bootstrap
-interval (over scenarios), collisions, statuses, and over the successful episodes motion time,
-driven length, average curvature and tracking error; and the paired difference of each
-pipeline to "conventional" on the scenarios both solve (mean, 95% bootstrap interval,
-relative %). Writes
+the default `EpisodeConfig`, float64 (``--float32`` for single precision), in batches of 16
+by reference length (`gapjax.episode.run_in_batches`). Reported per pipeline: success rate
+with a 95% bootstrap interval (over scenarios), collisions, statuses, and over the successful
+episodes motion time, driven length, average curvature and tracking error; and the paired
+difference of each pipeline to "conventional" on the scenarios both solve (mean, 95%
+bootstrap interval, relative %). Writes
 ``sweeps/results/paper_hybrid.json``.
 
 Each pipeline runs in a child process, ``--jobs`` (2) at a time.
@@ -45,10 +45,10 @@ from gapjax.core.status import status_name  # noqa: E402
 from gapjax.episode import (  # noqa: E402
     PIPELINES,
     EpisodeConfig,
+    Metrics,
     pipeline_weights,
     prepare_episode,
-    run_episodes,
-    stack_episodes,
+    run_in_batches,
 )
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
@@ -71,32 +71,26 @@ def scenarios(count: int, seed: int) -> dict[str, object]:
 
 def run_pipeline(named: dict, pipeline: str, config: EpisodeConfig) -> tuple[dict, dict]:
     """Per-scenario rows of one pipeline, and its timing split."""
-    rows, global_s, local_s, compile_s = {}, 0.0, 0.0, 0.0
     weights = pipeline_weights(pipeline, jnp.result_type(float))
     names = list(named)
-    for begin in range(0, len(names), BATCH):
-        chunk = names[begin : begin + BATCH]
-        prepared = []
-        for name in chunk:
-            s = named[name]
-            start, goal, yaw = np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw)
-            prepared.append(prepare_episode(s.grid, start, goal, yaw, pipeline, config))
-            global_s += prepared[-1].global_s
-        worlds, references = stack_episodes(prepared)
-        episode_config = prepared[0].config
-        if begin == 0:  # compile once, outside the timing
-            t0 = time.perf_counter()
-            run_episodes.lower(worlds, references, episode_config, weights).compile()
-            compile_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        episodes = jax.block_until_ready(run_episodes(worlds, references, episode_config, weights))
-        local_s += time.perf_counter() - t0
-        metrics = jax.tree.map(np.asarray, episodes.metrics)
-        for k, name in enumerate(chunk):
-            row = {field: float(getattr(metrics, field)[k]) for field in metrics._fields}
-            row["status"] = status_name(np.asarray(episodes.status)[k])
-            row["qp_s"] = prepared[k].qp_s
-            rows[name] = row
+    prepared = []
+    for name in names:
+        s = named[name]
+        start, goal, yaw = np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw)
+        prepared.append(prepare_episode(s.grid, start, goal, yaw, pipeline, config))
+    t0 = time.perf_counter()  # compiles, and runs one batch, outside the timing
+    run_in_batches(prepared[:BATCH], weights, BATCH)
+    compile_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    episodes = run_in_batches(prepared, weights, BATCH)
+    local_s = time.perf_counter() - t0
+    rows = {}
+    for name, one, episode in zip(names, prepared, episodes, strict=True):
+        row = {field: float(getattr(episode.metrics, field)) for field in Metrics._fields}
+        row["status"] = status_name(episode.status)
+        row["qp_s"] = one.qp_s
+        rows[name] = row
+    global_s = sum(one.global_s for one in prepared)
     timing = {"global_s": global_s, "local_s": local_s, "compile_s": compile_s}
     return rows, timing
 

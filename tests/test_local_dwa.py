@@ -388,3 +388,15 @@ def test_lookups_index_by_integers_where_the_float_type_cannot_count_the_cells()
     np.testing.assert_allclose(looked_up, exact, atol=5e-3)  # float16 weights
     ring = clearance_at_grid(world, jnp.asarray([jnp.nan, 5.0]), jnp.asarray([3.0, jnp.nan]))
     np.testing.assert_array_equal(np.asarray(ring), -RES)
+
+
+def test_first_argmax_is_numpys_argmax_with_ties_and_minus_inf():
+    from gapjax.local.dwa import first_argmax
+
+    rng = np.random.default_rng(9)
+    values = rng.integers(0, 4, size=(50, 33)).astype(np.float32)  # many ties
+    values[rng.random(values.shape) < 0.3] = -np.inf
+    values[7] = -np.inf  # nothing admissible: index 0, as argmax
+    got = jax.jit(jax.vmap(first_argmax))(jnp.asarray(values))
+    np.testing.assert_array_equal(np.asarray(got), np.argmax(values, axis=1))
+    assert got.dtype == jnp.int32

@@ -105,3 +105,24 @@ def test_stack_and_pad():
     assert np.asarray(padded.grid.occupied[0, :, 30:]).all()
     with pytest.raises(ValueError, match="pad_and_stack"):
         sc.stack([a, maze])
+
+
+def test_narrow_gap_scenarios_compile_once_per_wall_count_with_the_drawn_widths():
+    """The batch draws widths as traced cells: one trace per wall count, and each scenario
+    equals `narrow_gap_walls` with its static width."""
+    from gapjax.maps.generators import _walls_with_gap, narrow_gap_scenarios
+    from gapjax.testing.traces import count_traces
+
+    with count_traces("_walls_with_gap") as traces:
+        narrow_gap_scenarios(11, 6, walls=(2, 2))
+    assert traces.count <= 1  # 0 when an earlier test compiled the same wall count
+    key = jax.random.key(5)
+    for multiple in (1.5, 2.6, 3.9):
+        config = sc.NarrowGapConfig(gap_multiple=multiple, num_walls=2)
+        static, ok = sc.narrow_gap_walls(key, config)
+        traced, ok_traced = jax.jit(_walls_with_gap, static_argnums=2)(
+            key, np.int32(config.gap_cells), config
+        )
+        np.testing.assert_array_equal(np.asarray(static.grid.occupied), traced.grid.occupied)
+        np.testing.assert_array_equal(np.asarray(static.start_ij), traced.start_ij)
+        assert bool(ok) == bool(ok_traced)

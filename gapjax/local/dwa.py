@@ -160,10 +160,19 @@ def recovery_command(state: RobotState, subgoal_xy, robot: RobotConfig):
     return window.v_lo, jnp.clip(error / robot.dt, window.w_lo, window.w_hi)
 
 
+def first_argmax(values: jax.Array) -> jax.Array:
+    """``jnp.argmax`` of a 1-D array without NaN (the first of equal maxima), int32, as two
+    plain reductions: XLA:CPU fuses the scores into argmax's (value, index) reduction and runs
+    it as a scalar loop, while it vectorizes a maximum and a minimum."""
+    top = jnp.max(values)
+    order = jnp.arange(values.shape[0], dtype=jnp.int32)
+    return jnp.min(jnp.where(values == top, order, values.shape[0] - 1))
+
+
 def choose(scored: Scored, state: RobotState, subgoal_xy, robot: RobotConfig) -> DWAResult:
     """The hard choice: the highest score (ties to the lowest index), or the recovery."""
     count = jnp.sum(scored.admissible, dtype=jnp.int32)
-    best = jnp.argmax(jnp.where(scored.admissible, scored.score, -jnp.inf)).astype(jnp.int32)
+    best = first_argmax(jnp.where(scored.admissible, scored.score, -jnp.inf))
     any_ok = count > 0
     v_rec, w_rec = recovery_command(state, subgoal_xy, robot)
     samples = scored.samples

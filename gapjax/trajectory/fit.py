@@ -24,7 +24,7 @@ from gapjax.trajectory.assemble import build_hermite_qp, build_qp, control_point
 from gapjax.trajectory.banded import min_jerk_banded
 from gapjax.trajectory.config import Trajectory, TrajectoryConfig, TrajectoryResult
 from gapjax.trajectory.corridor import region_bounds_world, safe_corridor, split_segments
-from gapjax.trajectory.evaluate import curvature, duration, evaluate
+from gapjax.trajectory.evaluate import curvature, evaluate
 from gapjax.trajectory.qp import QPConfig, QPResult, solve_qp
 from gapjax.trajectory.timing import allocate_times
 
@@ -191,7 +191,7 @@ def _result(status, traj, config, fields, qp_time, message, lo=None, hi=None):
         min_clearance=clearance,
         max_curvature=float(max_kappa),
         max_speed=float(max_speed),
-        duration=float(duration(traj)),
+        duration=float(np.sum(np.asarray(traj.durations))),  # numpy: no compile per count
         qp_time_s=qp_time,
         message=message,
         box_lo_world=empty if lo is None else lo,
@@ -266,7 +266,8 @@ def fit_trajectory(
     if qp.status != Status.OK:
         fallback = _banded(points, config, v0)[0]
         return _result(qp.status, fallback, config, fields, qp.time_s, message, lo, hi)
-    traj = Trajectory(jnp.asarray(control_points, dtype=durations.dtype), durations)
+    dtype = np.dtype(durations.dtype)  # converted in numpy: no compile per segment count
+    traj = Trajectory(jnp.asarray(np.asarray(control_points, dtype=dtype)), durations)
     return _result(Status.OK, traj, config, fields, qp.time_s, message, lo, hi)
 
 
