@@ -45,6 +45,9 @@ PIPELINES = {
     "no_gap_pruning": Parts("gap", "sight", "trajectory", "gap"),
     "no_trajectory": Parts("gap", "gap", "waypoints", "gap"),
     "no_gap_dwa": Parts("gap", "gap", "trajectory", "classical"),
+    # the conventional pipeline with the gap pipeline's sub-goals ("clear", placed in
+    # clearance along the reference) instead of its waypoints: the part no ablation removes
+    "conventional_clear": Parts("classical", "sight", "waypoints", "classical"),
 }
 
 SCORERS = {"gap": "gap", "classical": "gap", "pythonrobotics": "pythonrobotics"}
