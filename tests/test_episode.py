@@ -137,6 +137,9 @@ def test_run_in_batches_keeps_the_order_and_equals_single_runs(corridor_episode)
     with pytest.raises(ValueError, match="one EpisodeConfig"):
         other = dataclasses.replace(SMALL, max_steps=10)
         run_in_batches([corridor, corridor._replace(config=other)], weights)
+    with pytest.raises(ValueError, match="batch_size"):
+        run_in_batches(prepared, weights, batch_size=0)
+    assert run_in_batches([], weights) == []
 
 
 def test_a_budget_too_small_is_a_timeout(corridor_episode):

@@ -189,7 +189,8 @@ def run_in_batches(prepared, weights, batch_size: int = 16) -> list[Episode]:
     A batch runs until its last episode ends, so episodes are batched by the length of their
     reference (similar lengths, similar step counts); the last batch is filled up with copies
     of one of its episodes, so that every batch of worlds of one size has one shape (one
-    compile; `stack_episodes` pads each batch to its largest map)."""
+    compile; `stack_episodes` pads each batch to its largest map). Fewer episodes than
+    ``batch_size`` run as one batch of their number."""
     prepared = list(prepared)
     if not prepared:
         return []
@@ -200,10 +201,11 @@ def run_in_batches(prepared, weights, batch_size: int = 16) -> list[Episode]:
         raise ValueError("run_in_batches needs episodes of one EpisodeConfig")
     length = [float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
     order = np.argsort(length, kind="stable")
+    size = min(batch_size, len(prepared))  # fewer episodes than a batch: no filling
     results: list[Episode | None] = [None] * len(prepared)
-    for begin in range(0, len(order), batch_size):
-        members = list(order[begin : begin + batch_size])
-        filled = members + [members[-1]] * (batch_size - len(members))
+    for begin in range(0, len(order), size):
+        members = list(order[begin : begin + size])
+        filled = members + [members[-1]] * (size - len(members))
         worlds, references = stack_episodes([prepared[k] for k in filled])
         batch = jax.device_get(run_episodes(worlds, references, config, weights))
         for slot, k in enumerate(members):
