@@ -110,14 +110,14 @@ def _timed(fn, repeats: int) -> float:
 def loop_part(quick: bool) -> dict:
     """One episode, a batch of 16, and the numpy scorer's estimate, in this process."""
     config = loop_config(quick)
-    (one,) = _prepared(1, 3, config)
+    batch_of = _prepared(BATCH_LOOP // 2, 3, config)  # the batch: 2 x these 8 scenarios
+    one = batch_of[0]
     weights = pipeline_weights("gap", jnp.float32)
     t0 = time.perf_counter()
     run_episode.lower(one.world, one.reference, one.config, weights).compile()
     compile_one = time.perf_counter() - t0
     single = _timed(lambda: run_episode(one.world, one.reference, one.config, weights), 3)
-    (_, *others) = _prepared(BATCH_LOOP // 2, 3, config)  # the batch: 2 x 8 scenarios
-    worlds, refs = stack_episodes([one, *others] * 2)
+    worlds, refs = stack_episodes(batch_of * 2)
     t0 = time.perf_counter()
     run_episodes.lower(worlds, refs, one.config, weights).compile()
     compile_batch = time.perf_counter() - t0
@@ -163,7 +163,7 @@ def pipeline_child(quick: bool, share: int) -> dict:
     """A child's share of part 2: ``share`` scenarios, global half then batched episodes."""
     config = EpisodeConfig(dwa=DWAConfig(num_v=16, num_w=16)) if quick else EpisodeConfig()
     weights = pipeline_weights("gap", jnp.float32)
-    warm = _prepared(2 * BATCH_PIPELINE, 5, config)[:BATCH_PIPELINE]  # compiles (other scenarios)
+    warm = _prepared(BATCH_PIPELINE, 5, config)  # compiles (other scenarios)
     worlds, refs = stack_episodes(warm)
     t0 = time.perf_counter()
     jax.block_until_ready(run_episodes(worlds, refs, warm[0].config, weights))

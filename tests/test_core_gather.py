@@ -39,3 +39,21 @@ def test_segment_op_vmap_is_a_loop_and_drops_out_of_range_ids(kind):
                 want[k] = want[k] + value if kind == "sum" else min(want[k], value)
         np.testing.assert_allclose(batched[b], want, rtol=1e-6)
         np.testing.assert_allclose(op(data[b], ids[b]), want, rtol=1e-6)
+
+
+def test_take_gradients_under_vmap_equal_a_loop():
+    """Gradients through `take` inside a vmap over batched tables (where a custom_vmap alone
+    fails to linearize), in the table and in what multiplies the gathered values."""
+    rng = np.random.default_rng(2)
+    tables = jnp.asarray(rng.normal(size=(3, 8, 2)))
+    index = jnp.asarray(rng.integers(0, 8, size=(3, 5)), jnp.int32)
+    scale = jnp.asarray(rng.normal(size=(3,)))
+
+    def f(table, s, i):
+        return jnp.sum(jnp.sin(take(table, i)) * s)
+
+    for argnums in (0, 1):
+        batched = jax.jit(jax.vmap(jax.grad(f, argnums=argnums)))(tables, scale, index)
+        for b in range(3):
+            single = jax.grad(f, argnums=argnums)(tables[b], scale[b], index[b])
+            np.testing.assert_allclose(batched[b], single, rtol=1e-12)

@@ -18,22 +18,36 @@ def batch_axis(x: jax.Array, batched: bool, size: int) -> jax.Array:
     return x if batched else jnp.broadcast_to(x, (size, *x.shape))
 
 
-@jax.custom_batching.custom_vmap
+@jax.custom_jvp
 def take(table: jax.Array, index: jax.Array) -> jax.Array:
     """``table[index]`` for a ``table`` of shape (N, ...) and in-bounds int ``index`` of any
-    shape: (*index.shape, ...)."""
+    shape: (*index.shape, ...). Differentiable in ``table``, under `jax.vmap` too: the
+    tangent is a plain gather (a `custom_vmap` function alone cannot be linearized inside a
+    vmap)."""
+    return _flat_take(table, index)
+
+
+@take.defjvp
+def _take_jvp(primals, tangents):
+    table, index = primals
+    return take(table, index), tangents[0].at[index].get(mode="promise_in_bounds")
+
+
+@jax.custom_batching.custom_vmap
+def _flat_take(table: jax.Array, index: jax.Array) -> jax.Array:
+    """`take` with the flattening vmap rule."""
     return table.at[index].get(mode="promise_in_bounds")
 
 
-@take.def_vmap
+@_flat_take.def_vmap
 def _take_vmap(axis_size, in_batched, table, index):
     table_batched, index_batched = in_batched
     if not table_batched:
-        return take(table, index), True
+        return _flat_take(table, index), True
     index = batch_axis(index, index_batched, axis_size).astype(jnp.int32)
     offset = jnp.arange(axis_size, dtype=jnp.int32) * table.shape[1]
     offset = offset.reshape((axis_size,) + (1,) * (index.ndim - 1))
-    return take(table.reshape((-1, *table.shape[2:])), index + offset), True
+    return _flat_take(table.reshape((-1, *table.shape[2:])), index + offset), True
 
 
 @functools.cache
