@@ -12,11 +12,11 @@ of a numpy loop's episode from below).
 Part 2 (pipeline): 96 generated scenarios with the default `EpisodeConfig` (step budget
 1,000, episodes end when they arrive, collide or stall), the gap pipeline: the scenarios
 drawn first (untimed), then the global half per scenario (gap map, A*, pruning, trajectory
-QP: `prepare_episode`) and the episodes in vmapped batches of 16 by reference length
-(`gapjax.episode.run_in_batches`), in two processes at once, each pinned to one core (48
-scenarios each, after a warm-up batch of 16 other scenarios that compiles). Reported:
-episodes per minute and the cost split (global half, of which QP, local loop), and compile
-times.
+QP: `prepare_episode`) and the episodes through 16 vmapped slots, each refilled with the next
+episode as its own ends (`gapjax.episode.run_in_batches`), in two processes at once, each
+pinned to one core (48 scenarios each, after a warm-up of the same on 48 other scenarios,
+which compiles). Reported: episodes per minute, the cost split (global half, of which QP,
+local loop), and the compiles of the warm-up and those left in the timed part.
 
 Every process runs with XLA's YNN fusions off (`gapjax.core.xla.NO_YNN_FUSION`); a pinned
 child's XLA runs one thread. Writes ``sweeps/results/bench_episode.json``.
@@ -159,20 +159,36 @@ def loop_child(quick: bool, batches: int) -> dict:
     return {"episodes": batches * BATCH_LOOP, "s": time.perf_counter() - t0}
 
 
+class _Compiles:
+    """Counts XLA compiles (and their seconds) from the moment it is made."""
+
+    def __init__(self):
+        self.count, self.seconds = 0, 0.0
+        jax.monitoring.register_event_duration_secs_listener(self._heard)
+
+    def _heard(self, event: str, seconds: float, **_) -> None:
+        if event == "/jax/core/compile/backend_compile_duration":
+            self.count, self.seconds = self.count + 1, self.seconds + seconds
+
+
 def pipeline_child(quick: bool, share: int) -> dict:
-    """A child's share of part 2: ``share`` scenarios, global half then batched episodes."""
+    """A child's share of part 2: ``share`` scenarios, global half then batched episodes,
+    after a warm-up on ``share`` other scenarios (compiles the episode batch and most of the
+    global half's shape buckets; the compiles still left in the timed part are counted)."""
     config = EpisodeConfig(dwa=DWAConfig(num_v=16, num_w=16)) if quick else EpisodeConfig()
     weights = pipeline_weights("gap", jnp.float32)
-    warm = _prepared(BATCH_PIPELINE, 5, config)  # compiles (other scenarios)
-    worlds, refs = stack_episodes(warm)
+    compiles = _Compiles()
     t0 = time.perf_counter()
-    jax.block_until_ready(run_episodes(worlds, refs, warm[0].config, weights))
-    compile_s = time.perf_counter() - t0
+    warm = _prepared(share, 5, config)  # other scenarios
+    run_in_batches(warm, weights, BATCH_PIPELINE)
+    warm_s, warm_compiles = time.perf_counter() - t0, (compiles.count, compiles.seconds)
     offset = int(os.environ.get("GAPJAX_BENCH_SHARE", "0"))
     scenarios = narrow_gap_scenarios(4, 2 * share)[offset * share : (offset + 1) * share]
+    compiles.count, compiles.seconds = 0, 0.0
     t0 = time.perf_counter()
     prepared = _prepare(scenarios, config)
     global_wall = time.perf_counter() - t0
+    global_compiles = (compiles.count, compiles.seconds)
     t1 = time.perf_counter()
     episodes = run_in_batches(prepared, weights, BATCH_PIPELINE)
     local_s = time.perf_counter() - t1
@@ -184,8 +200,13 @@ def pipeline_child(quick: bool, share: int) -> dict:
         "global_wall_s": global_wall,
         "global_s": sum(p.global_s for p in prepared),
         "qp_s": sum(p.qp_s for p in prepared),
+        "global_compiles": global_compiles[0],
+        "global_compile_s": global_compiles[1],
         "local_s": local_s,
-        "warm_batch_s": compile_s,
+        "local_compiles": compiles.count - global_compiles[0],
+        "warm_s": warm_s,
+        "warm_compiles": warm_compiles[0],
+        "warm_compile_s": warm_compiles[1],
         "success": success,
         "mean_steps": statistics.mean(steps),
         "max_steps": max(steps),

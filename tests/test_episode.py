@@ -120,25 +120,37 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
 
 
-def test_run_in_batches_keeps_the_order_and_equals_single_runs(corridor_episode):
-    """Three episodes of different reference lengths in batches of two (the last one filled
-    up): each result is its own episode's, in the order given."""
-    _, corridor, _ = corridor_episode
+def test_run_in_batches_refills_slots_keeps_the_order_and_equals_single_runs(corridor_episode):
+    """Five episodes of different lengths (one without a path, ending at step 0) through two
+    slots, checked every 7 steps (not a divisor of the budget): each slot takes the next
+    episode when its own ends, and each result is its own episode's, in the order given."""
+    grid, corridor, _ = corridor_episode
     short = prepare_episode(_corridor(), (4, 3), (4, 12), 0.0, "gap", SMALL)
-    prepared = [corridor, _prepared(paper_scenario(3)), short]
+    walled = np.asarray(grid.occupied).copy()
+    walled[:, 15] = True  # no door: NO_PATH
+    no_path = prepare_episode(make_grid(walled, 0.2), (4, 3), (4, 26), 0.0, "gap", SMALL)
+    back = prepare_episode(_corridor(), (4, 20), (4, 5), np.pi, "gap", SMALL)
+    prepared = [corridor, _prepared(paper_scenario(3)), short, no_path, back]
     weights = pipeline_weights("gap", jnp.float64)
-    results = run_in_batches(prepared, weights, batch_size=2)
-    assert len(results) == 3
+    results = run_in_batches(prepared, weights, batch_size=2, chunk_steps=7)
+    assert len(results) == 5
     for one, result in zip(prepared, results, strict=True):
         single = _run(one, weights)
         for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(result), strict=True):
             np.testing.assert_allclose(np.asarray(a), b, rtol=1e-9, atol=1e-9)
+    assert int(results[3].status) == Status.NO_PATH and int(results[3].metrics.steps) == 0
     assert int(results[2].metrics.steps) < int(results[0].metrics.steps)  # not swapped
+    # one slot per episode, and a check after every step: the same results
+    again = run_in_batches(prepared[:3], weights, batch_size=8, chunk_steps=1)
+    for a, b in zip(jax.tree.leaves(results[:3]), jax.tree.leaves(again), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9)
     with pytest.raises(ValueError, match="one EpisodeConfig"):
         other = dataclasses.replace(SMALL, max_steps=10)
         run_in_batches([corridor, corridor._replace(config=other)], weights)
     with pytest.raises(ValueError, match="batch_size"):
         run_in_batches(prepared, weights, batch_size=0)
+    with pytest.raises(ValueError, match="chunk_steps"):
+        run_in_batches(prepared, weights, chunk_steps=0)
     assert run_in_batches([], weights) == []
 
 

@@ -29,6 +29,13 @@ import numpy as np
 _STORE: dict = {"folder": None, "loaded": {}, "failed": set()}
 
 
+def bucket(count: int, least: int = 1) -> int:
+    """The padded size of ``count`` items: the next power of two >= count, and at least
+    ``least``. Eager callers pad arrays to it so that a jitted function compiles once per
+    bucket, not once per size."""
+    return max(least, 1 << max(count - 1, 0).bit_length())
+
+
 def open_store(folder: pathlib.Path | str | None) -> None:
     """Keeps the programs of every `jit` function called from now on in ``folder`` (created
     when needed); None closes the store."""

@@ -1,6 +1,7 @@
 """Episodes: the global half as arrays (`plan_global`), the reference and its sub-goals, the
 closed loop (`run_episode`, a `lax.scan`), its metrics, and batches of episodes."""
 
+from gapjax.episode.batches import pad_world, run_episodes, run_in_batches, stack_episodes
 from gapjax.episode.config import GUIDANCE, EpisodeConfig
 from gapjax.episode.global_half import (
     GlobalPath,
@@ -13,17 +14,17 @@ from gapjax.episode.global_half import (
 )
 from gapjax.episode.metrics import Metrics, episode_metrics
 from gapjax.episode.pipelines import PIPELINES, Parts, parts, pipeline_weights
-from gapjax.episode.prepare import (
-    Prepared,
-    pad_world,
-    pipeline_config,
-    prepare_episode,
-    run_episodes,
-    run_in_batches,
-    stack_episodes,
-)
+from gapjax.episode.prepare import Prepared, pipeline_config, prepare_episode
 from gapjax.episode.reference import Reference, make_reference
-from gapjax.episode.rollout import Episode, Trace, run_episode, start_state
+from gapjax.episode.rollout import (
+    Episode,
+    Trace,
+    advance_episodes,
+    begin_episode,
+    finish_episode,
+    run_episode,
+    start_state,
+)
 
 __all__ = [
     "GUIDANCE",
@@ -38,7 +39,10 @@ __all__ = [
     "Prepared",
     "Reference",
     "Trace",
+    "advance_episodes",
+    "begin_episode",
     "episode_metrics",
+    "finish_episode",
     "fit_waypoints",
     "gap_config_for",
     "make_reference",

@@ -197,6 +197,42 @@ def _chunked_scan(step, carry: _Carry, config: EpisodeConfig):
 
 
 @programs.jit(static_argnames=("config",))
+def begin_episode(world: LocalWorld, reference: Reference, config: EpisodeConfig):
+    """(carry, start clearance [m]) of an episode before its first step: the robot at rest at
+    the reference's start, RUNNING, or the global half's failure, or COLLISION for a start in
+    collision. The carry is what `advance_episodes` steps (a pytree; its fields are
+    private)."""
+    dtype = reference.path_xy.dtype
+    start = start_state(reference)
+    start_clearance = clearance_now(at_time(world, 0.0), start.xy) - config.robot.radius_m
+    carry = _Carry(
+        robot=start,
+        subgoal=jnp.int32(0),
+        progress_m=jnp.zeros((), dtype),
+        status=_initial_status(reference, start_clearance),
+        step=jnp.int32(0),
+        anchor_xy=start.xy,
+        anchor_step=jnp.int32(0),
+    )
+    return carry, start_clearance
+
+
+@programs.jit(static_argnames=("config",))
+def finish_episode(reference: Reference, start_clearance, final, trace: Trace, config):
+    """The `Episode` of a whole ``trace`` (``config.max_steps`` rows) whose last carry is
+    ``final``: a status still RUNNING becomes TIMEOUT, and the metrics."""
+    status = jnp.where(final.status == Status.RUNNING, Status.TIMEOUT, final.status)
+    start = start_state(reference)
+    metrics = episode_metrics(start, start_clearance, trace, status, reference, config)
+    return Episode(trace, metrics, status.astype(jnp.int32))
+
+
+def _stepper(world, reference, weights, config: EpisodeConfig):
+    """The scan body of one episode: a checkpointed `_step`."""
+    return jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config))
+
+
+@programs.jit(static_argnames=("config",))
 def run_episode(
     world: LocalWorld, reference: Reference, config: EpisodeConfig, weights: DWAWeights
 ) -> Episode:
@@ -216,23 +252,24 @@ def run_episode(
       shape (`gapjax.episode.stack_episodes` pads them). With ``config.soft`` it is
       differentiable in the weights.
     """
-    dtype = reference.path_xy.dtype
-    start = start_state(reference)
-    start_clearance = clearance_now(at_time(world, 0.0), start.xy) - config.robot.radius_m
-    carry = _Carry(
-        robot=start,
-        subgoal=jnp.int32(0),
-        progress_m=jnp.zeros((), dtype),
-        status=_initial_status(reference, start_clearance),
-        step=jnp.int32(0),
-        anchor_xy=start.xy,
-        anchor_step=jnp.int32(0),
-    )
-    step = jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config))
+    carry, start_clearance = begin_episode(world, reference, config)
+    step = _stepper(world, reference, weights, config)
     if config.soft:
         final, trace = jax.lax.scan(step, carry, None, length=config.max_steps)
     else:
         final, trace = _chunked_scan(step, carry, config)
-    status = jnp.where(final.status == Status.RUNNING, Status.TIMEOUT, final.status)
-    metrics = episode_metrics(start, start_clearance, trace, status, reference, config)
-    return Episode(trace, metrics, status.astype(jnp.int32))
+    return finish_episode(reference, start_clearance, final, trace, config)
+
+
+@programs.jit(static_argnames=("config", "steps"))
+def advance_episodes(worlds, references, carries, config: EpisodeConfig, weights, steps: int):
+    """``steps`` more control steps of a batch of episodes (leading axis): (carries, trace
+    rows (B, steps, ...), and each episode's done-masked row after them, which is what
+    every later row of its trace will be once it has ended)."""
+
+    def one(world, reference, carry):
+        step = _stepper(world, reference, weights, config)
+        carry, rows = jax.lax.scan(step, carry, None, length=steps)
+        return carry, rows, step(carry, None)[1]
+
+    return jax.vmap(one)(worlds, references, carries)

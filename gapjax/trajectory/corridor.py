@@ -339,10 +339,11 @@ def _grow_one(table, box, shape, max_growth: int):
 
 
 def grow_boxes(blocked, boxes, max_growth: int):
-    """`grow_boxes_jit` with the box count padded to a power of two (fewer compilations)."""
+    """`grow_boxes_jit` with the box count padded to a bucket of at least 16 (one compile for
+    every count up to 16, then one per power of two)."""
     boxes = np.asarray(boxes, dtype=np.int32)
     count = boxes.shape[0]
-    bucket = 1 << max(count - 1, 0).bit_length()
+    bucket = programs.bucket(count, 16)
     padded = np.concatenate([boxes, np.repeat(boxes[:1], bucket - count, axis=0)])
     return np.asarray(grow_boxes_jit(blocked, padded, max_growth))[:count]
 

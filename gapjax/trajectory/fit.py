@@ -117,9 +117,12 @@ def _grid_fields(grid, robot_radius_m: float):
     return _GridFields(grid, distance, np.asarray(blocked), radius_cells)
 
 
+SEGMENT_BUCKET = 16  # the fewest segments a fit's jitted checks are padded to
+
+
 def _bucket(count: int) -> int:
-    """Next power of two >= count: padded shapes keep eager fits from compiling per size."""
-    return 1 << max(count - 1, 0).bit_length()
+    """The padded segment count (`programs.bucket`): eager fits compile once per bucket."""
+    return programs.bucket(count, SEGMENT_BUCKET)
 
 
 def _padded(traj: Trajectory, config: TrajectoryConfig):
@@ -267,7 +270,9 @@ def fit_trajectory(
         fallback = _banded(points, config, v0)[0]
         return _result(qp.status, fallback, config, fields, qp.time_s, message, lo, hi)
     dtype = np.dtype(durations.dtype)  # converted in numpy: no compile per segment count
-    traj = Trajectory(jnp.asarray(np.asarray(control_points, dtype=dtype)), durations)
+    # device_put, not jnp.asarray: JAX compiles an identity program for each shape that
+    # jnp.asarray lifts from numpy (10 ms a segment count)
+    traj = Trajectory(jax.device_put(np.asarray(control_points, dtype=dtype)), durations)
     return _result(Status.OK, traj, config, fields, qp.time_s, message, lo, hi)
 
 

@@ -1,0 +1,192 @@
+"""Batches of prepared episodes: padded to one shape, stacked, vmapped.
+
+`stack_episodes` pads worlds of different sizes to one shape (obstacle cells at the bottom and
+right, the origin moved so that world coordinates are unchanged) and stacks everything for
+`jax.vmap`; `run_episodes` is that vmapped, jitted call. `run_in_batches` runs any number of
+episodes through a batch of slots and hands a slot to the next episode as soon as its episode
+ends, so that no slot idles until the longest episode of a batch is over.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.core import programs
+from gapjax.core.status import Status
+from gapjax.episode.config import EpisodeConfig
+from gapjax.episode.reference import Reference
+from gapjax.episode.rollout import (
+    Episode,
+    Trace,
+    advance_episodes,
+    begin_episode,
+    finish_episode,
+    run_episode,
+)
+from gapjax.local.discs import make_discs, pad_discs
+from gapjax.local.world import LocalWorld, corners_table
+
+
+def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int, discs: int = 0) -> LocalWorld:
+    """``world`` padded to ``shape`` cells (obstacles at the bottom and right, the origin
+    moved down so that world coordinates are unchanged), to ``gaps`` gap slots and, when
+    ``discs`` > 0, to that many disc slots (a world without discs gets padding discs)."""
+    height, width = world.clearance_m.shape
+    if height > shape[0] or width > shape[1] or world.gap_valid.shape[0] > gaps:
+        raise ValueError(f"cannot pad a {height}x{width} world to the smaller {shape}")
+    res = world.resolution
+    pad_rows, pad_cols = shape[0] - height, shape[1] - width
+    clearance = jnp.pad(world.clearance_m, ((0, pad_rows), (0, pad_cols)), constant_values=-res)
+    extra = gaps - world.gap_valid.shape[0]
+    moving, time_s = world.discs, world.time_s
+    if discs > 0:
+        dtype = world.clearance_m.dtype
+        moving = pad_discs(moving if moving is not None else make_discs([], dtype), discs)
+        time_s = jnp.zeros((), dtype) if time_s is None else time_s
+    return LocalWorld(
+        clearance_m=clearance,
+        corners=jax.jit(corners_table)(clearance, -res),
+        resolution=res,
+        origin_xy=world.origin_xy - jnp.stack([jnp.zeros_like(res), pad_rows * res]),
+        gap_center_xy=jnp.pad(world.gap_center_xy, ((0, extra), (0, 0))),
+        gap_width_m=jnp.pad(world.gap_width_m, (0, extra)),
+        gap_valid=jnp.pad(world.gap_valid, (0, extra)),
+        discs=moving,
+        time_s=time_s,
+    )
+
+
+def _common_padding(prepared) -> tuple[tuple[int, int], int, int]:
+    """(map shape, gap slots, disc slots) that every world of ``prepared`` pads to."""
+    height = max(p.world.clearance_m.shape[0] for p in prepared)
+    width = max(p.world.clearance_m.shape[1] for p in prepared)
+    gaps = max(p.world.gap_valid.shape[0] for p in prepared)
+    discs = max(0 if p.world.discs is None else p.world.discs.radius_m.shape[0] for p in prepared)
+    if any(p.world.discs is not None for p in prepared):
+        discs = max(discs, 1)
+    return (height, width), gaps, discs
+
+
+_stack = functools.partial(jax.tree.map, lambda *leaves: jnp.stack(leaves))
+
+
+def stack_episodes(prepared) -> tuple[LocalWorld, Reference]:
+    """(worlds, references) of ``prepared`` episodes stacked on a leading axis, worlds padded
+    to the largest map, gap count and disc count."""
+    prepared = list(prepared)
+    if not prepared:
+        raise ValueError("stack_episodes needs at least one episode")
+    padding = _common_padding(prepared)
+    worlds = [pad_world(p.world, *padding) for p in prepared]
+    return _stack(*worlds), _stack(*(p.reference for p in prepared))
+
+
+@programs.jit(static_argnames=("config", "batched_weights"))
+def run_episodes(
+    worlds, references, config: EpisodeConfig, weights, batched_weights: bool = False
+) -> Episode:
+    """`run_episode` over a leading batch axis of worlds and references (one weights pytree
+    for all, or one per episode with ``batched_weights``)."""
+    axes = (0, 0, None, 0 if batched_weights else None)
+    return jax.vmap(run_episode, in_axes=axes)(worlds, references, config, weights)
+
+
+class _Slots:
+    """A batch of episode slots on the host: the padded worlds, references and carries that
+    `advance_episodes` steps, and which episode each slot holds (None: idle)."""
+
+    def __init__(self, first, padding, config: EpisodeConfig):
+        self.padding, self.config = padding, config
+        self.start_clearance: dict[int, np.ndarray] = {}  # episode -> its start clearance
+        loaded = [self._inputs(k, p) for k, p in first]
+        self.worlds, self.references, self.carries = (
+            jax.tree.map(lambda *leaves: np.stack([np.asarray(x) for x in leaves]), *part)
+            for part in zip(*loaded, strict=True)
+        )
+        self.episode = [k for k, _ in first]
+
+    def _inputs(self, k: int, one):
+        world = pad_world(one.world, *self.padding)
+        carry, self.start_clearance[k] = begin_episode(world, one.reference, self.config)
+        return world, one.reference, carry
+
+    def load(self, slot: int, k: int | None, one) -> None:
+        """Puts episode ``k`` (`Prepared` ``one``) into ``slot``; None leaves it idle (its
+        ended episode stays in it, frozen)."""
+        self.episode[slot] = k
+        if k is None:
+            return
+        for batch, leaves in zip(
+            (self.worlds, self.references, self.carries), self._inputs(k, one), strict=True
+        ):
+            for target, leaf in zip(jax.tree.leaves(batch), jax.tree.leaves(leaves), strict=True):
+                target[slot] = np.asarray(leaf)
+
+
+def _whole_trace(pieces, frozen, max_steps: int) -> Trace:
+    """A slot's trace rows (chunks of it) and its done-masked row -> ``max_steps`` rows."""
+    rows = jax.tree.map(lambda *chunks: np.concatenate(chunks), *pieces)
+    taken = len(rows.active)
+    if taken < max_steps:
+        rest = jax.tree.map(lambda f: np.repeat(f[None], max_steps - taken, axis=0), frozen)
+        rows = jax.tree.map(lambda a, b: np.concatenate([a, b]), rows, rest)
+    return jax.tree.map(lambda r: r[:max_steps], rows)
+
+
+def run_in_batches(
+    prepared, weights, batch_size: int = 16, chunk_steps: int | None = None
+) -> list[Episode]:
+    """Runs ``prepared`` episodes (one `EpisodeConfig`) through a vmapped batch of
+    ``batch_size`` slots and returns their `Episode`s (numpy leaves) in the order given.
+
+    Every ``chunk_steps`` control steps (default: the config's ``chunk_steps``) each slot
+    whose episode has ended is given the next episode, longest reference first (the batch
+    ends with the short ones, so that the last slots to finish end close together). Every
+    world is padded to the largest map, gap and disc count of ``prepared`` (one shape, one
+    compile). An episode's result equals `run_episode`'s: its trace after the end repeats
+    the done-masked row. Fewer episodes than ``batch_size`` run in a batch of their number.
+    """
+    prepared = list(prepared)
+    if not prepared:
+        return []
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    config = prepared[0].config
+    if any(p.config != config for p in prepared):
+        raise ValueError("run_in_batches needs episodes of one EpisodeConfig")
+    chunk = config.chunk_steps if chunk_steps is None else chunk_steps
+    if chunk < 1:
+        raise ValueError(f"chunk_steps must be >= 1, got {chunk}")
+    length = [-float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
+    queue = [int(k) for k in np.argsort(length, kind="stable")]  # longest first
+    size = min(batch_size, len(prepared))
+    slots = _Slots([(k, prepared[k]) for k in queue[:size]], _common_padding(prepared), config)
+    queue = queue[size:]
+    pieces: dict[int, list] = {k: [] for k in slots.episode}
+    results: list[Episode | None] = [None] * len(prepared)
+    while any(k is not None for k in slots.episode):
+        carries, rows, frozen = jax.device_get(
+            advance_episodes(slots.worlds, slots.references, slots.carries, config, weights, chunk)
+        )
+        slots.carries = jax.tree.map(np.array, carries)  # writable: slots get reloaded
+        for slot, k in enumerate(slots.episode):
+            if k is None:
+                continue
+            pieces[k].append(jax.tree.map(lambda r, slot=slot: r[slot], rows))
+            if slots.carries.status[slot] == Status.RUNNING:
+                continue
+            final, last = (jax.tree.map(lambda x, s=slot: x[s], t) for t in (slots.carries, frozen))
+            trace = _whole_trace(pieces.pop(k), last, config.max_steps)
+            start_clearance = slots.start_clearance.pop(k)
+            results[k] = jax.device_get(
+                finish_episode(prepared[k].reference, start_clearance, final, trace, config)
+            )
+            nxt = queue.pop(0) if queue else None
+            slots.load(slot, nxt, None if nxt is None else prepared[nxt])
+            if nxt is not None:
+                pieces[nxt] = []
+    return results
