@@ -9,9 +9,10 @@ the set the episode defaults were chosen on (docs/decisions.md).
 
 Every pipeline of `gapjax.episode.PIPELINES` runs every scenario with its default weights,
 the default `EpisodeConfig`, float64 (``--float32`` for single precision), through 16
-vmapped slots refilled as episodes end (`gapjax.episode.run_in_batches`). Reported per pipeline: success rate
-with a 95% bootstrap interval (over scenarios), collisions, statuses, and over the successful
-episodes motion time, driven length, average curvature and tracking error; and the paired
+vmapped slots refilled as episodes end (`gapjax.episode.run_in_batches`). Reported per
+pipeline: success rate with a 95% bootstrap interval (over scenarios), collisions,
+statuses, and over the successful episodes motion time, driven length, average curvature
+and tracking error; and the paired
 difference of each pipeline to "conventional" on the scenarios both solve (mean, 95%
 bootstrap interval, relative %). Writes
 ``sweeps/results/paper_hybrid.json``.

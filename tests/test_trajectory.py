@@ -554,3 +554,26 @@ def test_result_speed_and_plot(tmp_path):
     fig.savefig(tmp_path / "traj.png")
     plt.close(fig)
     assert (tmp_path / "traj.png").stat().st_size > 0
+
+
+def test_an_ill_conditioned_corridor_qp_is_solved_by_the_retry(data_dir):
+    """A real 0.05 m map (ROS depot), the gap pipeline's waypoints of one query: the
+    corridor splits into pieces of a few centimetres beside pieces of seconds and ProxQP
+    stops NOT_CONVERGED at 1e-9; the retry at 1e-7 solves it, inside the boxes and with
+    the radius kept."""
+    from gapjax.maps import load_map
+
+    grid = load_map(data_dir / "ros" / "depot.yaml")
+    waypoints = cell_to_world(grid, np.array([[245.0, 150.0], [273.0, 295.0], [282.0, 435.0]]))
+    once = tj.fit_trajectory(waypoints, dataclasses.replace(CFG, retry_eps_abs=None), grid, 0.25)
+    assert once.status == Status.NOT_CONVERGED
+    result = tj.fit_trajectory(waypoints, CFG, grid, 0.25)
+    assert result.status == Status.OK and "at eps 1e-07" in result.message
+    lo, hi = result.box_lo_world[:, None, :], result.box_hi_world[:, None, :]
+    dense = np.asarray(tj.evaluate_segments(result.trajectory, jnp.linspace(0, 1, 200)))
+    assert np.all((dense >= lo - 1e-5) & (dense <= hi + 1e-5))  # float32 control points
+    dist = ndimage.distance_transform_edt(~np.asarray(grid.occupied))  # [cells]
+    cells = np.rint(np.asarray(world_to_cell_float(grid, dense.reshape(-1, 2)))).astype(int)
+    assert dist[cells[:, 0], cells[:, 1]].min() * 0.05 > 0.25 and result.min_clearance > 0
+    pos, _, _ = tj.evaluate(result.trajectory, jnp.array([0.0, result.duration]))
+    np.testing.assert_allclose(pos, np.asarray(waypoints)[[0, -1]], atol=1e-4)

@@ -26,6 +26,10 @@ class TrajectoryConfig:
         (given start velocity, zero start acceleration, rest at the goal).
       eps_abs: ProxQP absolute tolerance.
       max_iter: ProxQP iteration cap.
+      retry_eps_abs: a QP that ends NOT_CONVERGED at ``eps_abs`` is solved once more at this
+        looser tolerance (None: not). Corridors split into pieces of a few centimetres beside
+        pieces of seconds (fine maps, 0.05 m cells) make the QP so ill-conditioned that
+        ProxQP cannot reach 1e-9 (``docs/decisions.md``, "The corridor QP's retry").
       corridor: use corridor boxes when `fit_trajectory` gets a grid.
       qp_form: "hermite" (joint velocities/accelerations as variables, `build_hermite_qp`)
         or "control_points" (all Bernstein control points, `build_qp`); same minimizer.
@@ -56,6 +60,7 @@ class TrajectoryConfig:
     boundary: str = "rest"
     eps_abs: float = 1e-9
     max_iter: int = 1_000
+    retry_eps_abs: float | None = 1e-7
     corridor: bool = True
     qp_form: str = "hermite"
     qp_interface: str = "proxsuite"
@@ -70,6 +75,8 @@ class TrajectoryConfig:
         for name in ("v_max", "a_max", "time_scale", "eps_abs"):
             check.number(self, name, positive=True)
         check.number(self, "curvature_min_speed", low=0)
+        if self.retry_eps_abs is not None:
+            check.number(self, "retry_eps_abs", positive=True)
         if self.tracking_time_s is not None:
             check.number(self, "tracking_time_s", positive=True)
         check.one_of(self, "allocation", ("path", "segment"))

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import NamedTuple
@@ -54,7 +55,7 @@ def solve_corridor_qp(
     args = (points_world, fixed, durations, config, start_velocity, box_lo_world, box_hi_world)
     k = len(durations)
     if config.qp_form == "control_points":
-        result = solve_qp(build_qp(*args), qp_config)
+        result = _solve_with_retry(build_qp(*args), qp_config, config.retry_eps_abs)
         ok = result.status == Status.OK
         return control_points_from_qp(result.x if ok else 0.0 * result.x, k), result
     hermite = build_hermite_qp(*args)
@@ -64,10 +65,28 @@ def solve_corridor_qp(
     elif hermite.problem.q.shape[0] == 0:
         result = QPResult(np.zeros(0), int(Status.OK), 0, 0.0, "solved (no freedom)")
     else:
-        result = solve_qp(hermite.problem, qp_config)
+        result = _solve_with_retry(hermite.problem, qp_config, config.retry_eps_abs)
     if result.status != Status.OK:
         return np.zeros((k, 6, 2)), result
     return hermite.control_points(result.x), result
+
+
+def _solve_with_retry(problem, qp_config: QPConfig, retry_eps_abs: float | None) -> QPResult:
+    """`solve_qp`, and once more at ``retry_eps_abs`` when that ends NOT_CONVERGED (the
+    result's time and iterations are both solves'; its message says so)."""
+    result = solve_qp(problem, qp_config)
+    if result.status != Status.NOT_CONVERGED or retry_eps_abs is None:
+        return result
+    if retry_eps_abs <= qp_config.eps_abs:
+        return result
+    retry = solve_qp(problem, dataclasses.replace(qp_config, eps_abs=retry_eps_abs))
+    first = f"{result.message} at {qp_config.eps_abs:g}"
+    message = f"{retry.message} at eps {retry_eps_abs:g} ({first})"
+    return retry._replace(
+        iterations=result.iterations + retry.iterations,
+        time_s=result.time_s + retry.time_s,
+        message=message,
+    )
 
 
 def _validate_waypoints(waypoints_world) -> np.ndarray:
