@@ -556,24 +556,32 @@ def test_result_speed_and_plot(tmp_path):
     assert (tmp_path / "traj.png").stat().st_size > 0
 
 
-def test_an_ill_conditioned_corridor_qp_is_solved_by_the_retry(data_dir):
-    """A real 0.05 m map (ROS depot), the gap pipeline's waypoints of one query: the
-    corridor splits into pieces of a few centimetres beside pieces of seconds and ProxQP
-    stops NOT_CONVERGED at 1e-9; the retry at 1e-7 solves it, inside the boxes and with
-    the radius kept."""
+def test_an_ill_conditioned_corridor_qp_converges_with_the_duration_floor(data_dir):
+    """A real 0.05 m map (ROS depot), the gap pipeline's waypoints of one query: the corridor
+    splits into pieces of a few centimetres beside pieces of seconds. Without the floor on the
+    pieces' durations ProxQP stops NOT_CONVERGED at 1e-9 and only the retry at 1e-7 solves
+    it; with the floor (the default) it converges at 1e-9, inside the boxes, the radius kept,
+    the waypoints' ends exact."""
     from gapjax.maps import load_map
 
     grid = load_map(data_dir / "ros" / "depot.yaml")
     waypoints = cell_to_world(grid, np.array([[245.0, 150.0], [273.0, 295.0], [282.0, 435.0]]))
-    once = tj.fit_trajectory(waypoints, dataclasses.replace(CFG, retry_eps_abs=None), grid, 0.25)
+    no_floor = dataclasses.replace(CFG, min_piece_s=0.0)
+    once = tj.fit_trajectory(
+        waypoints, dataclasses.replace(no_floor, retry_eps_abs=None), grid, 0.25
+    )
     assert once.status == Status.NOT_CONVERGED
+    retried = tj.fit_trajectory(waypoints, no_floor, grid, 0.25)
+    assert retried.status == Status.OK and "at eps 1e-07" in retried.message
     result = tj.fit_trajectory(waypoints, CFG, grid, 0.25)
-    assert result.status == Status.OK and "at eps 1e-07" in result.message
+    assert result.status == Status.OK and "at eps" not in result.message, result.message
+    assert np.asarray(result.trajectory.durations).min() >= CFG.min_piece_s - 1e-12
+    assert np.asarray(retried.trajectory.durations).min() < CFG.min_piece_s  # the floor acts
     lo, hi = result.box_lo_world[:, None, :], result.box_hi_world[:, None, :]
     dense = np.asarray(tj.evaluate_segments(result.trajectory, jnp.linspace(0, 1, 200)))
-    assert np.all((dense >= lo - 1e-5) & (dense <= hi + 1e-5))  # float32 control points
+    assert np.all((dense >= lo - 1e-7) & (dense <= hi + 1e-7))
     dist = ndimage.distance_transform_edt(~np.asarray(grid.occupied))  # [cells]
     cells = np.rint(np.asarray(world_to_cell_float(grid, dense.reshape(-1, 2)))).astype(int)
     assert dist[cells[:, 0], cells[:, 1]].min() * 0.05 > 0.25 and result.min_clearance > 0
     pos, _, _ = tj.evaluate(result.trajectory, jnp.array([0.0, result.duration]))
-    np.testing.assert_allclose(pos, np.asarray(waypoints)[[0, -1]], atol=1e-4)
+    np.testing.assert_allclose(pos, np.asarray(waypoints)[[0, -1]], atol=1e-7)

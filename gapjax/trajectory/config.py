@@ -24,6 +24,10 @@ class TrajectoryConfig:
       continuity: highest derivative continuous at joints in the QP path (2..4).
       boundary: "rest" (zero velocity and acceleration at both ends) or "start_velocity"
         (given start velocity, zero start acceleration, rest at the goal).
+      min_piece_s: the shortest duration a corridor piece is given [s]: the corridor splits
+        segments at box corners into pieces of a few centimetres, whose allocated durations
+        (hundredths of a second beside pieces of seconds) leave the QP too ill-conditioned to
+        converge (``docs/decisions.md``, "A floor on the pieces' durations"). 0: none.
       eps_abs: ProxQP absolute tolerance.
       max_iter: ProxQP iteration cap.
       retry_eps_abs: a QP that ends NOT_CONVERGED at ``eps_abs`` is solved once more at this
@@ -58,6 +62,7 @@ class TrajectoryConfig:
     allocation: str = "path"
     continuity: int = 2
     boundary: str = "rest"
+    min_piece_s: float = 0.1
     eps_abs: float = 1e-9
     max_iter: int = 1_000
     retry_eps_abs: float | None = 1e-7
@@ -75,6 +80,7 @@ class TrajectoryConfig:
         for name in ("v_max", "a_max", "time_scale", "eps_abs"):
             check.number(self, name, positive=True)
         check.number(self, "curvature_min_speed", low=0)
+        check.number(self, "min_piece_s", low=0)
         if self.retry_eps_abs is not None:
             check.number(self, "retry_eps_abs", positive=True)
         if self.tracking_time_s is not None:

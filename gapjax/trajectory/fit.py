@@ -282,6 +282,7 @@ def fit_trajectory(
         return _result(Status.CORRIDOR_FAILED, fallback, config, fields, 0.0, message)
     pieces, fixed, lo, hi, unkept = inputs
     durations = _allocate_padded(pieces, config)
+    durations = np.maximum(durations, config.min_piece_s).astype(durations.dtype)
     control_points, qp = solve_corridor_qp(pieces, fixed, durations, config, v0, lo, hi)
     message = f"corridor QP: {qp.message} ({len(durations)} pieces"
     message += f"; {unkept} boxes within the radius)" if unkept else ")"
