@@ -9,6 +9,7 @@ ends, so that no slot idles until the longest episode of a batch is over.
 
 from __future__ import annotations
 
+import collections
 import functools
 
 import jax
@@ -153,20 +154,13 @@ def run_in_batches(
     prepared = list(prepared)
     if not prepared:
         return []
-    if batch_size < 1:
-        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
-    config = prepared[0].config
-    if any(p.config != config for p in prepared):
-        raise ValueError("run_in_batches needs episodes of one EpisodeConfig")
-    chunk = config.chunk_steps if chunk_steps is None else chunk_steps
-    if chunk < 1:
-        raise ValueError(f"chunk_steps must be >= 1, got {chunk}")
+    config, chunk = _checked(prepared, batch_size, chunk_steps)
     length = [-float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
-    queue = [int(k) for k in np.argsort(length, kind="stable")]  # longest first
+    queue = collections.deque(int(k) for k in np.argsort(length, kind="stable"))  # longest first
     size = min(batch_size, len(prepared))
-    slots = _Slots([(k, prepared[k]) for k in queue[:size]], _common_padding(prepared), config)
-    queue = queue[size:]
-    pieces: dict[int, list] = {k: [] for k in slots.episode}
+    first = [queue.popleft() for _ in range(size)]
+    slots = _Slots([(k, prepared[k]) for k in first], _common_padding(prepared), config)
+    pieces: dict[int, list] = {k: [] for k in first}  # episode -> its trace rows so far
     results: list[Episode | None] = [None] * len(prepared)
     while any(k is not None for k in slots.episode):
         carries, rows, frozen = jax.device_get(
@@ -176,17 +170,37 @@ def run_in_batches(
         for slot, k in enumerate(slots.episode):
             if k is None:
                 continue
-            pieces[k].append(jax.tree.map(lambda r, slot=slot: r[slot], rows))
+            pieces[k].append(jax.tree.map(lambda r, s=slot: r[s], rows))
             if slots.carries.status[slot] == Status.RUNNING:
                 continue
-            final, last = (jax.tree.map(lambda x, s=slot: x[s], t) for t in (slots.carries, frozen))
-            trace = _whole_trace(pieces.pop(k), last, config.max_steps)
-            start_clearance = slots.start_clearance.pop(k)
-            results[k] = jax.device_get(
-                finish_episode(prepared[k].reference, start_clearance, final, trace, config)
+            last = jax.tree.map(lambda f, s=slot: f[s], frozen)
+            results[k] = _ended(
+                slots, slot, prepared[k], _whole_trace(pieces.pop(k), last, config.max_steps)
             )
-            nxt = queue.pop(0) if queue else None
+            nxt = queue.popleft() if queue else None
             slots.load(slot, nxt, None if nxt is None else prepared[nxt])
             if nxt is not None:
                 pieces[nxt] = []
     return results
+
+
+def _checked(prepared, batch_size: int, chunk_steps: int | None):
+    """(the episodes' one `EpisodeConfig`, the steps between checks), or ValueError."""
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    config = prepared[0].config
+    if any(p.config != config for p in prepared):
+        raise ValueError("run_in_batches needs episodes of one EpisodeConfig")
+    chunk = config.chunk_steps if chunk_steps is None else chunk_steps
+    if chunk < 1:
+        raise ValueError(f"chunk_steps must be >= 1, got {chunk}")
+    return config, chunk
+
+
+def _ended(slots: _Slots, slot: int, one, trace: Trace) -> Episode:
+    """The `Episode` (numpy leaves) of the ended episode in ``slot`` (`Prepared` ``one``)."""
+    k = slots.episode[slot]
+    final = jax.tree.map(lambda c: c[slot], slots.carries)
+    start_clearance = slots.start_clearance.pop(k)
+    episode = finish_episode(one.reference, start_clearance, final, trace, slots.config)
+    return jax.device_get(episode)
