@@ -12,7 +12,9 @@ the whole step budget, its step wrapped in `jax.checkpoint` so that gradients th
 rollouts store one carry per step instead of every intermediate. With the hard choice the
 scan runs in chunks of ``EpisodeConfig.chunk_steps`` inside a `lax.while_loop` that stops
 once every episode (of a vmapped batch: all of them) has ended: the same trace, without the
-steps after the end.
+steps after the end. `begin_episode`, `advance_episodes` (a vmapped batch, some steps at a
+time) and `finish_episode` are the loop's three parts, for a caller that steps a batch
+itself (`gapjax.episode.run_in_batches` refills the slots of ended episodes).
 """
 
 from __future__ import annotations
