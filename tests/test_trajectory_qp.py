@@ -87,6 +87,16 @@ def test_infeasible_and_not_converged_statuses():
     capped = qp.solve_qp(problem, qp.QPConfig(max_iter=1))
     assert capped.status == Status.NOT_CONVERGED
     assert np.all(np.isfinite(capped.x)) and "not converged" in capped.message
+    # the message's violation is the constraints' at the returned x (a loop over the rows)
+    x = capped.x
+    worst = 0.0
+    for row, target in zip(np.asarray(problem.A.todense()), problem.b, strict=True):
+        worst = max(worst, abs(float(row @ x) - float(target)))
+    if problem.lb is not None:
+        worst = max([worst] + [lo - xi for lo, xi in zip(problem.lb, x, strict=True)])
+        worst = max([worst] + [xi - hi for hi, xi in zip(problem.ub, x, strict=True)])
+    reported = float(capped.message.split("violated by ")[1].split(",")[0])
+    assert worst > 0 and reported == pytest.approx(worst, rel=5e-3)
 
 
 @pytest.mark.parametrize("form", ["hermite", "control_points"])

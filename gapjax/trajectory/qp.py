@@ -151,18 +151,36 @@ def _validate(problem: QPProblem) -> None:
             raise ValueError("l or u contains NaN")
 
 
-def _status_of(info) -> tuple[int, str]:
-    """Maps a proxsuite ``results.info`` to a `Status` and message."""
+def _violation(problem: QPProblem, x: np.ndarray) -> float:
+    """The largest violation of ``problem``'s constraints at ``x`` (0 when feasible)."""
+    worst = 0.0
+    if problem.A is not None:
+        worst = max(worst, float(np.max(np.abs(problem.A @ x - problem.b), initial=0.0)))
+    if problem.C is not None:
+        values = problem.C @ x
+        below, above = problem.l - values, values - problem.u
+        worst = max(worst, float(np.max(np.maximum(below, above), initial=0.0)))
+    if problem.lb is not None:
+        worst = max(worst, float(np.max(problem.lb - x, initial=0.0)))
+    if problem.ub is not None:
+        worst = max(worst, float(np.max(x - problem.ub, initial=0.0)))
+    return worst
+
+
+def _status_of(info, violation: float) -> tuple[int, str]:
+    """Maps a proxsuite ``results.info`` to a `Status` and message. The constraint
+    ``violation`` is computed here: ProxQP's sparse backend leaves ``info.pri_res`` and
+    ``info.dua_res`` at 0."""
     out = proxqp.QPSolverOutput
     if info.status == out.PROXQP_SOLVED:
         return Status.OK, "solved"
     if info.status in (out.PROXQP_PRIMAL_INFEASIBLE, out.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE):
-        return Status.INFEASIBLE, f"primal infeasible (primal residual {info.pri_res:.3g})"
+        return Status.INFEASIBLE, f"primal infeasible (constraints violated by {violation:.3g})"
     if info.status == out.PROXQP_DUAL_INFEASIBLE:
         return Status.INFEASIBLE, "dual infeasible (objective unbounded below)"
     return Status.NOT_CONVERGED, (
-        f"not converged after {info.iter} iterations (primal residual {info.pri_res:.3g}, "
-        f"dual residual {info.dua_res:.3g}, duality gap {info.duality_gap:.3g})"
+        f"not converged after {info.iter} iterations (constraints violated by "
+        f"{violation:.3g}, duality gap {info.duality_gap:.3g})"
     )
 
 
@@ -171,9 +189,10 @@ def _finite_or_zero(x, n: int) -> np.ndarray:
     return x if x.shape == (n,) and np.all(np.isfinite(x)) else np.zeros(n)
 
 
-def _result(x, info, n: int, seconds: float) -> QPResult:
-    status, message = _status_of(info)
-    return QPResult(_finite_or_zero(x, n), int(status), int(info.iter), seconds, message)
+def _result(problem: QPProblem, x, info, seconds: float) -> QPResult:
+    x = _finite_or_zero(x, problem.q.shape[0])
+    status, message = _status_of(info, _violation(problem, x))
+    return QPResult(x, int(status), int(info.iter), seconds, message)
 
 
 def equality_gap(problem: QPProblem, config: QPConfig = QPConfig()) -> float:
@@ -291,7 +310,7 @@ def _solve_all_rows(problem: QPProblem, config: QPConfig) -> QPResult:
     start = time.perf_counter()
     solution = _solve_once(problem, config)
     seconds = time.perf_counter() - start
-    result = _result(solution.x, solution.extras["info"], problem.q.shape[0], seconds)
+    result = _result(problem, solution.x, solution.extras["info"], seconds)
     return _diagnose(problem, result, config)
 
 
@@ -474,7 +493,7 @@ class WarmQP:
         self._model.solve()
         seconds = time.perf_counter() - start
         results = self._model.results
-        result = _result(results.x, results.info, problem.q.shape[0], seconds)
+        result = _result(problem, results.x, results.info, seconds)
         return _diagnose(problem, result, self.config)
 
 
