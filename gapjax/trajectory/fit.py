@@ -247,9 +247,10 @@ def fit_trajectory(
     Without a grid (or with ``config.corridor`` False) this is the banded solve. With a grid,
     each segment gets free boxes on the robot-inflated grid (split where one box cannot hold
     it), shrunk to keep the robot radius from every obstacle square (`safe_corridor`; the
-    message counts the boxes that could not), and the QP (`build_hermite_qp`, or
-    `build_qp`) is solved with ProxQP. Dense samples are then checked against the obstacle
-    squares (``min_clearance``).
+    message counts the boxes that could not), each piece is given at least
+    ``config.min_piece_s``, and the QP (`build_hermite_qp`, or `build_qp`) is solved with
+    ProxQP (once more at ``config.retry_eps_abs`` if it does not converge). Dense samples are
+    then checked against the obstacle squares (``min_clearance``).
 
     Args:
       waypoints_world: (N+1, 2) waypoints [m] (e.g. ``gapjax.maps.cell_to_world`` of the
