@@ -108,6 +108,9 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     grid, corridor, _ = corridor_episode
     prepared = [_prepared(paper_scenario(3)), corridor, _prepared(paper_scenario(4))]
     worlds, references = stack_episodes(prepared)
+    # one cell floor for the batch, the finest map's (0.2 m against 1/3 m: blocks of side 4
+    # in the batch, 3 in the paper scenarios' single runs)
+    assert worlds.cell_floor == corridor.world.cell_floor != prepared[0].world.cell_floor
     weights = pipeline_weights("gap", jnp.float64)
     batch = run_episodes(worlds, references, SMALL, weights)
     for k, one in enumerate(prepared):

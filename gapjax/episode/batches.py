@@ -29,13 +29,20 @@ from gapjax.episode.rollout import (
     run_episode,
 )
 from gapjax.local.discs import make_discs, pad_discs
-from gapjax.local.world import LocalWorld, corners_table
+from gapjax.local.world import CellFloor, LocalWorld, cell_floor_of, corners_table
 
 
-def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int, discs: int = 0) -> LocalWorld:
+def pad_world(
+    world: LocalWorld,
+    shape: tuple[int, int],
+    gaps: int,
+    discs: int = 0,
+    cell_floor: CellFloor | None = None,
+) -> LocalWorld:
     """``world`` padded to ``shape`` cells (obstacles at the bottom and right, the origin
     moved down so that world coordinates are unchanged), to ``gaps`` gap slots and, when
-    ``discs`` > 0, to that many disc slots (a world without discs gets padding discs)."""
+    ``discs`` > 0, to that many disc slots (a world without discs gets padding discs), with
+    ``cell_floor`` (default: ``world``'s; worlds stack only with equal floors)."""
     height, width = world.clearance_m.shape
     if height > shape[0] or width > shape[1] or world.gap_valid.shape[0] > gaps:
         raise ValueError(f"cannot pad a {height}x{width} world to the smaller {shape}")
@@ -58,18 +65,21 @@ def pad_world(world: LocalWorld, shape: tuple[int, int], gaps: int, discs: int =
         gap_valid=jnp.pad(world.gap_valid, (0, extra)),
         discs=moving,
         time_s=time_s,
+        cell_floor=world.cell_floor if cell_floor is None else cell_floor,
     )
 
 
-def _common_padding(prepared) -> tuple[tuple[int, int], int, int]:
-    """(map shape, gap slots, disc slots) that every world of ``prepared`` pads to."""
+def _common_padding(prepared) -> tuple[tuple[int, int], int, int, CellFloor]:
+    """(map shape, gap slots, disc slots, cell floor) that every world of ``prepared`` pads
+    to: the largest of each, and the floor of the smallest resolution."""
     height = max(p.world.clearance_m.shape[0] for p in prepared)
     width = max(p.world.clearance_m.shape[1] for p in prepared)
     gaps = max(p.world.gap_valid.shape[0] for p in prepared)
     discs = max(0 if p.world.discs is None else p.world.discs.radius_m.shape[0] for p in prepared)
     if any(p.world.discs is not None for p in prepared):
         discs = max(discs, 1)
-    return (height, width), gaps, discs
+    floor = cell_floor_of(min(float(p.world.resolution) for p in prepared))
+    return (height, width), gaps, discs, floor
 
 
 _stack = functools.partial(jax.tree.map, lambda *leaves: jnp.stack(leaves))

@@ -12,6 +12,7 @@ ADMISSIBILITY = ("horizon", "braking")
 GAP_REWARDS = ("bounded", "reciprocal")
 NORMALIZE = ("window", "fixed")
 CLEARANCE_SCALES = ("window", "cap")
+LOOKUPS = ("auto", "points")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,6 +49,11 @@ class DWAConfig:
       gap_reward: Eq 11's reward of a sample heading d away from the guidance angle:
         "bounded" ((pi - |d|) / pi) or "reciprocal" (the paper's 1 / (|d| + gap_eps)).
       gap_eps: guard of the reciprocal reward [rad].
+      lookup: how the arcs' clearance is read from the map: "auto" (from one small block
+        per yaw rate and step where the world's `CellFloor` makes that pay and the world has
+        no discs, `gapjax.local.blocks`; else one lookup per point) or "points" (one lookup
+        per point always). Both give the same values, up to the float rounding of XLA's
+        multiply-adds, which it may order differently in different programs.
     """
 
     num_v: int = 64
@@ -63,6 +69,7 @@ class DWAConfig:
     sensor_range_m: float = 5.0
     gap_reward: str = "bounded"
     gap_eps: float = 0.1
+    lookup: str = "auto"
 
     def __post_init__(self):
         for name in ("num_v", "num_w"):
@@ -76,6 +83,7 @@ class DWAConfig:
         check.one_of(self, "clearance_scale", CLEARANCE_SCALES)
         check.one_of(self, "admissibility", ADMISSIBILITY)
         check.one_of(self, "gap_reward", GAP_REWARDS)
+        check.one_of(self, "lookup", LOOKUPS)
 
     @property
     def num_samples(self) -> int:

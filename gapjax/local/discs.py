@@ -15,6 +15,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.core.reductions import smallest
+
 
 class Discs(NamedTuple):
     """D scripted discs (a pytree; a leading axis for a batch of worlds).
@@ -83,4 +85,7 @@ def disc_clearance(discs: Discs, xy: jax.Array, time_s) -> jax.Array:
     gap = xy[..., None, :] - disc_centers(discs, time_s)  # (..., D, 2)
     # sqrt of a sum of squares with a floor: finite gradients at a centre
     distance = jnp.sqrt(jnp.maximum(jnp.sum(gap * gap, axis=-1), 1e-12))
-    return jnp.min(distance - discs.radius_m, axis=-1, initial=jnp.inf)
+    clearance = distance - discs.radius_m
+    if clearance.shape[-1] == 0:
+        return jnp.full(clearance.shape[:-1], jnp.inf, clearance.dtype)
+    return smallest(clearance)

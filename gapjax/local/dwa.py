@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core import programs
+from gapjax.core.reductions import largest
 from gapjax.core.status import Status
 from gapjax.local.config import DWAConfig
 from gapjax.local.critics import (
@@ -87,7 +88,7 @@ class DWAResult(NamedTuple):
 
 def _normalized(term: jax.Array, ok: jax.Array) -> jax.Array:
     """``term`` divided by its largest value over the admissible samples (0 if that is 0)."""
-    top = jnp.max(jnp.where(ok, term, 0.0))
+    top = largest(jnp.where(ok, term, 0.0))
     return term / jnp.where(top > 0, top, 1.0)
 
 

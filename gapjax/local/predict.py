@@ -2,9 +2,13 @@
 there, its smallest clearance (to the map, and to the world's moving discs where they will be
 when the robot gets there) and how far it runs before it first touches an obstacle.
 
-The (K, T) lookups are one array expression with a minimum over T. In a process started with
-`gapjax.core.xla.NO_YNN_FUSION` (as ``gapjax dwa`` and ``gapjax run`` are) XLA:CPU fuses the
-gathers into the reduction instead of writing them out.
+The map's clearance at the (K, T) points comes from one of two lookups (`DWAConfig.lookup`):
+blocks (`gapjax.local.blocks`: one small block of the map per yaw rate and step, where the
+world's cell floor makes that pay and it has no discs), or one gather per point, one array
+expression with a minimum over T, which in a process started with
+`gapjax.core.xla.NO_YNN_FUSION` (as ``gapjax dwa`` and ``gapjax run`` are) XLA:CPU fuses into
+the reduction instead of writing the gathers out. The minima are `gapjax.core.reductions`'
+(derivatives that do not hang on float equality).
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.gather import take
+from gapjax.core.reductions import smallest
+from gapjax.local.blocks import block_side, grid_clearance
 from gapjax.local.config import DWAConfig
 from gapjax.local.discs import disc_clearance
 from gapjax.local.model import RobotState, arc_table
@@ -56,7 +62,6 @@ def predict(
     # heading (cos, sin); every sample's values are a gather from it (were they computed from
     # separate arrays, XLA would recompute the sines and cosines for each sample), through
     # `take`, whose vmap rule gathers a batch of tables as one flat table
-    row0, col0 = grid_coordinates(world, state.xy)
     per_m = 1.0 / world.resolution
     per_yaw_rate = jnp.stack(
         [
@@ -67,24 +72,77 @@ def predict(
         ],
         axis=-1,
     )
+    start_rc = grid_coordinates(world, state.xy)
+    side = None
+    if config.lookup == "auto" and world.discs is None:
+        side = block_side(robot, config, world.cell_floor)
+    if side is None:
+        lowest, first = _point_clearance(
+            state, samples, world, start_rc, per_yaw_rate, robot, config
+        )
+    else:
+        lowest, first = _block_clearance(
+            samples, world, start_rc, per_yaw_rate, side, robot, config
+        )
+    hit = jnp.full(samples.v.shape, jnp.inf, lowest.dtype)
+    if first is not None:
+        reached = samples.v * (first * config.step_s)
+        hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
+    speed = samples.v[:, None]
+    end = _ends(per_yaw_rate, samples, config)  # (K, 4)
+    end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
+    end_yaw = take(table.yaw[:, -1], samples.w_index)
+    return Prediction(end_xy, end_yaw, end[:, 2:], lowest, hit)
+
+
+def _ends(per_yaw_rate, samples: Samples, config: DWAConfig) -> jax.Array:
+    """(K, 4) every sample's row of ``per_yaw_rate`` at the horizon: the grid's rows repeated
+    over its speeds, then the current command's. The (J, 4) table is a gather, which XLA writes
+    out; a gather per sample would recompute the table's sines and cosines for each sample."""
+    ends = take(per_yaw_rate[:, -1], jnp.arange(per_yaw_rate.shape[0]))  # (J + 1, 4)
+    grid = jnp.broadcast_to(ends[None, : config.num_w], (config.num_v, config.num_w, 4))
+    return jnp.concatenate([grid.reshape(-1, 4), ends[config.num_w :]])
+
+
+def _point_clearance(state, samples, world, start_rc, per_yaw_rate, robot, config):
+    """(lowest, first) of every sample from one lookup per point: (K,) the smallest clearance
+    [m] (radius subtracted) and, for ``admissibility="braking"``, (K,) the first step with
+    clearance <= 0 (horizon_steps + 1 if none; None for the other rule)."""
+    row0, col0 = start_rc
     speed = samples.v[:, None]
     cells = take(per_yaw_rate, samples.w_index)[..., :2]  # (K, T, 2)
     clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
     if world.discs is not None:  # each point against the discs where they will be then
         clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
     clear = clear - robot.radius_m  # (K, T)
-    hit = jnp.full(samples.v.shape, jnp.inf, clear.dtype)
+    first = None
     if config.admissibility == "braking":
         steps = jnp.arange(1, config.horizon_steps + 1)
         first = jnp.min(jnp.where(clear <= 0, steps, config.horizon_steps + 1), axis=1)
-        reached = samples.v * (first * config.step_s)
-        hit = jnp.where(first <= config.horizon_steps, reached, jnp.inf)
-    # the end from its own small gather: slicing ``cells`` would keep the (K, T) array
-    end = take(per_yaw_rate[:, -1], samples.w_index)  # (K, 4)
-    end_xy = state.xy + (speed * world.resolution) * jnp.stack([end[:, 1], -end[:, 0]], axis=-1)
-    lowest = jnp.min(clear, axis=1)
-    end_yaw = take(table.yaw[:, -1], samples.w_index)
-    return Prediction(end_xy, end_yaw, end[:, 2:], lowest, hit)
+    return smallest(clear), first
+
+
+def _block_clearance(samples, world, start_rc, per_yaw_rate, side, robot, config):
+    """`_point_clearance`'s (lowest, first) with the grid's samples read from blocks
+    (`gapjax.local.blocks`) and the current command's one arc point by point."""
+    num_v, num_w = config.num_v, config.num_w
+    steps = config.horizon_steps
+    # the grid's (T, J) unit tables, each a gather from the (T x (J + 1)) table: sliced
+    # instead, XLA would fuse the sines and cosines into every point's arithmetic
+    flat = jnp.swapaxes(per_yaw_rate[..., :2], 0, 1)  # (T, J + 1, 2)
+    index = samples.w_index[:num_w][None, :] + (num_w + 1) * jnp.arange(steps)[:, None]
+    unit_rc = tuple(take(flat[..., k].reshape(-1), index) for k in range(2))
+    braking = config.admissibility == "braking"
+    speeds = samples.v[: num_v * num_w : num_w]
+    lowest, first = grid_clearance(world, start_rc, speeds, unit_rc, side, robot.radius_m, braking)
+    row0, col0 = start_rc
+    last = per_yaw_rate[num_w, :, :2] * samples.v[-1]  # the current command's (T, 2)
+    own = clearance_at_grid(world, row0 + last[:, 0], col0 + last[:, 1]) - robot.radius_m
+    lowest = jnp.concatenate([lowest, smallest(own)[None]])
+    if braking:
+        own_first = jnp.min(jnp.where(own <= 0, jnp.arange(1, steps + 1), steps + 1))
+        first = jnp.concatenate([first, own_first[None].astype(first.dtype)])
+    return lowest, first
 
 
 def _disc_clearance(state, speed, cells, world: LocalWorld, config: DWAConfig) -> jax.Array:

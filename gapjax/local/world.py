@@ -7,6 +7,8 @@ eagerly with `local_world`. Positions are world metres (x right, y up, as `gapja
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from typing import NamedTuple
 
 import jax
@@ -45,6 +47,9 @@ class LocalWorld(NamedTuple):
       discs: `gapjax.local.discs.Discs` (moving obstacles), or None for a static world.
       time_s: () float, the time [s] the discs are seen at (None without discs;
         `at_time` sets it).
+      cell_floor: `CellFloor`, a static lower bound on ``resolution`` that lets the DWA read
+        its arcs' clearance from small blocks (`gapjax.local.blocks`); None: unknown (the
+        DWA looks every point up on its own).
     """
 
     clearance_m: jax.Array
@@ -56,6 +61,27 @@ class LocalWorld(NamedTuple):
     gap_valid: jax.Array
     discs: Discs | None = None
     time_s: jax.Array | None = None
+    cell_floor: CellFloor | None = None
+
+
+@jax.tree_util.register_static
+@dataclasses.dataclass(frozen=True)
+class CellFloor:
+    """A lower bound [m] on a world's cell size, known when a program is traced (a static
+    pytree node: worlds with different floors compile apart, and stack only when equal).
+
+    `cell_floor_of` rounds resolutions down to a ladder of quarter powers of two, so that maps
+    of nearby resolutions share programs."""
+
+    metres: float
+
+
+def cell_floor_of(resolution: float) -> CellFloor:
+    """The `CellFloor` of a resolution [m]: the largest 2^(k/4) (k an integer) not above it."""
+    if not resolution > 0:
+        raise ValueError(f"resolution must be positive, got {resolution}")
+    metres = 2.0 ** (math.floor(4 * math.log2(resolution) + 1e-9) / 4)
+    return CellFloor(min(metres, float(resolution)))
 
 
 FIELDS = ("squares", "bound")
@@ -83,7 +109,8 @@ def local_world(
         valid = np.asarray(gapmap.region_valid, bool)
     origin = np.asarray(grid.origin_xy).astype(dtype)
     arrays = (res, origin, gap_xy, width, valid)
-    world = LocalWorld(clearance, corners, *(jax.device_put(a) for a in arrays))
+    floor = cell_floor_of(float(res))
+    world = LocalWorld(clearance, corners, *(jax.device_put(a) for a in arrays), cell_floor=floor)
     if discs is None:
         return world
     discs = Discs(*(jnp.asarray(leaf, dtype) for leaf in discs))
@@ -132,12 +159,7 @@ def clearance_at_grid(world: LocalWorld, row: jax.Array, col: jax.Array) -> jax.
     (row, col), clipped to the ring (a NaN coordinate reads the ring's corner): one gather of
     `LocalWorld.corners` per point."""
     height, width = world.clearance_m.shape
-    # selects rather than jnp.clip / jnp.minimum, and the cell index formed in floats: XLA
-    # emits NaN-propagating min / max and saturating float-to-int conversions otherwise,
-    # about 7% of the DWA step (docs/decisions.md)
-    row = _below(_above(row, 0.0), height + 1.0)
-    col = _below(_above(col, 0.0), width + 1.0)
-    r0, c0 = _below(jnp.floor(row), height), _below(jnp.floor(col), width)
+    (row, r0), (col, c0) = on_ring(row, height), on_ring(col, width)
     fr, fc = row - r0, col - c0  # in [0, 1]
     cells = (height + 1) * (width + 1)
     if cells <= 2 ** (jnp.finfo(row.dtype).nmant + 1):  # every index exact in the float type
@@ -145,8 +167,23 @@ def clearance_at_grid(world: LocalWorld, row: jax.Array, col: jax.Array) -> jax.
     else:
         index = r0.astype(jnp.uint32) * (width + 1) + c0.astype(jnp.uint32)
     quad = take(jnp.asarray(world.corners), index)
-    top = (1 - fc) * quad[..., 0] + fc * quad[..., 1]
-    bottom = (1 - fc) * quad[..., 2] + fc * quad[..., 3]
+    return bilinear(fr, fc, *(quad[..., k] for k in range(4)))
+
+
+def on_ring(x: jax.Array, cells: int) -> tuple[jax.Array, jax.Array]:
+    """(x clipped to the ring-padded field's [0, cells + 1], its quad index floor(x) capped at
+    ``cells``) for a row (``cells`` = height) or column (width) coordinate; NaN reads 0."""
+    # selects rather than jnp.clip / jnp.minimum, and the cell index formed in floats: XLA
+    # emits NaN-propagating min / max and saturating float-to-int conversions otherwise,
+    # about 7% of the DWA step (docs/decisions.md)
+    x = _below(_above(x, 0.0), cells + 1.0)
+    return x, _below(jnp.floor(x), cells)
+
+
+def bilinear(fr, fc, top_left, top_right, bottom_left, bottom_right):
+    """The bilinear blend of a quad's corner values at fractions (fr down, fc right)."""
+    top = (1 - fc) * top_left + fc * top_right
+    bottom = (1 - fc) * bottom_left + fc * bottom_right
     return (1 - fr) * top + fr * bottom
 
 
