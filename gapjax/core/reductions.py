@@ -14,27 +14,30 @@ import jax
 import jax.numpy as jnp
 
 
-@jax.custom_jvp
-def smallest(x: jax.Array) -> jax.Array:
-    """``jnp.min(x, axis=-1)``, differentiable through its first minimal element."""
-    return jnp.min(x, axis=-1)
+def _through_first(reduce, choose, doc: str):
+    """``reduce(x, axis=-1)`` whose derivative is the tangent of element ``choose(x)``."""
+
+    @jax.custom_jvp
+    def fn(x: jax.Array) -> jax.Array:
+        return reduce(x, axis=-1)
+
+    @fn.defjvp
+    def _jvp(primals, tangents):
+        (x,), (dx,) = primals, tangents
+        first = choose(x, axis=-1)[..., None]
+        return fn(x), jnp.take_along_axis(dx, first, axis=-1)[..., 0]
+
+    fn.__doc__ = doc
+    return fn
 
 
-@smallest.defjvp
-def _smallest_jvp(primals, tangents):
-    (x,), (dx,) = primals, tangents
-    first = jnp.argmin(x, axis=-1)[..., None]
-    return smallest(x), jnp.take_along_axis(dx, first, axis=-1)[..., 0]
-
-
-@jax.custom_jvp
-def largest(x: jax.Array) -> jax.Array:
-    """``jnp.max(x, axis=-1)``, differentiable through its first maximal element."""
-    return jnp.max(x, axis=-1)
-
-
-@largest.defjvp
-def _largest_jvp(primals, tangents):
-    (x,), (dx,) = primals, tangents
-    first = jnp.argmax(x, axis=-1)[..., None]
-    return largest(x), jnp.take_along_axis(dx, first, axis=-1)[..., 0]
+smallest = _through_first(
+    jnp.min,
+    jnp.argmin,
+    "``jnp.min(x, axis=-1)``, differentiable through its first minimal element.",
+)
+largest = _through_first(
+    jnp.max,
+    jnp.argmax,
+    "``jnp.max(x, axis=-1)``, differentiable through its first maximal element.",
+)
