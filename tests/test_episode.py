@@ -14,6 +14,7 @@ from gapjax.episode import (
     Trace,
     episode_metrics,
     make_reference,
+    pad_world,
     pipeline_weights,
     prepare_episode,
     run_episode,
@@ -111,6 +112,9 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     # one cell floor for the batch, the finest map's (0.2 m against 1/3 m: blocks of side 4
     # in the batch, 3 in the paper scenarios' single runs)
     assert worlds.cell_floor == corridor.world.cell_floor != prepared[0].world.cell_floor
+    with pytest.raises(ValueError, match="above the world's resolution"):
+        gaps = corridor.world.gap_valid.shape[0]
+        pad_world(corridor.world, (9, 30), gaps, cell_floor=prepared[0].world.cell_floor)
     weights = pipeline_weights("gap", jnp.float64)
     batch = run_episodes(worlds, references, SMALL, weights)
     for k, one in enumerate(prepared):

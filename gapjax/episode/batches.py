@@ -47,6 +47,8 @@ def pad_world(
     if height > shape[0] or width > shape[1] or world.gap_valid.shape[0] > gaps:
         raise ValueError(f"cannot pad a {height}x{width} world to the smaller {shape}")
     res = world.resolution
+    if cell_floor is not None and not cell_floor.metres <= float(res):
+        raise ValueError(f"{cell_floor} is above the world's resolution {float(res)} m")
     pad_rows, pad_cols = shape[0] - height, shape[1] - width
     clearance = jnp.pad(world.clearance_m, ((0, pad_rows), (0, pad_cols)), constant_values=-res)
     extra = gaps - world.gap_valid.shape[0]
