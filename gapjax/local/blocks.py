@@ -74,7 +74,7 @@ def grid_clearance(
 
     Under `jax.vmap` the episodes of a batch are read one after another (`jax.lax.map`):
     vmapped, XLA runs every operation over the whole batch, whose (V, T, J) arrays then
-    leave the core's caches (1.6-2x slower per episode at batch 16, docs/decisions.md).
+    leave the core's caches (about 2x slower per episode at batch 16, docs/decisions.md).
     Differentiable (forward and reverse) through its plain, vmappable twin.
     """
     fn = _batched_by_map(world.clearance_m.shape, side, float(radius_m), hit_steps)
