@@ -75,9 +75,8 @@ def _solve_with_retry(problem, qp_config: QPConfig, retry_eps_abs: float | None)
     """`solve_qp`, and once more at ``retry_eps_abs`` when that ends NOT_CONVERGED (the
     result's time and iterations are both solves'; its message says so)."""
     result = solve_qp(problem, qp_config)
-    if result.status != Status.NOT_CONVERGED or retry_eps_abs is None:
-        return result
-    if retry_eps_abs <= qp_config.eps_abs:
+    looser = retry_eps_abs is not None and retry_eps_abs > qp_config.eps_abs
+    if result.status != Status.NOT_CONVERGED or not looser:
         return result
     retry = solve_qp(problem, dataclasses.replace(qp_config, eps_abs=retry_eps_abs))
     first = f"{result.message} at {qp_config.eps_abs:g}"
