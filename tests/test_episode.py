@@ -15,6 +15,7 @@ from gapjax.episode import (
     episode_metrics,
     make_reference,
     pad_world,
+    pipeline_config,
     pipeline_weights,
     prepare_episode,
     run_episode,
@@ -79,6 +80,27 @@ def test_straight_corridor_arrives_without_collision(corridor_episode):
     steps = int(m.steps)
     assert np.linalg.norm(xy[steps - 1] - goal) <= tolerance
     assert np.linalg.norm(xy[steps - 2] - goal) > tolerance
+
+
+def test_the_lookahead_steers_past_near_subgoals_and_not_the_conventional_waypoints(
+    corridor_episode,
+):
+    """In the straight corridor the robot steers to sub-goals ahead of the switching index
+    (every one is in sight) and arrives sooner than steering to the current one; the
+    conventional pipeline's waypoint guidance is not looked past."""
+    grid, prepared, episode = corridor_episode
+    assert SMALL.lookahead_m > 0 and prepared.config.guidance == "clear"
+    near = dataclasses.replace(prepared.config, lookahead_m=0.0)
+    plain = run_episode(
+        prepared.world, prepared.reference, near, pipeline_weights("gap", jnp.float64)
+    )
+    assert int(plain.status) == Status.OK
+    assert int(episode.metrics.steps) < int(plain.metrics.steps)
+    steered = np.asarray(episode.trace.subgoal)[: int(episode.metrics.steps)]
+    switched = np.asarray(plain.trace.subgoal)[: int(plain.metrics.steps)]
+    assert np.all(np.diff(steered) >= 0) and steered[0] > switched[0]
+    assert pipeline_config("conventional", SMALL).guidance == "waypoints"
+    assert pipeline_config("gap", SMALL).guidance == SMALL.guidance
 
 
 def test_done_masking_freezes_the_state(corridor_episode):

@@ -81,7 +81,8 @@ def test_make_discs_rejects_bad_rows(row):
 
 def test_predicted_arcs_meet_the_discs_where_they_will_be():
     """Each arc's smallest clearance = min over its points of the map's field and of the discs
-    at the point's time (numpy, point by point), robot radius subtracted."""
+    at the point's time (numpy, point by point), robot radius and the DWA's margin
+    subtracted."""
     occupied = np.zeros((30, 30), bool)
     occupied[[0, -1], :] = occupied[:, [0, -1]] = True
     occupied[10:14, 18:20] = True
@@ -106,7 +107,7 @@ def test_predicted_arcs_meet_the_discs_where_they_will_be():
             np.hypot(x[:, None] - centres[:, 0], y[:, None] - centres[:, 1]) - [0.3, 0.25], 1
         )
         lowest = np.minimum(lowest, np.minimum(field, rim))
-    np.testing.assert_allclose(got, lowest - robot.radius_m, atol=1e-9)
+    np.testing.assert_allclose(got, lowest - robot.radius_m - config.margin_m, atol=1e-9)
     assert (got <= 0).any() and (got > 0).any()  # some arcs meet a disc or the block, some not
     static = np.asarray(predict(state, samples, numpy_world, robot, config).clearance_m)
     assert (got < static - 1e-6).sum() >= 5  # the discs come nearer than the map on some arcs

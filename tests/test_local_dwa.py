@@ -400,3 +400,37 @@ def test_first_argmax_is_numpys_argmax_with_ties_and_minus_inf():
     got = jax.jit(jax.vmap(first_argmax))(jnp.asarray(values))
     np.testing.assert_array_equal(np.asarray(got), np.argmax(values, axis=1))
     assert got.dtype == jnp.int32
+
+
+@pytest.mark.parametrize("lookup", ["auto", "points"])
+def test_the_margin_measures_clearance_from_a_larger_robot(lookup):
+    """``margin_m`` is the same as a robot ``margin_m`` larger with no margin: clearances,
+    hit distances, and the horizon rule's admissibility (clearance above the margin), through
+    both lookups."""
+    rng = np.random.default_rng(7)
+    states, goals, maps, weights = _random_cases(rng, 12, 8)
+    margin = 0.07
+    braking = dataclasses.replace(SMALL, lookup=lookup, admissibility="braking", margin_m=margin)
+    bare = dataclasses.replace(braking, margin_m=0.0)
+    larger = dataclasses.replace(ROBOT, radius_m=ROBOT.radius_m + margin)
+    horizon = dataclasses.replace(braking, admissibility="horizon")
+
+    @jax.jit
+    @jax.vmap
+    def predictions(state, goal, world, weights):
+        samples = window_samples(state, ROBOT, braking)
+        scored = score_samples(state, goal, world, weights, ROBOT, horizon)
+        return (
+            predict(state, samples, world, ROBOT, braking),
+            predict(state, samples, world, larger, bare),
+            predict(state, samples, world, ROBOT, bare),
+            scored.admissible,
+        )
+
+    worlds = jax.tree.map(lambda x: x[maps], _worlds())
+    with_margin, as_larger, plain, admissible = predictions(states, goals, worlds, weights)
+    np.testing.assert_allclose(with_margin.clearance_m, as_larger.clearance_m, atol=1e-12)
+    np.testing.assert_allclose(with_margin.clearance_m, plain.clearance_m - margin, atol=1e-12)
+    np.testing.assert_array_equal(with_margin.hit_distance_m, as_larger.hit_distance_m)
+    np.testing.assert_array_equal(admissible, plain.clearance_m > margin)
+    assert 0 < np.mean(admissible) < 1

@@ -2,6 +2,7 @@
 references: scipy BPoly (Bernstein piecewise polynomials), numpy polynomial quadrature, a dense
 numpy KKT solve, scipy distance transforms, central finite differences."""
 
+import collections
 import dataclasses
 import functools
 import math
@@ -585,3 +586,45 @@ def test_an_ill_conditioned_corridor_qp_converges_with_the_duration_floor(data_d
     assert dist[cells[:, 0], cells[:, 1]].min() * 0.05 > 0.25 and result.min_clearance > 0
     pos, _, _ = tj.evaluate(result.trajectory, jnp.array([0.0, result.duration]))
     np.testing.assert_allclose(pos, np.asarray(waypoints)[[0, -1]], atol=1e-7)
+
+
+def test_visible_subgoal_against_a_loop_and_its_clearance_claim():
+    """The furthest qualifying sub-goal of a run from the current one, against a Python loop
+    over the same points; and the docstring's claim: every segment it accepts keeps half of
+    the required clearance along its whole length (sampled densely)."""
+    centre, radius = np.array([2.0, 0.4]), 0.6  # a disc obstacle: clearance 1-Lipschitz
+    lookahead, required, slots = 2.5, 0.1, 4
+    points = math.ceil(lookahead / required) + 1
+
+    def clearance_of(p):
+        return jnp.linalg.norm(p - centre, axis=-1) - radius
+
+    def loop(subgoals, count, index, robot):
+        best = index
+        for k in range(1, slots + 1):
+            target = subgoals[min(index + k, count - 1)]
+            if np.linalg.norm(target - robot) > lookahead:
+                break
+            segment = [robot + f * (target - robot) for f in np.linspace(0, 1, points)]
+            if min(np.linalg.norm(p - centre) - radius for p in segment) < required:
+                break
+            best = min(index + k, count - 1)
+        return best
+
+    pick = jax.jit(guidance.visible_subgoal, static_argnums=(4, 7, 8))
+    rng = np.random.default_rng(3)
+    outcomes = collections.Counter()
+    for _ in range(200):
+        robot = rng.uniform(-1.0, 4.0, 2)
+        subgoals = robot + np.cumsum(rng.uniform(-0.2, 1.0, (6, 2)), axis=0)
+        count = int(rng.integers(2, 7))
+        index = int(rng.integers(0, count))
+        got = int(
+            pick(subgoals, count, index, robot, clearance_of, lookahead, required, slots, points)
+        )
+        assert got == loop(subgoals, count, index, robot)
+        outcomes["advanced" if got > index else "kept"] += 1
+        for j in range(index + 1, got + 1):  # the accepted segments, sampled densely
+            dense = robot + np.linspace(0, 1, 5001)[:, None] * (subgoals[j] - robot)
+            assert np.min(np.linalg.norm(dense - centre, axis=1) - radius) >= required / 2
+    assert outcomes["advanced"] > 40 and outcomes["kept"] > 40

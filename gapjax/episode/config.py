@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from gapjax.core import validate as check
 from gapjax.local.config import DWAConfig
@@ -40,6 +41,13 @@ class EpisodeConfig:
       soft: drive with the DWA's soft (differentiable) choice instead of the hard one.
       chunk_steps: with the hard choice, steps run between checks for the end of the episode
         (the loop stops after the chunk in which every episode ended).
+      lookahead_m: with "clear" or "equal_arc" sub-goals, each step steers to the furthest
+        of the next sub-goals that lies within this distance and is seen from the robot
+        through free space (`gapjax.trajectory.visible_subgoal`: the segment to it, and to
+        each one before it, keeps ``subgoal_margin_m`` of clearance beyond the radius);
+        the current one when the next is not; 0 steers to the current sub-goal always.
+        Sub-goals still switch at ``subgoal_threshold_m``. "waypoints" guidance (the
+        conventional pipeline's) tracks each waypoint in turn.
     """
 
     robot: RobotConfig = RobotConfig()
@@ -59,6 +67,7 @@ class EpisodeConfig:
     clearance_field: str = "squares"
     soft: bool = False
     chunk_steps: int = 50
+    lookahead_m: float = 2.5
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
@@ -67,10 +76,22 @@ class EpisodeConfig:
         check.integer(self, "reference_points", low=2)
         for name in ("goal_tolerance_m", "subgoal_threshold_m", "subgoal_spacing_m"):
             check.number(self, name, positive=True)
-        for name in ("subgoal_margin_m", "progress_window_m", "stuck_distance_m"):
+        for name in ("subgoal_margin_m", "progress_window_m", "stuck_distance_m", "lookahead_m"):
             check.number(self, name, low=0)
+        if self.lookahead_m > 0 and self.subgoal_margin_m <= 0:
+            raise ValueError("lookahead_m > 0 needs subgoal_margin_m > 0 (its visibility test)")
         check.one_of(self, "guidance", GUIDANCE)
         check.one_of(self, "clearance_field", FIELDS)
+
+    @property
+    def lookahead_slots(self) -> int:
+        """Sub-goals after the current one that the lookahead considers."""
+        return math.ceil(self.lookahead_m / self.subgoal_spacing_m) + 1
+
+    @property
+    def lookahead_points(self) -> int:
+        """Points of each visibility test (at most ``subgoal_margin_m`` apart)."""
+        return math.ceil(self.lookahead_m / self.subgoal_margin_m) + 1
 
     @property
     def duration_s(self) -> float:

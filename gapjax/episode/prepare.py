@@ -50,9 +50,12 @@ class Prepared(NamedTuple):
 
 
 def pipeline_config(pipeline: str, config: EpisodeConfig) -> EpisodeConfig:
-    """``config`` with the DWA scorer of the pipeline's local part."""
-    scorer = SCORERS[parts(pipeline).local]
-    return dataclasses.replace(config, dwa=dataclasses.replace(config.dwa, scorer=scorer))
+    """``config`` with the DWA scorer of the pipeline's local part, and its guidance where the
+    pipeline sets one."""
+    part = parts(pipeline)
+    dwa = dataclasses.replace(config.dwa, scorer=SCORERS[part.local])
+    guidance = part.guidance or config.guidance
+    return dataclasses.replace(config, dwa=dwa, guidance=guidance)
 
 
 def _polyline(grid: Grid, plan: GlobalPlan, start_ij, goal_ij, reference: str):
@@ -111,6 +114,5 @@ def prepare_episode(
         np.int32(status),
         world,
         config,
-        part.guidance,
     )
     return Prepared(world, reference, plan, config, global_s, qp_s)

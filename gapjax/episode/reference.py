@@ -62,9 +62,9 @@ def _vertex_subgoals(points_xy, count, capacity: int):
     return points_xy[vertex], arc[vertex], used.astype(jnp.int32)
 
 
-@programs.jit(static_argnames=("config", "guidance"))
+@programs.jit(static_argnames=("config",))
 def make_reference(
-    points_xy, count, start_yaw, status, world: LocalWorld, config: EpisodeConfig, guidance=None
+    points_xy, count, start_yaw, status, world: LocalWorld, config: EpisodeConfig
 ) -> Reference:
     """The `Reference` of the polyline through the first ``count`` of ``points_xy``.
 
@@ -74,13 +74,12 @@ def make_reference(
       start_yaw: the robot's start heading [rad] (traced).
       status: int `Status` of the global half (traced).
       world: the `LocalWorld` ("clear" sub-goals read its clearance).
-      config: static `EpisodeConfig` (sizes, sub-goal settings).
-      guidance: static override of ``config.guidance`` (None = keep it).
+      config: static `EpisodeConfig` (sizes, sub-goal settings, guidance).
 
     Returns:
       `Reference`. Jit-able; one compile per (P, config).
     """
-    guidance = guidance or config.guidance
+    guidance = config.guidance
     path, arc = resample_polyline(points_xy, count, config.reference_points)
     capacity = config.max_subgoals
     dtype = path.dtype

@@ -33,7 +33,12 @@ from gapjax.local.dwa import dwa_step, soft_command
 from gapjax.local.model import RobotState, advance
 from gapjax.local.weights import DWAWeights
 from gapjax.local.world import LocalWorld, at_time, clearance_now
-from gapjax.trajectory.guidance import distance_to_polyline, next_subgoal_index, path_progress
+from gapjax.trajectory.guidance import (
+    distance_to_polyline,
+    next_subgoal_index,
+    path_progress,
+    visible_subgoal,
+)
 
 
 class Trace(NamedTuple):
@@ -103,6 +108,28 @@ def _command(state, subgoal_xy, world, weights, config: EpisodeConfig):
     return result.v, result.w, result.status
 
 
+def _target(carry: _Carry, world, reference: Reference, config: EpisodeConfig):
+    """The index of the sub-goal the step steers to (`EpisodeConfig.lookahead_m`)."""
+    if config.lookahead_m <= 0 or config.guidance == "waypoints":
+        return carry.subgoal
+    robot = config.robot
+
+    def clearance_of(points_xy):
+        return clearance_now(world, points_xy) - robot.radius_m
+
+    return visible_subgoal(
+        reference.subgoals_xy,
+        reference.subgoal_count,
+        carry.subgoal,
+        carry.robot.xy,
+        clearance_of,
+        config.lookahead_m,
+        config.subgoal_margin_m,
+        config.lookahead_slots,
+        config.lookahead_points,
+    )
+
+
 def _end_status(carry: _Carry, moved_xy, clear, window_over, reference, config: EpisodeConfig):
     """The episode's status after a step: collision, arrival, stuck (moved less than the stuck
     distance over a window that is over), time-out or running."""
@@ -117,7 +144,8 @@ def _end_status(carry: _Carry, moved_xy, clear, window_over, reference, config: 
 def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeConfig):
     """One control step (the body of the scan): the new carry and the step's trace row."""
     robot = config.robot
-    subgoal_xy = reference.subgoals_xy[carry.subgoal]
+    target = _target(carry, world, reference, config)
+    subgoal_xy = reference.subgoals_xy[target]
     now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
     v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
@@ -154,7 +182,7 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         yaw=kept.robot.yaw,
         v=jnp.where(active, v, zero),
         w=jnp.where(active, w, zero),
-        subgoal=carry.subgoal,
+        subgoal=target,
         dwa_status=jnp.where(active, dwa_status, Status.OK).astype(jnp.int32),
         status=kept.status,
         active=active,

@@ -41,9 +41,10 @@ class DWAConfig:
       clearance_scale: with ``normalize="window"``, how the clearance term is scaled:
         "window" (by its largest value over the admissible samples, like the other terms) or
         "cap" (by ``clearance_cap_m``, so that it weighs metres, not shares of the best arc).
-      admissibility: "horizon" (a sample whose arc comes within the robot radius of an
-        obstacle anywhere on the horizon is out) or "braking" (Fox et al. 1997: out when the
-        robot could not stop before the first such point, v > sqrt(2 a_max d)).
+      admissibility: "horizon" (a sample whose arc comes within the robot radius plus
+        ``margin_m`` of an obstacle anywhere on the horizon is out) or "braking" (Fox et al.
+        1997: out when the robot could not stop before the first such point,
+        v > sqrt(2 a_max d)).
       clearance_cap_m: clearances above this count as this much (the clearance term).
       sensor_range_m: gap regions whose middle point is farther than this are not seen.
       gap_reward: Eq 11's reward of a sample heading d away from the guidance angle:
@@ -54,6 +55,10 @@ class DWAConfig:
         no discs, `gapjax.local.blocks`; else one lookup per point) or "points" (one lookup
         per point always). Both give the same values, up to the float rounding of XLA's
         multiply-adds, which it may order differently in different programs.
+      margin_m: safety margin [m]: the arcs' clearance is measured from a robot this much
+        larger than ``RobotConfig.radius_m`` (admissibility and the clearance term), so that
+        the chosen arc keeps the margin and float rounding cannot graze a wall (with no
+        margin, a float32 episode crept along a wall at 1 mm and touched it).
     """
 
     num_v: int = 64
@@ -70,6 +75,7 @@ class DWAConfig:
     gap_reward: str = "bounded"
     gap_eps: float = 0.1
     lookup: str = "auto"
+    margin_m: float = 0.01
 
     def __post_init__(self):
         for name in ("num_v", "num_w"):
@@ -77,6 +83,7 @@ class DWAConfig:
         check.integer(self, "horizon_steps", low=1)
         for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps"):
             check.number(self, name, positive=True)
+        check.number(self, "margin_m", low=0)
         check.one_of(self, "arc", ARCS)
         check.one_of(self, "scorer", SCORERS)
         check.one_of(self, "normalize", NORMALIZE)

@@ -120,8 +120,8 @@ def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, sof
     return score, jnp.stack(terms, axis=-1), jnp.where(seen, angle, 0.0)
 
 
-def _pythonrobotics_scores(context: Context, robot: RobotConfig):
-    distance = context.prediction.clearance_m + robot.radius_m
+def _pythonrobotics_scores(context: Context, robot: RobotConfig, config: DWAConfig):
+    distance = context.prediction.clearance_m + (robot.radius_m + config.margin_m)
     obstacle = 1.0 / jnp.where(distance > 0, distance, 1.0)
     costs = (heading_error(context), robot.v_max - context.samples.v, obstacle)
     weights = context.weights
@@ -149,7 +149,7 @@ def _score(
     if config.scorer == "gap":
         score, terms, guidance = _gap_scores(context, ok, robot, config, soft)
     else:
-        score, terms, guidance = _pythonrobotics_scores(context, robot)
+        score, terms, guidance = _pythonrobotics_scores(context, robot, config)
     return Scored(samples, score, ok, terms, guidance)
 
 

@@ -36,10 +36,10 @@ class Prediction(NamedTuple):
       end_xy: (K, 2) position [m] at the end of the horizon.
       end_yaw: (K,) heading [rad] there.
       end_heading: (K, 2) its unit vector (cos, sin).
-      clearance_m: (K,) smallest clearance [m] over the points, robot radius subtracted
-        (<= 0: the arc touches an obstacle).
-      hit_distance_m: (K,) arc length [m] to the first point with clearance <= 0; inf if
-        none.
+      clearance_m: (K,) smallest clearance [m] over the points, robot radius and the DWA's
+        ``margin_m`` subtracted (<= 0: the arc comes within the margin of an obstacle).
+      hit_distance_m: (K,) arc length [m] to the first point with clearance <= 0 (margin
+        subtracted); inf if none.
     """
 
     end_xy: jax.Array
@@ -95,6 +95,11 @@ def predict(
     return Prediction(end_xy, end_yaw, end[:, 2:], lowest, hit)
 
 
+def _radius(robot: RobotConfig, config: DWAConfig) -> float:
+    """The radius [m] the arcs' clearance is measured from: the robot's plus the margin."""
+    return robot.radius_m + config.margin_m
+
+
 def _ends(per_yaw_rate, samples: Samples, config: DWAConfig) -> jax.Array:
     """(K, 4) every sample's row of ``per_yaw_rate`` at the horizon: the grid's rows repeated
     over its speeds, then the current command's. The (J, 4) table is a gather, which XLA writes
@@ -106,15 +111,15 @@ def _ends(per_yaw_rate, samples: Samples, config: DWAConfig) -> jax.Array:
 
 def _point_clearance(state, samples, world, start_rc, per_yaw_rate, robot, config):
     """(lowest, first) of every sample from one lookup per point: (K,) the smallest clearance
-    [m] (radius subtracted) and, for ``admissibility="braking"``, (K,) the first step with
-    clearance <= 0 (horizon_steps + 1 if none; None for the other rule)."""
+    [m] (radius and margin subtracted) and, for ``admissibility="braking"``, (K,) the first
+    step with clearance <= 0 (horizon_steps + 1 if none; None for the other rule)."""
     row0, col0 = start_rc
     speed = samples.v[:, None]
     cells = take(per_yaw_rate, samples.w_index)[..., :2]  # (K, T, 2)
     clear = clearance_at_grid(world, row0 + speed * cells[..., 0], col0 + speed * cells[..., 1])
     if world.discs is not None:  # each point against the discs where they will be then
         clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
-    clear = clear - robot.radius_m  # (K, T)
+    clear = clear - _radius(robot, config)  # (K, T)
     first = None
     if config.admissibility == "braking":
         steps = jnp.arange(1, config.horizon_steps + 1)
@@ -134,10 +139,13 @@ def _block_clearance(samples, world, start_rc, per_yaw_rate, side, robot, config
     unit_rc = tuple(take(flat[..., k].reshape(-1), index) for k in range(2))
     braking = config.admissibility == "braking"
     speeds = samples.v[: num_v * num_w : num_w]
-    lowest, first = grid_clearance(world, start_rc, speeds, unit_rc, side, robot.radius_m, braking)
+    lowest, first = grid_clearance(
+        world, start_rc, speeds, unit_rc, side, _radius(robot, config), braking
+    )
     row0, col0 = start_rc
     last = per_yaw_rate[num_w, :, :2] * samples.v[-1]  # the current command's (T, 2)
-    own = clearance_at_grid(world, row0 + last[:, 0], col0 + last[:, 1]) - robot.radius_m
+    own = clearance_at_grid(world, row0 + last[:, 0], col0 + last[:, 1])
+    own = own - _radius(robot, config)
     lowest = jnp.concatenate([lowest, smallest(own)[None]])
     if braking:
         own_first = jnp.min(jnp.where(own <= 0, jnp.arange(1, steps + 1), steps + 1))

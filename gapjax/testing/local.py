@@ -94,7 +94,7 @@ def _arcs(state, v, w, world, robot, config):
     lowest, hit = np.full(v.shape, np.inf), np.full(v.shape, np.inf)
     for k in range(1, steps + 1):
         x, y = _arc_point(state, v, w, k * step_s, step_s, k, config.arc)
-        clear = clearance(world, x, y) - robot.radius_m
+        clear = clearance(world, x, y) - (robot.radius_m + config.margin_m)
         hit = np.where(np.isinf(hit) & (clear <= 0), v * k * step_s, hit)
         lowest = np.minimum(lowest, clear)
     return x, y, state[2] + w * steps * step_s, lowest, hit
@@ -135,7 +135,7 @@ def reference_scores(state, subgoal, world, weights, robot, config) -> Reference
         ok = np.isinf(hit) | (v <= np.sqrt(2 * robot.a_max * np.where(np.isinf(hit), 0, hit)))
     miss = np.abs(_wrap(_bearing(subgoal[0] - x, subgoal[1] - y) - yaw))
     if config.scorer == "pythonrobotics":
-        distance = lowest + robot.radius_m
+        distance = lowest + robot.radius_m + config.margin_m
         obstacle = 1.0 / np.where(distance > 0, distance, 1.0)
         cost = weights.heading * miss + weights.velocity * (robot.v_max - v)
         score = -(cost + weights.clearance * obstacle)
@@ -189,11 +189,11 @@ def loop_scores(state, subgoal, world, weights, robot, config) -> ReferenceScore
                 y = state[1] + v * scale * math.sin(state[2] + half)
                 yaw = state[2] + w * k * step_s
             here = float(clearance(world, np.float64(x), np.float64(y), field))
-            lowest = min(lowest, here - robot.radius_m)
+            lowest = min(lowest, here - robot.radius_m - config.margin_m)
         ok[s] = lowest > 0
         error = math.atan2(subgoal[1] - y, subgoal[0] - x) - yaw
         miss = abs(math.atan2(math.sin(error), math.cos(error)))
-        distance = lowest + robot.radius_m
+        distance = lowest + robot.radius_m + config.margin_m
         obstacle = 1.0 / distance if distance > 0 else 1.0
         cost = weights.heading * miss + weights.velocity * (robot.v_max - v)
         scores[s] = -(cost + weights.clearance * obstacle)

@@ -23,6 +23,7 @@ from gapjax.trajectory.guidance import (
     next_subgoal_index,
     path_progress,
     resample_polyline,
+    visible_subgoal,
 )
 from gapjax.trajectory.timing import allocate_times
 from gapjax.trajectory.vjp import corridor_control_points
@@ -50,6 +51,7 @@ __all__ = [
     "jerk_cost_matrix",
     "min_jerk_banded",
     "next_subgoal_index",
+    "visible_subgoal",
     "path_progress",
     "resample_polyline",
     "sample_times",

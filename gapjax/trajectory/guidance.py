@@ -13,7 +13,11 @@ wander around a point it cannot reach exactly. Two placements:
 Both work on a reference polyline of fixed size (`resample_polyline`). `next_subgoal_index`
 advances the index past every sub-goal within the threshold and past every sub-goal the
 robot's progress along the reference (`path_progress`) has passed, so a sub-goal is never
-behind the robot. Everything here is jit-able and meant for a `lax.scan` rollout.
+behind the robot. `visible_subgoal` picks the sub-goal a step steers to: the furthest of the
+next ones within a lookahead that the robot sees through free space (a sub-goal a metre
+ahead caps the speed: the DWA's heading term scores the direction from an arc's end to the
+sub-goal, and an arc that overshoots it scores badly). Everything here is jit-able and meant
+for a `lax.scan` rollout.
 """
 
 from __future__ import annotations
@@ -184,6 +188,40 @@ def next_subgoal_index(
     furthest = jnp.max(jnp.where(reached, order, -1))
     advanced = jnp.where(furthest >= 0, furthest + 1, index)
     return jnp.minimum(advanced, count - 1).astype(jnp.int32)
+
+
+def visible_subgoal(
+    subgoals, count, index, robot_xy, clearance_of, lookahead_m, required_m, slots, points
+):
+    """Index of the sub-goal to steer to: the furthest of the ``slots`` sub-goals after
+    ``index`` that lies within ``lookahead_m`` of the robot and is seen from it through
+    free space, every sub-goal between them being so too; ``index`` itself when the next one
+    is not.
+
+    Seen: the straight segment from the robot to it keeps a clearance of ``required_m``,
+    checked at ``points`` equally spaced points (ends included). With the points at most
+    ``required_m`` apart and a clearance field that changes by at most one metre per metre,
+    the whole segment then keeps half of ``required_m``.
+
+    Args:
+      subgoals: (M, 2) [m]; count: int scalar, sub-goals in use (the last is the goal);
+        index: int scalar, the current sub-goal (traced).
+      robot_xy: (2,) robot position [m] (traced).
+      clearance_of: function of (..., 2) points [m] -> (...,) their clearance [m].
+      lookahead_m, required_m: scalars [m].
+      slots, points: static ints.
+
+    Returns:
+      int32 scalar, between ``index`` and ``count - 1``. Jit-able.
+    """
+    ahead = jnp.minimum(index + jnp.arange(1, slots + 1), count - 1)  # (slots,)
+    xy = subgoals[ahead]
+    frac = jnp.linspace(0.0, 1.0, points, dtype=xy.dtype)[:, None, None]
+    segments = robot_xy + frac * (xy - robot_xy)  # (points, slots, 2)
+    seen = jnp.all(clearance_of(segments) >= required_m, axis=0)
+    near = jnp.linalg.norm(xy - robot_xy, axis=-1) <= lookahead_m
+    run = jnp.sum(jnp.cumprod((seen & near).astype(jnp.int32)))  # leading slots that qualify
+    return jnp.where(run > 0, ahead[jnp.maximum(run - 1, 0)], index).astype(jnp.int32)
 
 
 def current_subgoal(subgoals, index) -> jax.Array:
