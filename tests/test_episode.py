@@ -275,7 +275,10 @@ def soft_gradient_check():
     for name in weights._fields:
         g = float(getattr(grads, name))
         assert np.isfinite(g), name
-        h = 1e-5
+        # the progress is piecewise smooth (the clearance field is piecewise bilinear, the
+        # horizon's minimum switches points): with h = 1e-5 a kink lies inside the gap
+        # weight's step (one-sided derivatives differ by 0.2%); 1e-6 matches to 1e-8
+        h = 1e-6
         up = progress(weights._replace(**{name: getattr(weights, name) + h}))
         down = progress(weights._replace(**{name: getattr(weights, name) - h}))
         fd = (float(up) - float(down)) / (2 * h)

@@ -51,10 +51,10 @@ __all__ = [
     "jerk_cost_matrix",
     "min_jerk_banded",
     "next_subgoal_index",
-    "visible_subgoal",
     "path_progress",
     "resample_polyline",
     "sample_times",
     "solve_corridor_qp",
     "trajectory_summary",
+    "visible_subgoal",
 ]
