@@ -109,7 +109,8 @@ def _command(state, subgoal_xy, world, weights, config: EpisodeConfig):
 
 
 def _target(carry: _Carry, world, reference: Reference, config: EpisodeConfig):
-    """The index of the sub-goal the step steers to (`EpisodeConfig.lookahead_m`)."""
+    """The index of the sub-goal the step steers to (`EpisodeConfig.lookahead_m`), seen
+    through ``world`` (its discs where they are at the step)."""
     if config.lookahead_m <= 0 or config.guidance == "waypoints":
         return carry.subgoal
     robot = config.robot
@@ -144,9 +145,9 @@ def _end_status(carry: _Carry, moved_xy, clear, window_over, reference, config: 
 def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeConfig):
     """One control step (the body of the scan): the new carry and the step's trace row."""
     robot = config.robot
-    target = _target(carry, world, reference, config)
-    subgoal_xy = reference.subgoals_xy[target]
     now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
+    target = _target(carry, now, reference, config)
+    subgoal_xy = reference.subgoals_xy[target]
     v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
     after = at_time(world, (carry.step + 1) * robot.dt)

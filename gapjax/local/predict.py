@@ -120,11 +120,14 @@ def _point_clearance(state, samples, world, start_rc, per_yaw_rate, robot, confi
     if world.discs is not None:  # each point against the discs where they will be then
         clear = jnp.minimum(clear, _disc_clearance(state, speed, cells, world, config))
     clear = clear - _radius(robot, config)  # (K, T)
-    first = None
-    if config.admissibility == "braking":
-        steps = jnp.arange(1, config.horizon_steps + 1)
-        first = jnp.min(jnp.where(clear <= 0, steps, config.horizon_steps + 1), axis=1)
+    first = _first_touch(clear) if config.admissibility == "braking" else None
     return smallest(clear), first
+
+
+def _first_touch(clear: jax.Array) -> jax.Array:
+    """The first step (1..T) of each arc's (..., T) clearances that is <= 0; T + 1 if none."""
+    steps = clear.shape[-1]
+    return jnp.min(jnp.where(clear <= 0, jnp.arange(1, steps + 1), steps + 1), axis=-1)
 
 
 def _block_clearance(samples, world, start_rc, per_yaw_rate, side, robot, config):
@@ -148,8 +151,7 @@ def _block_clearance(samples, world, start_rc, per_yaw_rate, side, robot, config
     own = own - _radius(robot, config)
     lowest = jnp.concatenate([lowest, smallest(own)[None]])
     if braking:
-        own_first = jnp.min(jnp.where(own <= 0, jnp.arange(1, steps + 1), steps + 1))
-        first = jnp.concatenate([first, own_first[None].astype(first.dtype)])
+        first = jnp.concatenate([first, _first_touch(own)[None].astype(first.dtype)])
     return lowest, first
 
 
