@@ -61,9 +61,17 @@ def test_distance_field_without_obstacles_is_finite():
     assert np.all(np.isfinite(field)) and np.all(field > 9)
 
 
+def _square_distances(occupied, points):
+    """(P,) distance from each point (P, 2) to the nearest obstacle cell's square, by brute
+    force over every obstacle cell."""
+    cells = np.argwhere(occupied)
+    gap = np.maximum(np.abs(points[:, None, :] - cells[None]) - 0.5, 0.0)
+    return np.min(np.hypot(gap[..., 0], gap[..., 1]), axis=-1)
+
+
 @pytest.mark.parametrize("radius", [0.0, 0.3, 1.0, 1.5, 2.3])
 @pytest.mark.parametrize("reach", ["centres", "squares"])
-def test_inflate_matches_brute_force_disc(radius, reach):
+def test_inflate_by_centres_matches_brute_force_disc(radius, reach):
     rng = np.random.default_rng(2)
     occupied = rng.random((15, 13)) < 0.08
     rows, cols = np.nonzero(occupied)
@@ -74,17 +82,54 @@ def test_inflate_matches_brute_force_disc(radius, reach):
     np.testing.assert_array_equal(np.asarray(inflate(occupied, radius, reach)), expected)
 
 
-def test_square_inflation_keeps_every_point_of_a_free_cell_centre_disc_off_obstacles():
-    # a disc of the radius at a free cell's centre never overlaps an obstacle square
-    rng = np.random.default_rng(5)
-    occupied = rng.random((12, 12)) < 0.1
-    radius = 0.8
+@pytest.mark.parametrize("seed", range(6))
+def test_exact_inflation_matches_a_brute_force_disc_test(seed):
+    """Free iff the disc at the centre overlaps no obstacle square, on random maps and radii
+    (radii on the lattice's half-cell distances included: a disc that touches is free)."""
+    rng = np.random.default_rng(seed)
+    occupied = rng.random((14, 17)) < rng.uniform(0.03, 0.2)
+    occupied[rng.integers(14), rng.integers(17)] = True
+    centres = np.argwhere(np.ones(occupied.shape, bool)).astype(float)
+    clearance = _square_distances(occupied, centres).reshape(occupied.shape)
+    for radius in [0.0, 0.5, 1.0, 1.5, float(np.sqrt(1.25)), *rng.uniform(0, 4, 4)]:
+        expected = occupied | (clearance < radius)
+        got = np.asarray(inflate(occupied, radius))
+        np.testing.assert_array_equal(got, expected, err_msg=f"radius {radius}")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_exact_inflation_keeps_every_point_between_free_centres(seed):
+    """Every point of a unit square whose four corner centres are free keeps the radius (so
+    do moves between free neighbours and boxes of free cells), sampled densely."""
+    rng = np.random.default_rng(10 + seed)
+    occupied = rng.random((12, 12)) < 0.12
+    radius = float(rng.uniform(0.3, 2.0))
     free = ~np.asarray(inflate(occupied, radius))
-    rows, cols = np.nonzero(occupied)
-    for i, j in zip(*np.nonzero(free), strict=True):
-        dr = np.maximum(np.abs(i - rows) - 0.5, 0.0)
-        dc = np.maximum(np.abs(j - cols) - 0.5, 0.0)
-        assert np.all(np.hypot(dr, dc) > radius)
+    corners = free[:-1, :-1] & free[1:, :-1] & free[:-1, 1:] & free[1:, 1:]
+    offsets = np.stack(np.meshgrid(*[np.linspace(0, 1, 9)] * 2, indexing="ij"), -1).reshape(-1, 2)
+    for i, j in np.argwhere(corners):
+        points = np.array([i, j], float) + offsets
+        assert np.all(_square_distances(occupied, points) >= radius - 1e-9)
+
+
+@pytest.mark.parametrize("width_cells", [3, 5, 7])
+def test_a_robot_that_fits_a_passage_by_one_centimetre_is_free_in_it(width_cells):
+    """A wall with a door of ``width_cells`` cells at 0.1 m: a robot 1 cm narrower than the
+    door keeps a free lane through its middle; 1 cm wider, the door is closed (a 'squares'
+    inflation closes it for the narrower robot too)."""
+    resolution = 0.1
+    occupied = np.zeros((21, 15), bool)
+    occupied[10] = True
+    occupied[10, 2 : 2 + width_cells] = False
+    middle = 2 + width_cells // 2
+    door_m = width_cells * resolution
+    fits = inflate(occupied, (door_m / 2 - 0.005) / resolution)
+    assert not np.asarray(fits)[10, middle]
+    assert np.asarray(reachable(~fits, np.array([0, middle])))[20, middle]
+    too_wide = np.asarray(inflate(occupied, (door_m / 2 + 0.005) / resolution))
+    assert too_wide[10].all()
+    squares = np.asarray(inflate(occupied, (door_m / 2 - 0.005) / resolution, "squares"))
+    assert squares[10].all()
 
 
 @settings(max_examples=40, deadline=None)

@@ -118,8 +118,8 @@ def test_keep_clearance_keeps_the_radius_where_cell_sight_does_not():
         assert bool(segment_keeps(occ, a, b, radius)) == keeps_reference(occ, a, b, radius)
     occ = np.zeros((6, 8), bool)
     occ[2, 4] = True  # row 1 runs 0.5 cells from its square
-    assert bool(segment_keeps(occ, (1, 0), (1, 7), 0.45))
-    assert not bool(segment_keeps(occ, (1, 0), (1, 7), 0.5))
+    assert bool(segment_keeps(occ, (1, 0), (1, 7), 0.5))  # at the radius: keeps it
+    assert not bool(segment_keeps(occ, (1, 0), (1, 7), 0.51))
     assert not bool(segment_keeps(occ, (0, 0), (4, 7), 0.0))  # through the square
     with pytest.raises(ValueError, match="un-inflated"):
         prune_path(occ, np.zeros((4, 2), int), 1, occ, PruneConfig(keep_clearance=0.3))

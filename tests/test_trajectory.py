@@ -566,7 +566,9 @@ def test_an_ill_conditioned_corridor_qp_converges_with_the_duration_floor(data_d
     from gapjax.maps import load_map
 
     grid = load_map(data_dir / "ros" / "depot.yaml")
-    waypoints = cell_to_world(grid, np.array([[245.0, 150.0], [273.0, 295.0], [282.0, 435.0]]))
+    cells = [[262, 28], [217, 321], [217, 379], [216, 383], [203, 389], [184, 389]]
+    cells += [[178, 392], [153, 440], [122, 491]]
+    waypoints = cell_to_world(grid, np.array(cells, float))
     no_floor = dataclasses.replace(CFG, min_piece_s=0.0)
     once = tj.fit_trajectory(
         waypoints, dataclasses.replace(no_floor, retry_eps_abs=None), grid, 0.25

@@ -338,11 +338,10 @@ def _check_room(grid, cell_ij, robot, flag: str, text: str) -> None:
         raise CliError(f"{flag} {text} is on an obstacle cell")
     resolution = float(grid.resolution)
     if np.asarray(inflate(occupied, robot.radius_m / resolution))[tuple(cell_ij)]:
-        reach = robot.radius_m + resolution * np.sqrt(0.5)  # `inflate`'s "squares" reach
         raise CliError(
             f"{flag} {text} is within the robot radius ({robot.radius_m:g} m) of an obstacle "
-            f"as the planner inflates it (centres within the radius plus half a cell's "
-            f"diagonal, {reach:.3g} m, of an obstacle cell's centre)"
+            f"(the distance from the cell's centre to the nearest obstacle cell is less than "
+            f"the radius)"
         )
 
 

@@ -167,8 +167,9 @@ def pieces_bound(lengths, counts) -> int:
 
 
 def segment_keeps(occupied, a_ij, b_ij, radius_cells: float) -> jax.Array:
-    """Whether every point of the segment a -> b (cell centres, (2,)) lies farther than
-    ``radius_cells`` (static) from every obstacle cell's square (off the map: free).
+    """Whether every point of the segment a -> b (cell centres, (2,)) lies at least
+    ``radius_cells`` (static) from every obstacle cell's square, and outside every square
+    (off the map: free): the rule of `gapjax.maps.inflate`'s exact reach, along a segment.
 
     Exact: the segment is walked in pieces of at most one cell, each measured against the
     squares of a window that holds every square within ``radius_cells`` of it, in a
@@ -192,7 +193,7 @@ def segment_keeps(occupied, a_ij, b_ij, radius_cells: float) -> jax.Array:
         end = start + step
         cells = jnp.round((start + end) / 2).astype(jnp.int32) + offsets
         distance = _segment_box(start, end, cells.astype(dtype))
-        near = _blocked(occupied, cells) & (distance <= radius_cells)
+        near = _blocked(occupied, cells) & ((distance < radius_cells) | (distance <= 0.0))
         return k + 1.0, ~jnp.any(near)
 
     return jax.lax.while_loop(going, measure, (jnp.asarray(0.0, dtype), jnp.asarray(True)))[1]

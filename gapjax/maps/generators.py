@@ -130,8 +130,10 @@ def _connected(occupied, start_ij, goal_ij) -> jax.Array:
 def narrow_gap_walls(key, config: NarrowGapConfig) -> tuple[Scenario, jax.Array]:
     """Vertical walls, each with one gap at a random height (offset gaps); start left of the
     first wall, goal right of the last, both free for the robot (outside the obstacles
-    inflated by its radius, `gapjax.maps.grid.inflate`); ``ok`` says they are connected for
-    it. Jit-able; ``config`` is static."""
+    inflated by its radius with `gapjax.maps.grid.inflate`'s conservative "squares" reach, so
+    that the scenario sets stay what they were when the planner inflated that way: the exact
+    reach frees a superset of cells, so ``ok`` scenarios stay connected for the planner);
+    ``ok`` says they are connected for it. Jit-able; ``config`` is static."""
     return _walls_with_gap(key, config.gap_cells, config)
 
 
@@ -149,7 +151,7 @@ def _walls_with_gap(key, gap, config: NarrowGapConfig) -> tuple[Scenario, jax.Ar
         wall = _box(shape, 0, config.height, cols[w], cols[w] + config.wall_thickness)
         hole = _box(shape, gap_rows[w], gap_rows[w] + gap, 0, config.width)
         occupied = occupied | (wall & ~hole)
-    blocked = inflate(occupied, config.robot_radius_m / config.resolution_m)  # the robot's
+    blocked = inflate(occupied, config.robot_radius_m / config.resolution_m, "squares")
     left = _box(shape, 1, config.height - 1, 1, cols[0]) & ~blocked
     right_edge = cols[-1] + config.wall_thickness
     right = _box(shape, 1, config.height - 1, right_edge, config.width - 1) & ~blocked

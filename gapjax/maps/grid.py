@@ -176,34 +176,40 @@ def square_distance_field(occupied: jax.Array) -> jax.Array:
 
 
 SQUARE_REACH = math.sqrt(0.5)  # a cell square's farthest point from its centre [cells]
+REACHES = ("exact", "squares", "centres")
 
 
-def inflate(occupied: jax.Array, radius_cells, reach: str = "squares") -> jax.Array:
+def inflate(occupied: jax.Array, radius_cells, reach: str = "exact") -> jax.Array:
     """Occupancy grown by a robot radius (configuration-space obstacles for a disc robot).
 
-    ``reach="squares"`` (the default): a cell becomes occupied when a disc of ``radius_cells``
-    at its centre may touch an obstacle cell's square: centre-to-centre distance
-    <= radius + sqrt(2) / 2 (a square's points lie within sqrt(2) / 2 of its centre). This is
-    conservative by at most 0.21 cells against the exact distance to the squares
-    (`square_distance_field`, what `gapjax.local.LocalWorld` holds by default), so a cell free
-    here has positive clearance for the local half.
+    ``reach="exact"`` (the default): a cell stays free iff a disc of ``radius_cells`` at its
+    centre does not overlap any obstacle cell's square: the exact distance from the centre to
+    every square (`square_distance_field`, the field `gapjax.local.LocalWorld` holds) is
+    >= the radius. Every point of the unit square spanned by four free centres (and so every
+    move between free neighbours without corner cutting, and every box of free cells) then
+    keeps the radius too: the distance to an axis-aligned square is, per axis, monotone
+    between two lattice lines, so its minimum over such a square lies at a corner.
+    ``reach="squares"``: blocked when the centre-to-centre distance is <= radius +
+    sqrt(2) / 2 (conservative by up to 0.21 cells: it blocks passages the robot fits).
     ``reach="centres"``: centre-to-centre distance <= radius (obstacles as points; a radius
     below one cell inflates nothing).
 
     Args:
       occupied: (H, W) bool.
-      radius_cells: scalar (may be traced), radius in cells; with "centres", 0 returns
-        ``occupied``.
-      reach: "squares" or "centres" (static).
+      radius_cells: scalar (may be traced), radius in cells; 0 returns ``occupied`` with
+        "exact" and "centres".
+      reach: one of `REACHES` (static).
     """
-    if reach not in ("squares", "centres"):
-        raise ValueError(f"reach must be 'squares' or 'centres', got {reach!r}")
+    if reach not in REACHES:
+        raise ValueError(f"reach must be one of {REACHES}, got {reach!r}")
     return _inflate(occupied, radius_cells, reach)
 
 
 @programs.jit(static_argnames="reach")
 def _inflate(occupied, radius_cells, reach: str):
     occupied = jnp.asarray(occupied, dtype=bool)
+    if reach == "exact":
+        return occupied | (square_distance_field(occupied) < radius_cells)
     reach_cells = radius_cells + (SQUARE_REACH if reach == "squares" else 0.0)
     return occupied | (distance_field(occupied) <= reach_cells)
 

@@ -63,14 +63,16 @@ def segment_square_distance(a, b, centre) -> float:
 
 
 def keeps_reference(obstacles, a, b, radius: float) -> bool:
-    """Every point of a -> b is farther than ``radius`` from every obstacle square (the
+    """Every point of a -> b is at least ``radius`` from every obstacle square and outside
+    them all (the
     squares whose centres lie within ``radius`` + 1 of the segment's bounding box, per axis:
     the others are farther)."""
     cells = np.argwhere(np.asarray(obstacles))
     low = np.minimum(a, b) - radius - 1
     high = np.maximum(a, b) + radius + 1
     near = cells[np.all((cells >= low) & (cells <= high), axis=1)]
-    return all(segment_square_distance(a, b, o) > radius for o in near)
+    distances = [segment_square_distance(a, b, o) for o in near]
+    return all(d >= radius and d > 0 for d in distances)
 
 
 def _sight(inflated, obstacles, radius):

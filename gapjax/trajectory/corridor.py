@@ -3,11 +3,11 @@
 Boxes live in *continuous cell coordinates* ``uv`` = (row, col) floats in which cell (i, j) has
 its centre at (i, j) and covers the square ``[i - 1/2, i + 1/2] x [j - 1/2, j + 1/2]``. A box is
 four inclusive integer bounds ``(r0, r1, c0, c1)`` of cells that are all free in the
-robot-inflated grid (centre farther than the robot radius from every obstacle centre); its
+robot-inflated grid (`gapjax.maps.inflate`: centre at least the robot radius from every
+obstacle cell's square), so every point between its cell centres keeps the radius; its
 region is the union of their squares, ``[r0 - 1/2, r1 + 1/2] x [c0 - 1/2, c1 + 1/2]``, shrunk by
-a hair so that its boundary never rounds into a blocked neighbour. A point in such a region
-lies in a free cell of the configuration-space grid (`clearance_cells` reads that cell's
-distance field) but can come within half a cell of an obstacle's square. ``uv`` coordinates
+a hair so that its boundary never rounds into a blocked neighbour, and a point in its outer
+half-cell rim can come closer than the radius. ``uv`` coordinates
 are those of `gapjax.maps.world_to_cell_float` / `gapjax.maps.cell_to_world`.
 
 With a robot radius, `keep_radius` then shrinks each region until every point of it is at

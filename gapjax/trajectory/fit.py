@@ -20,7 +20,7 @@ import numpy as np
 from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, point_clearance
-from gapjax.maps.grid import cell_to_world, distance_field, world_to_cell_float
+from gapjax.maps.grid import cell_to_world, inflate, world_to_cell_float
 from gapjax.trajectory.assemble import build_hermite_qp, build_qp, control_points_from_qp
 from gapjax.trajectory.banded import min_jerk_banded
 from gapjax.trajectory.config import Trajectory, TrajectoryConfig, TrajectoryResult
@@ -113,26 +113,20 @@ def _validate_start_velocity(config: TrajectoryConfig, start_velocity) -> np.nda
 
 
 class _GridFields(NamedTuple):
-    """Per-fit grid data: the map, its distance field [cells], the inflated occupancy."""
+    """Per-fit grid data: the map, its robot-inflated occupancy (`gapjax.maps.inflate`, exact
+    reach), the radius [cells]."""
 
     grid: object
-    distance: jax.Array
     blocked: np.ndarray
     radius_cells: float
-
-
-@programs.jit
-def _distance_and_blocked(occupied, radius_cells):
-    distance = distance_field(occupied)
-    return distance, occupied | (distance <= radius_cells)
 
 
 def _grid_fields(grid, robot_radius_m: float):
     if grid is None:
         return None
     radius_cells = robot_radius_m / float(grid.resolution)
-    distance, blocked = _distance_and_blocked(jnp.asarray(grid.occupied), radius_cells)
-    return _GridFields(grid, distance, np.asarray(blocked), radius_cells)
+    blocked = inflate(jnp.asarray(grid.occupied), radius_cells)
+    return _GridFields(grid, np.asarray(blocked), radius_cells)
 
 
 SEGMENT_BUCKET = 16  # the fewest segments a fit's jitted checks are padded to
