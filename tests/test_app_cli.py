@@ -164,14 +164,14 @@ def test_dwa_json_fields_and_plot(tmp_path, capsys):
     assert {"v", "w", "admissible", "status", "terms", "samples", "horizon_steps"} <= set(row)
     assert row["status"] == "OK" and 0 < row["admissible"] <= row["samples"]
     assert row["samples"] == 401 and row["step_time_s"] > 0
-    assert set(row["terms"]) == {"heading", "clearance", "velocity", "gap"}
+    assert set(row["terms"]) == {"heading", "clearance", "velocity", "gap", "wall"}
     assert 0.2 - 1e-9 <= row["v"] <= 0.4 + 1e-9  # within the window of one 0.1 s period
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
     conventional = [*argv[:-2], "--pipeline", "conventional"]
     assert main(conventional) == 0
     (row,) = _json_rows(capsys)
-    assert set(row["terms"]) == {"heading", "clearance", "velocity", "gap"}
-    assert row["terms"]["gap"] == 0.0  # the conventional (Fox et al.) DWA has no gap term
+    # the conventional (Fox et al.) DWA: no gap term, no near-wall penalty
+    assert set(row["terms"]) == {"heading", "clearance", "velocity"}
 
 
 def test_dwa_weights_file(tmp_path, capsys):

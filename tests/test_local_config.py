@@ -9,13 +9,14 @@ from gapjax.core.validate import validate_weights
 from gapjax.local import DWAWeights
 
 
-def test_presets_have_explicit_dtypes_and_differ_only_in_gap():
+def test_presets_have_explicit_dtypes_and_differ_only_in_gap_and_wall():
     classical, paper = DWAWeights.classical(), DWAWeights.paper()
     for leaf in (*classical, *paper):
         assert leaf.dtype == jnp.float32 and not leaf.weak_type
     assert float(classical.gap) == 0.0 and float(paper.gap) > 0.0
-    same = [bool(a == b) for a, b in zip(classical._replace(gap=paper.gap), paper, strict=True)]
-    assert all(same)
+    assert float(classical.wall) == 0.0 and float(paper.wall) > 0.0
+    moved = classical._replace(gap=paper.gap, wall=paper.wall)
+    assert all(bool(a == b) for a, b in zip(moved, paper, strict=True))
 
 
 def test_new_weight_values_do_not_retrace():

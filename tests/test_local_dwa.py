@@ -77,9 +77,10 @@ def _random_cases(rng, count: int, n_maps: int):
         jnp.asarray(rng.uniform(-ROBOT.w_max, ROBOT.w_max, count) * (rng.random(count) < 0.9)),
     )
     goals = jnp.asarray(rng.uniform(0.3, 5.7, (count, 2)))
-    raw = rng.uniform(0.0, 1.5, (count, 7))
-    raw[:, 6] = 0.05
-    weights = DWAWeights(*(jnp.asarray(raw[:, k]) for k in range(7)))
+    fields = len(DWAWeights._fields)
+    raw = rng.uniform(0.0, 1.5, (count, fields))
+    raw[:, DWAWeights._fields.index("temperature")] = 0.05
+    weights = DWAWeights(*(jnp.asarray(raw[:, k]) for k in range(fields)))
     return states, goals, maps, weights
 
 
@@ -243,7 +244,7 @@ def test_soft_command_gradients_match_finite_differences(scorer):
     world = _doors_world()
     state = RobotState.make((1.5, 2.5), 0.4, 0.4, 0.2)
     goal = jnp.asarray([5.0, 4.5])
-    weights = DWAWeights(*(jnp.asarray(x) for x in (1.0, 0.6, 0.4, 0.8, 0.7, 0.9, 0.3)))
+    weights = DWAWeights(*(jnp.asarray(x) for x in (1.0, 0.6, 0.4, 0.8, 0.5, 0.7, 0.9, 0.3)))
 
     def output(w):
         v, yaw_rate = soft_command(state, goal, world, w, ROBOT, config)
@@ -434,3 +435,44 @@ def test_the_margin_measures_clearance_from_a_larger_robot(lookup):
     np.testing.assert_array_equal(with_margin.hit_distance_m, as_larger.hit_distance_m)
     np.testing.assert_array_equal(admissible, plain.clearance_m > margin)
     assert 0 < np.mean(admissible) < 1
+
+
+@pytest.mark.parametrize("critics", [("heading", "wall"), ("velocity", "gap", "clearance")])
+def test_critic_lists_score_the_named_critics_only_as_the_numpy_reference(critics):
+    """Any critic list (the pipelines' lists are data): the scores over the admissible
+    samples equal the numpy reference summing the same critics, and the terms' columns are
+    the list's, in its order."""
+    config = dataclasses.replace(SMALL, critics=critics)
+    worlds = _worlds()
+    states, goals, maps, weights = _random_cases(np.random.default_rng(7), 200, 8)
+    world_of = jax.tree.map(lambda x: x[maps], worlds)
+    _, scored = _step_and_scores(states, goals, world_of, weights, config)
+    assert scored.terms.shape[-1] == len(critics)
+    compared = 0
+    for k in range(200):
+        ref = _reference(states, goals, worlds, maps, weights, k, config)
+        ok = ref.admissible
+        np.testing.assert_allclose(np.asarray(scored.score[k])[ok], ref.score[ok], atol=1e-9)
+        compared += int(ok.any())
+    assert compared >= 100
+
+
+def test_wall_term_falls_steeply_near_walls_and_is_not_window_normalized():
+    """The near-wall term is 1 - exp(-clearance / decay) of each arc's smallest clearance, in
+    the same column whatever the window's largest clearance, and an unknown critic name
+    fails when the step is traced, naming it."""
+    world = _doors_world()
+    state = RobotState.make((2.0, 1.0), 0.5, 0.3, 0.0)
+    config = dataclasses.replace(SMALL, critics=("wall",), wall_decay_m=0.2)
+    scored = score_samples(state, jnp.asarray([5.0, 5.0]), world, DWAWeights.paper(), ROBOT, config)
+    prediction = predict(state, scored.samples, world, ROBOT, config)
+    clearance = np.maximum(np.asarray(prediction.clearance_m), 0.0)
+    expected = 1.0 - np.exp(-clearance / 0.2)
+    np.testing.assert_allclose(np.asarray(scored.terms[:, 0]), expected, rtol=1e-5, atol=1e-6)
+    ok = np.asarray(scored.admissible)
+    assert ok.any() and np.asarray(scored.terms[:, 0])[ok].max() < 1.0  # not rescaled to 1
+    bad = dataclasses.replace(SMALL, critics=("heading", "walls"))
+    with pytest.raises(ValueError, match="unknown critic 'walls'"):
+        score_samples(state, jnp.asarray([5.0, 5.0]), world, DWAWeights.paper(), ROBOT, bad)
+    with pytest.raises(ValueError, match="distinct"):
+        dataclasses.replace(SMALL, critics=("heading", "heading"))

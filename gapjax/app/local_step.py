@@ -11,11 +11,10 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.status import status_name
-from gapjax.episode import gap_config_for, parts, pipeline_weights
-from gapjax.episode.pipelines import SCORERS
+from gapjax.episode import gap_config_for, pipeline_weights
+from gapjax.episode.pipelines import pipeline_dwa
 from gapjax.gaps import gap_map
 from gapjax.local import (
-    TERMS,
     DWAConfig,
     DWAWeights,
     RobotConfig,
@@ -24,6 +23,7 @@ from gapjax.local import (
     dwa_step,
     local_world,
     score_samples,
+    term_names,
 )
 from gapjax.maps.grid import Grid
 
@@ -58,9 +58,9 @@ def dwa_report(
 ) -> StepReport:
     """Runs one step (compiled once, then timed over repeated calls) and its row."""
     num_v, num_w = grid_size(samples)
-    local = parts(pipeline).local
-    config = DWAConfig(num_v=num_v, num_w=num_w, scorer=SCORERS[local])
-    gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if local == "gap" else None
+    config = pipeline_dwa(pipeline, DWAConfig(num_v=num_v, num_w=num_w))
+    gaps = "gap" in config.critics and config.scorer == "gap"
+    gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if gaps else None
     dtype = jnp.result_type(float)
     world = local_world(grid, gapmap, dtype)
     weights = DWAWeights(*(jnp.asarray(x, dtype) for x in weights))
@@ -72,7 +72,7 @@ def dwa_report(
         jax.block_until_ready(dwa_step(state, subgoal, world, weights, robot, config))
         times.append(time.perf_counter() - start)
     scored = score_samples(state, subgoal, world, weights, robot, config)
-    names = TERMS if config.scorer == "gap" else ("heading_error", "speed_cost", "obstacle_cost")
+    names = term_names(config)
     row = {
         "v": float(result.v),
         "w": float(result.w),

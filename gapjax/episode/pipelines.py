@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from typing import NamedTuple
 
 import jax.numpy as jnp
 
+from gapjax.local.config import DWAConfig
 from gapjax.local.weights import DWAWeights
 
 
@@ -17,9 +20,10 @@ class Parts(NamedTuple):
       pruning: "gap" (gap-point path optimization) or "sight" (line-of-sight pruning).
       reference: "trajectory" (the quintic through the waypoints) or "waypoints" (the
         pruned polyline itself).
-      local: "gap" (Eq 10 with the gap term, `DWAWeights.paper`), "classical" (Eq 10 without
-        it, `DWAWeights.classical`) or "pythonrobotics" (the conventional DWA's costs,
-        `DWAWeights.pythonrobotics`).
+      local: a key of `LOCAL_PARTS`: "gap" (Eq 10 with the gap term and the near-wall
+        penalty, `DWAWeights.paper`), "no_gap" (the same without the gap term), "classical"
+        (Fox et al.'s Eq 10, `DWAWeights.classical`) or "pythonrobotics" (the conventional
+        DWA's costs, `DWAWeights.pythonrobotics`).
       guidance: sub-goal placement override ("waypoints": the pruned waypoints), or None
         for `gapjax.episode.EpisodeConfig.guidance`.
     """
@@ -44,13 +48,38 @@ PIPELINES = {
     "no_gap_search": Parts("classical", "gap", "trajectory", "gap"),
     "no_gap_pruning": Parts("gap", "sight", "trajectory", "gap"),
     "no_trajectory": Parts("gap", "gap", "waypoints", "gap"),
-    "no_gap_dwa": Parts("gap", "gap", "trajectory", "classical"),
+    "no_gap_dwa": Parts("gap", "gap", "trajectory", "no_gap"),
     # the conventional pipeline with the gap pipeline's sub-goals ("clear", placed in
     # clearance along the reference) instead of its waypoints: the part no ablation removes
     "conventional_clear": Parts("classical", "sight", "waypoints", "classical"),
 }
 
-SCORERS = {"gap": "gap", "classical": "gap", "pythonrobotics": "pythonrobotics"}
+
+class LocalPart(NamedTuple):
+    """A pipeline's DWA: its scorer, its critics (scorer "gap") and its default weights.
+
+    Attributes:
+      scorer: the `DWAConfig.scorer`.
+      critics: the `DWAConfig.critics` (unused by scorer "pythonrobotics").
+      weights: ``weights(dtype) -> DWAWeights``, the default weights.
+    """
+
+    scorer: str
+    critics: tuple[str, ...]
+    weights: Callable
+
+
+def _paper_without_gap(dtype) -> DWAWeights:
+    return DWAWeights.paper(dtype)._replace(gap=jnp.asarray(0.0, dtype))
+
+
+FOX = ("heading", "clearance", "velocity")  # Eq 10 without the gap term (Fox et al. 1997)
+LOCAL_PARTS = {
+    "gap": LocalPart("gap", (*FOX, "gap", "wall"), DWAWeights.paper),
+    "no_gap": LocalPart("gap", (*FOX, "wall"), _paper_without_gap),
+    "classical": LocalPart("gap", FOX, DWAWeights.classical),
+    "pythonrobotics": LocalPart("pythonrobotics", FOX, DWAWeights.pythonrobotics),
+}
 
 
 def parts(pipeline: str) -> Parts:
@@ -62,9 +91,10 @@ def parts(pipeline: str) -> Parts:
 
 def pipeline_weights(pipeline: str, dtype=jnp.float32) -> DWAWeights:
     """The default `DWAWeights` of a pipeline's local part."""
-    local = parts(pipeline).local
-    if local == "gap":
-        return DWAWeights.paper(dtype)
-    if local == "classical":
-        return DWAWeights.classical(dtype)
-    return DWAWeights.pythonrobotics(dtype)
+    return LOCAL_PARTS[parts(pipeline).local].weights(dtype)
+
+
+def pipeline_dwa(pipeline: str, dwa: DWAConfig) -> DWAConfig:
+    """``dwa`` with the scorer and the critics of the pipeline's local part."""
+    local = LOCAL_PARTS[parts(pipeline).local]
+    return dataclasses.replace(dwa, scorer=local.scorer, critics=local.critics)

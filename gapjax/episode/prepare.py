@@ -18,7 +18,7 @@ from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.global_half import GlobalPlan, PipelineConfig, plan_global
-from gapjax.episode.pipelines import SCORERS, parts
+from gapjax.episode.pipelines import parts, pipeline_dwa
 from gapjax.episode.reference import Reference, make_reference
 from gapjax.local.discs import Discs
 from gapjax.local.world import LocalWorld, local_world
@@ -50,12 +50,10 @@ class Prepared(NamedTuple):
 
 
 def pipeline_config(pipeline: str, config: EpisodeConfig) -> EpisodeConfig:
-    """``config`` with the DWA scorer of the pipeline's local part, and its guidance where the
-    pipeline sets one."""
-    part = parts(pipeline)
-    dwa = dataclasses.replace(config.dwa, scorer=SCORERS[part.local])
-    guidance = part.guidance or config.guidance
-    return dataclasses.replace(config, dwa=dwa, guidance=guidance)
+    """``config`` with the DWA scorer and critics of the pipeline's local part, and its
+    guidance where the pipeline sets one."""
+    guidance = parts(pipeline).guidance or config.guidance
+    return dataclasses.replace(config, dwa=pipeline_dwa(pipeline, config.dwa), guidance=guidance)
 
 
 def _polyline(grid: Grid, plan: GlobalPlan, start_ij, goal_ij, reference: str):

@@ -4,7 +4,6 @@ critics, and one DWA control step with hard and soft selection; scripted moving 
 from gapjax.local.config import DWAConfig
 from gapjax.local.discs import Discs, disc_centers, disc_clearance, make_discs, pad_discs
 from gapjax.local.dwa import (
-    TERMS,
     DWAResult,
     Scored,
     choose,
@@ -13,6 +12,7 @@ from gapjax.local.dwa import (
     score_samples,
     soft_choice,
     soft_command,
+    term_names,
 )
 from gapjax.local.model import RobotState, Window, advance, arc_table, dynamic_window, wrap
 from gapjax.local.predict import Prediction, admissible, predict
@@ -22,7 +22,6 @@ from gapjax.local.weights import DWAWeights
 from gapjax.local.world import LocalWorld, at_time, clearance_at, clearance_now, local_world
 
 __all__ = [
-    "TERMS",
     "DWAConfig",
     "DWAResult",
     "DWAWeights",
@@ -53,6 +52,7 @@ __all__ = [
     "score_samples",
     "soft_choice",
     "soft_command",
+    "term_names",
     "window_samples",
     "wrap",
 ]

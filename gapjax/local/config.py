@@ -13,6 +13,7 @@ GAP_REWARDS = ("bounded", "reciprocal")
 NORMALIZE = ("window", "fixed")
 CLEARANCE_SCALES = ("window", "cap")
 LOOKUPS = ("auto", "points")
+CRITICS = ("heading", "clearance", "velocity", "gap", "wall")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,9 +31,13 @@ class DWAConfig:
         unseen, as can a wall corner at speed).
       arc: "exact" (closed-form circular arcs) or "euler" (Eq 14-16 read literally, stepped
         as PythonRobotics does); see `gapjax.local.model`.
-      scorer: "gap" (Eq 10: heading, clearance, velocity and the gap term, each normalized
-        over the admissible samples, the highest total wins) or "pythonrobotics" (the
-        conventional DWA: to-goal, speed and obstacle costs, the lowest total wins).
+      scorer: "gap" (Eq 10: the weighted sum of the ``critics``' terms, the highest total
+        wins) or "pythonrobotics" (the conventional DWA: to-goal, speed and obstacle costs,
+        the lowest total wins).
+      critics: the critics scorer "gap" sums (names registered in
+        `gapjax.local.critics.registry`, each weighted by the `DWAWeights` field of its
+        name); the pipelines set theirs (`gapjax.episode.pipelines.LOCAL_PARTS`).
+      wall_decay_m: decay length of the near-wall penalty, exp(-clearance / decay) [m].
       normalize: how scorer "gap" scales its terms to [0, 1]: "window" (each divided by its
         largest value over the admissible samples, as Fox et al. do) or "fixed" (by its
         largest possible value: clearance by ``clearance_cap_m``, speed by v_max, the
@@ -67,6 +72,8 @@ class DWAConfig:
     horizon_steps: int = 20
     arc: str = "exact"
     scorer: str = "gap"
+    critics: tuple[str, ...] = CRITICS
+    wall_decay_m: float = 0.1
     normalize: str = "window"
     clearance_scale: str = "cap"
     admissibility: str = "horizon"
@@ -81,7 +88,7 @@ class DWAConfig:
         for name in ("num_v", "num_w"):
             check.integer(self, name, low=2)
         check.integer(self, "horizon_steps", low=1)
-        for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps"):
+        for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps", "wall_decay_m"):
             check.number(self, name, positive=True)
         check.number(self, "margin_m", low=0)
         check.one_of(self, "arc", ARCS)
@@ -91,6 +98,7 @@ class DWAConfig:
         check.one_of(self, "admissibility", ADMISSIBILITY)
         check.one_of(self, "gap_reward", GAP_REWARDS)
         check.one_of(self, "lookup", LOOKUPS)
+        _check_critics(self.critics)
 
     @property
     def num_samples(self) -> int:
@@ -101,3 +109,12 @@ class DWAConfig:
     def step_s(self) -> float:
         """Time between the points checked along an arc [s]."""
         return self.horizon_s / self.horizon_steps
+
+
+def _check_critics(critics) -> None:
+    """A non-empty tuple of distinct names (whether each is registered is checked when the
+    step is traced: the registry lives with the critics, which import this module)."""
+    if not isinstance(critics, tuple) or not critics:
+        raise ValueError(f"DWAConfig.critics must be a non-empty tuple of names, got {critics!r}")
+    if not all(isinstance(name, str) for name in critics) or len(set(critics)) != len(critics):
+        raise ValueError(f"DWAConfig.critics must be distinct names, got {critics!r}")

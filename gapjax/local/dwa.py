@@ -1,8 +1,10 @@
 """One DWA control step: score every sample of the dynamic window, then choose.
 
-``scorer="gap"`` (Eq 10): G = a heading + b clearance + c velocity + e gap, each term scaled to
-[0, 1] (``normalize="window"``: divided by its largest value over the admissible samples, as
-Fox et al. normalize them; ``"fixed"``: by its largest possible value); the highest G wins.
+``scorer="gap"`` (Eq 10): G = sum over the critics `DWAConfig.critics` names of the weight of
+that name times the critic's term (by default a heading + b clearance + c velocity + e gap +
+the near-wall penalty), each term scaled to [0, 1] (``normalize="window"``: divided by its
+largest value over the admissible samples, as Fox et al. normalize them, unless the critic
+says otherwise; ``"fixed"``: by its largest possible value); the highest G wins.
 ``scorer="pythonrobotics"`` (the semantics of PythonRobotics' ``dynamic_window_approach.py``):
 cost = a |heading error| +
 c (v_max - v) + b / (distance to the nearest obstacle), the lowest cost wins; its score is
@@ -26,23 +28,13 @@ from gapjax.core import programs
 from gapjax.core.reductions import largest
 from gapjax.core.status import Status
 from gapjax.local.config import DWAConfig
-from gapjax.local.critics import (
-    Context,
-    clearance_term,
-    gap_term,
-    guidance_angle,
-    heading_error,
-    heading_term,
-    velocity_term,
-)
+from gapjax.local.critics import Context, guidance_angle, heading_error, registry
 from gapjax.local.model import RobotState, bearing, dynamic_window, wrap
 from gapjax.local.predict import admissible, predict
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples, window_samples
 from gapjax.local.weights import DWAWeights
 from gapjax.local.world import LocalWorld
-
-TERMS = ("heading", "clearance", "velocity", "gap")
 
 
 class Scored(NamedTuple):
@@ -52,9 +44,9 @@ class Scored(NamedTuple):
       samples: the `Samples`.
       score: (K,) score (higher is better; only the admissible samples' count).
       admissible: (K,) bool.
-      terms: (K, 4) the terms in `TERMS` order: normalized (scorer "gap") or the costs
-        (scorer "pythonrobotics": heading error [rad], v_max - v [m/s], 1 / distance [1/m],
-        0).
+      terms: (K, C) the terms: scaled, in `DWAConfig.critics` order (scorer "gap"), or the
+        costs (scorer "pythonrobotics", `PYTHONROBOTICS_TERMS`: heading error [rad],
+        v_max - v [m/s], 1 / distance [1/m]).
       guidance: () the gap term's guidance angle [rad] (0 when no gap is seen).
     """
 
@@ -73,7 +65,7 @@ class DWAResult(NamedTuple):
       index: int32 chosen sample (K = num_samples when recovering).
       admissible: int32 number of admissible samples.
       status: int32 `Status.OK`, or `Status.NO_ADMISSIBLE` (the recovery command).
-      terms: (4,) the chosen sample's terms (`Scored.terms`; zeros when recovering).
+      terms: (C,) the chosen sample's terms (`Scored.terms`; zeros when recovering).
       score: the chosen sample's score (0 when recovering).
     """
 
@@ -86,38 +78,35 @@ class DWAResult(NamedTuple):
     score: jax.Array
 
 
+PYTHONROBOTICS_TERMS = ("heading_error", "speed_cost", "obstacle_cost")
+
+
+def term_names(config: DWAConfig) -> tuple[str, ...]:
+    """The names of `Scored.terms`' columns under ``config``."""
+    return config.critics if config.scorer == "gap" else PYTHONROBOTICS_TERMS
+
+
 def _normalized(term: jax.Array, ok: jax.Array) -> jax.Array:
     """``term`` divided by its largest value over the admissible samples (0 if that is 0)."""
     top = largest(jnp.where(ok, term, 0.0))
     return term / jnp.where(top > 0, top, 1.0)
 
 
-def _fixed_scales(robot: RobotConfig, config: DWAConfig) -> tuple[float, ...]:
-    """The largest possible value of each raw term (``normalize="fixed"``)."""
-    gap = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
-    return (1.0, config.clearance_cap_m, robot.v_max, gap)
+def _scaled(critic, context: Context, ok, robot: RobotConfig, config: DWAConfig):
+    """One critic's term, scaled as ``config.normalize`` and the critic say."""
+    raw = critic.term(context, robot, config)
+    if config.normalize == "window" and critic.by_window(config):
+        return _normalized(raw, ok)
+    return raw / critic.scale(robot, config)
 
 
-def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig, soft: bool):
-    angle, seen = guidance_angle(context, config.sensor_range_m, robot.radius_m, soft)
-    raw = (
-        heading_term(context),
-        clearance_term(context, config.clearance_cap_m),
-        velocity_term(context),
-        gap_term(context, angle, seen, config.gap_reward, config.gap_eps),
-    )
-    if config.normalize == "window":
-        terms = [_normalized(term, ok) for term in raw]
-        if config.clearance_scale == "cap":
-            terms[1] = raw[1] / config.clearance_cap_m
-    else:
-        terms = [
-            term / scale for term, scale in zip(raw, _fixed_scales(robot, config), strict=True)
-        ]
-    weights = context.weights
-    gains = (weights.heading, weights.clearance, weights.velocity, weights.gap)
+def _gap_scores(context: Context, ok, robot: RobotConfig, config: DWAConfig):
+    critics = [registry.get(name) for name in config.critics]
+    terms = [_scaled(critic, context, ok, robot, config) for critic in critics]
+    gains = [getattr(context.weights, critic.name) for critic in critics]
     score = sum(gain.astype(term.dtype) * term for gain, term in zip(gains, terms, strict=True))
-    return score, jnp.stack(terms, axis=-1), jnp.where(seen, angle, 0.0)
+    guidance = jnp.where(context.gap_seen, context.guidance_yaw, 0.0)
+    return score, jnp.stack(terms, axis=-1), guidance
 
 
 def _pythonrobotics_scores(context: Context, robot: RobotConfig, config: DWAConfig):
@@ -127,8 +116,7 @@ def _pythonrobotics_scores(context: Context, robot: RobotConfig, config: DWAConf
     weights = context.weights
     gains = (weights.heading, weights.velocity, weights.clearance)
     cost = sum(gain.astype(term.dtype) * term for gain, term in zip(gains, costs, strict=True))
-    terms = jnp.stack([*costs, jnp.zeros_like(obstacle)], axis=-1)
-    return -cost, terms, jnp.zeros((), terms.dtype)
+    return -cost, jnp.stack(costs, axis=-1), jnp.zeros((), obstacle.dtype)
 
 
 def _score(
@@ -145,9 +133,13 @@ def _score(
     prediction = predict(state, samples, world, robot, config)
     ok = admissible(prediction, samples, robot, config)
     subgoal_xy = jnp.asarray(subgoal_xy, state.xy.dtype)
-    context = Context(state, subgoal_xy, world, samples, prediction, weights)
+    unguided = jnp.zeros((), state.xy.dtype), jnp.asarray(False)
+    context = Context(state, subgoal_xy, world, samples, prediction, weights, *unguided)
     if config.scorer == "gap":
-        score, terms, guidance = _gap_scores(context, ok, robot, config, soft)
+        if "gap" in config.critics:
+            angle, seen = guidance_angle(context, config.sensor_range_m, robot.radius_m, soft)
+            context = context._replace(guidance_yaw=angle, gap_seen=seen)
+        score, terms, guidance = _gap_scores(context, ok, robot, config)
     else:
         score, terms, guidance = _pythonrobotics_scores(context, robot, config)
     return Scored(samples, score, ok, terms, guidance)

@@ -17,14 +17,19 @@ def _leaf(value, dtype=jnp.float32) -> jax.Array:
     return jnp.asarray(value, dtype=dtype)
 
 
+WALL_WEIGHT = 0.5  # the gap pipeline's near-wall penalty weight (docs/decisions.md)
+
+
 class DWAWeights(NamedTuple):
-    """Evaluation weights of Eq 10: G(v, w) = a*heading + b*dist + c*vel + e*gap.
+    """Evaluation weights of Eq 10, G(v, w) = a*heading + b*dist + c*vel + e*gap, plus the
+    near-wall penalty; one weight per critic of `gapjax.local.critics`, named as the critic.
 
     Attributes:
       heading: a, weight of the heading-to-sub-goal term.
       clearance: b, weight of the obstacle-distance term.
       velocity: c, weight of the forward-speed term.
       gap: e (the paper's eta), weight of the gap-angle term (Eq 11); 0 = classical DWA.
+      wall: weight of the near-wall penalty (`gapjax.local.critics.wall`); 0 = none.
       gap_width: m1 of the gap utility U = m1*d_gap + m2*(pi - delta_n) (Eq 8-9).
       gap_angle: m2 of the gap utility.
       temperature: softmax temperature of the soft (differentiable) sample selection.
@@ -34,23 +39,26 @@ class DWAWeights(NamedTuple):
     clearance: jax.Array
     velocity: jax.Array
     gap: jax.Array
+    wall: jax.Array
     gap_width: jax.Array
     gap_angle: jax.Array
     temperature: jax.Array
 
     @classmethod
     def classical(cls, dtype=jnp.float32) -> DWAWeights:
-        """Fox et al. 1997 style weights, no gap term (the conventional baseline)."""
-        return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 1.0, 1.0, 0.05)))
+        """Fox et al. 1997 style weights, no gap term, no near-wall penalty (the conventional
+        baseline)."""
+        return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 0.0, 1.0, 1.0, 0.05)))
 
     @classmethod
     def pythonrobotics(cls, dtype=jnp.float32) -> DWAWeights:
         """The gains of PythonRobotics' ``dynamic_window_approach.py`` for the conventional
         scorer (``DWAConfig(scorer="pythonrobotics")``): to-goal 0.15 (``heading``), speed 1.0
         (``velocity``), obstacle 1.0 (``clearance``); no gap term."""
-        return cls(*(_leaf(v, dtype) for v in (0.15, 1.0, 1.0, 0.0, 1.0, 1.0, 0.05)))
+        return cls(*(_leaf(v, dtype) for v in (0.15, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.05)))
 
     @classmethod
     def paper(cls, dtype=jnp.float32) -> DWAWeights:
-        """The gap pipeline's weights: the classical ones plus the gap-angle term."""
-        return cls.classical(dtype)._replace(gap=_leaf(0.5, dtype))
+        """The gap pipeline's weights: the classical ones plus the gap-angle term and the
+        near-wall penalty (`WALL_WEIGHT`)."""
+        return cls.classical(dtype)._replace(gap=_leaf(0.5, dtype), wall=_leaf(WALL_WEIGHT, dtype))

@@ -145,22 +145,25 @@ def reference_scores(state, subgoal, world, weights, robot, config) -> Reference
         reward = (
             (np.pi - off) / np.pi if config.gap_reward == "bounded" else 1 / (off + config.gap_eps)
         )
-        terms = [
-            (np.pi - miss) / np.pi,
-            np.clip(lowest, 0, config.clearance_cap_m),
-            np.maximum(v, 0),
-            reward if seen else np.zeros_like(v),
-        ]
-        gains = (weights.heading, weights.clearance, weights.velocity, weights.gap)
-        if config.normalize == "window":
-            scaled = [_normalize(t, ok) for t in terms]
-            if config.clearance_scale == "cap":
-                scaled[1] = terms[1] / config.clearance_cap_m
-        else:
-            top = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
-            scales = (1.0, config.clearance_cap_m, robot.v_max, top)
-            scaled = [t / s for t, s in zip(terms, scales, strict=True)]
-        score = sum(g * t for g, t in zip(gains, scaled, strict=True))
+        gap_top = 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
+        window = config.normalize == "window"
+        # name: (raw term, largest possible value, normalized over the window)
+        critics = {
+            "heading": ((np.pi - miss) / np.pi, 1.0, window),
+            "clearance": (
+                np.clip(lowest, 0, config.clearance_cap_m),
+                config.clearance_cap_m,
+                window and config.clearance_scale == "window",
+            ),
+            "velocity": (np.maximum(v, 0), robot.v_max, window),
+            "gap": (reward if seen else np.zeros_like(v), gap_top, window),
+            "wall": (1.0 - np.exp(-np.maximum(lowest, 0) / config.wall_decay_m), 1.0, False),
+        }
+        score = np.zeros_like(v)
+        for name in config.critics:
+            term, top, by_window = critics[name]
+            scaled = _normalize(term, ok) if by_window else term / top
+            score = score + getattr(weights, name) * scaled
     choice = int(np.argmax(np.where(ok, score, -np.inf))) if ok.any() else -1
     return ReferenceScores(v, w, score, ok, choice)
 

@@ -23,6 +23,9 @@ class Context(NamedTuple):
       samples: the `Samples`.
       prediction: the samples' `Prediction`.
       weights: the `DWAWeights` (the gap critic reads its utility weights).
+      guidance_yaw: () the gap term's guidance angle [rad] (`guidance_angle`; 0 when no gap
+        is seen).
+      gap_seen: () bool, whether any gap region is seen this step.
     """
 
     state: RobotState
@@ -31,3 +34,5 @@ class Context(NamedTuple):
     samples: Samples
     prediction: Prediction
     weights: DWAWeights
+    guidance_yaw: jax.Array
+    gap_seen: jax.Array

@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.local.critics.base import Context
+from gapjax.local.critics.registry import Critic, register
 from gapjax.local.model import bearing, wrap
 
 _NONE = -1e30  # utility of a gap that is not seen (a finite stand-in for -inf)
@@ -46,3 +47,16 @@ def gap_term(context: Context, angle, any_seen, reward: str, eps: float) -> jax.
     miss = jnp.abs(wrap(context.prediction.end_yaw - angle))
     value = (jnp.pi - miss) / jnp.pi if reward == "bounded" else 1.0 / (miss + eps)
     return jnp.where(any_seen, value, 0.0)
+
+
+def _gap_critic_term(context: Context, robot, config) -> jax.Array:
+    return gap_term(
+        context, context.guidance_yaw, context.gap_seen, config.gap_reward, config.gap_eps
+    )
+
+
+def _gap_scale(robot, config) -> float:
+    return 1.0 if config.gap_reward == "bounded" else 1.0 / config.gap_eps
+
+
+register(Critic("gap", _gap_critic_term, _gap_scale))

@@ -6,6 +6,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.local.critics.base import Context
+from gapjax.local.critics.registry import Critic, register
 from gapjax.local.model import bearing
 
 
@@ -23,3 +24,6 @@ def heading_error(context: Context) -> jax.Array:
 def heading_term(context: Context) -> jax.Array:
     """(K,) (pi - heading error) / pi in [0, 1] (Fox et al.'s 180 deg - angle)."""
     return (jnp.pi - heading_error(context)) / jnp.pi
+
+
+register(Critic("heading", lambda context, robot, config: heading_term(context), lambda r, c: 1.0))

@@ -1,0 +1,163 @@
+"""The near-wall penalty's weight (`DWAWeights.wall`) in the gap pipeline: success, motion time
+and clearance on generated narrow-gap scenarios, chosen on one seed and reported on another.
+
+Scenarios: ``--count`` generated ones (`gapjax.maps.generators.narrow_gap_scenarios`, 30 x 30
+cells at 1/3 m, as in `paper_hybrid.py`); ``--seed 1`` is the choosing set, ``--seed 2`` the
+report set. Every ``--weights`` value runs the gap pipeline with `DWAWeights.paper` and that
+wall weight (``--decay``: `DWAConfig.wall_decay_m`), float64, in its own child process,
+``--jobs`` at a time. Reported per weight: success rate with a 95% bootstrap interval,
+collisions, statuses, and over the successful episodes motion time, the smallest clearance
+of each episode (mean and 10th percentile) and the mean tracking error. Writes
+``sweeps/results/wall_study_seed<S>.json``.
+
+Usage: python sweeps/wall_study.py [--seed S] [--count N] [--weights 0,0.5] [--decay D]
+       [--jobs J] [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import concurrent.futures
+import dataclasses
+import json
+import pathlib
+import subprocess
+import sys
+import time
+
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+
+add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend: the DWA's gathers fuse
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from gapjax.core.status import status_name  # noqa: E402
+from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_in_batches  # noqa: E402
+from gapjax.local import DWAConfig  # noqa: E402
+from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
+from gapjax.testing.bench import machine, write_report  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BATCH = 16
+BOOTSTRAP = 2000
+
+
+def episode_config(decay_m: float, quick: bool) -> EpisodeConfig:
+    dwa = DWAConfig(wall_decay_m=decay_m)
+    if quick:
+        dwa = dataclasses.replace(dwa, num_v=9, num_w=15, horizon_steps=10)
+    return EpisodeConfig(dwa=dwa)
+
+
+def run_weight(seed: int, count: int, wall: float, decay_m: float, quick: bool) -> list[dict]:
+    """One row per scenario: the gap pipeline with wall weight ``wall``."""
+    config = episode_config(decay_m, quick)
+    dtype = jnp.result_type(float)
+    weights = pipeline_weights("gap", dtype)._replace(wall=jnp.asarray(wall, dtype))
+    prepared = [
+        prepare_episode(
+            s.grid, np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw), "gap", config
+        )
+        for s in narrow_gap_scenarios(seed, count)
+    ]
+    rows = []
+    for episode in run_in_batches(prepared, weights, BATCH):
+        m = episode.metrics
+        rows.append(
+            {
+                "status": status_name(episode.status),
+                "success": bool(m.success),
+                "collision": bool(m.collision),
+                "motion_time_s": float(m.motion_time_s),
+                "min_clearance_m": float(m.min_clearance_m),
+                "tracking_error_m": float(m.tracking_error_m),
+            }
+        )
+    return rows
+
+
+def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
+    """95% percentile bootstrap interval of the mean."""
+    if len(values) == 0:
+        return [float("nan"), float("nan")]
+    means = rng.choice(values, (BOOTSTRAP, len(values))).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def summarize(rows: list[dict], rng) -> dict:
+    success = np.array([r["success"] for r in rows], float)
+    solved = [r for r in rows if r["success"]]
+    clearance = np.array([r["min_clearance_m"] for r in solved])
+    return {
+        "success_rate": float(success.mean()),
+        "success_ci95": bootstrap_mean(success, rng),
+        "collisions": int(sum(r["collision"] for r in rows)),
+        "statuses": dict(collections.Counter(r["status"] for r in rows)),
+        "motion_time_s": float(np.mean([r["motion_time_s"] for r in solved])),
+        "min_clearance_m": float(clearance.mean()),
+        "min_clearance_m_p10": float(np.percentile(clearance, 10)),
+        "tracking_error_m": float(np.mean([r["tracking_error_m"] for r in solved])),
+    }
+
+
+def run_in_child(args, wall: float) -> list[dict]:
+    """`run_weight` in a fresh child process (its own compiled programs)."""
+    argv = [sys.executable, __file__, "--child", str(wall), "--seed", str(args.seed)]
+    argv += ["--count", str(args.count), "--decay", str(args.decay)]
+    argv += ["--quick"] if args.quick else []
+    child = subprocess.run(argv, capture_output=True, text=True)
+    if child.returncode != 0:
+        raise RuntimeError(f"wall weight {wall} failed:\n{child.stderr[-3000:]}")
+    return json.loads(child.stdout.splitlines()[-1])
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=1, help="generator seed (1: choosing set)")
+    parser.add_argument("--count", type=int, default=96, help="generated scenarios")
+    parser.add_argument("--weights", default="0,0.25,0.5,1.0", help="wall weights, commas")
+    parser.add_argument("--decay", type=float, default=0.1, help="wall_decay_m [m]")
+    parser.add_argument("--jobs", type=int, default=2, help="weights run at once (processes)")
+    parser.add_argument("--quick", action="store_true", help="smoke size (2 scenarios)")
+    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)
+    if args.quick:
+        args.count = 2
+    if args.child is not None:
+        rows = run_weight(args.seed, args.count, args.child, args.decay, args.quick)
+        print(json.dumps(rows))
+        return {}
+    t0 = time.perf_counter()
+    walls = [float(w) for w in args.weights.split(",")]
+    with concurrent.futures.ThreadPoolExecutor(max(1, args.jobs)) as pool:
+        results = list(pool.map(lambda w: run_in_child(args, w), walls))
+    rng = np.random.default_rng(0)
+    summary = {f"{w:g}": summarize(rows, rng) for w, rows in zip(walls, results, strict=True)}
+    report = {
+        "quick": args.quick,
+        "machine": machine(),
+        "seed": args.seed,
+        "scenarios": args.count,
+        "decay_m": args.decay,
+        "summary": summary,
+        "rows": {f"{w:g}": rows for w, rows in zip(walls, results, strict=True)},
+        "wall_s": time.perf_counter() - t0,
+    }
+    print(f"{args.count} scenarios (seed {args.seed}), wall decay {args.decay} m")
+    print(f"{'wall':>6}{'success':>9}{'coll':>6}{'time s':>8}{'min clear':>11}{'p10':>7}")
+    for name, s in summary.items():
+        print(
+            f"{name:>6}{s['success_rate']:>9.3f}{s['collisions']:>6}{s['motion_time_s']:>8.2f}"
+            f"{s['min_clearance_m']:>11.3f}{s['min_clearance_m_p10']:>7.3f}"
+        )
+    write_report(report, args.out, f"wall_study_seed{args.seed}.json")
+    return report
+
+
+if __name__ == "__main__":
+    main()
