@@ -215,6 +215,7 @@ def test_start_in_collision_is_a_collision_at_step_zero():
     episode = run_episode(world, reference, SMALL, DWAWeights.classical(jnp.float64))
     assert int(episode.status) == Status.COLLISION and int(episode.metrics.steps) == 0
     assert bool(episode.metrics.collision) and float(episode.metrics.min_clearance_m) <= 0
+    assert not bool(episode.metrics.disc_collision)  # with the map
     np.testing.assert_array_equal(np.asarray(episode.trace.xy), np.tile(points[0], (200, 1)))
 
 
@@ -232,6 +233,8 @@ def test_metrics_on_a_scripted_trace():
         active=jnp.array([True, True, True, False]),
         tracking_error_m=jnp.array([0.0, 0.5, 1.0, 1.0]),
         clearance_m=jnp.array([0.4, 0.3, 0.2, 0.2]),
+        wall_clearance_m=jnp.array([0.4, 0.3, 0.2, 0.2]),
+        recovery=jnp.array([0, 2, 2, 0], jnp.int32),
     )
     m = episode_metrics(start, 0.5, trace, jnp.int32(Status.OK), _line_reference(), config)
     assert bool(m.success) and int(m.steps) == 3 and float(m.motion_time_s) == 1.5
@@ -250,6 +253,7 @@ def test_metrics_on_a_scripted_trace():
     goal = np.array([4.0, 0.0])
     expected_progress = np.linalg.norm(goal) - np.linalg.norm(np.array([2.0, 1.0]) - goal)
     assert float(m.progress_m) == pytest.approx(expected_progress)
+    assert int(m.recoveries) == 1  # one backup, two steps long
 
 
 def _line_reference():
@@ -310,6 +314,7 @@ def test_a_disc_on_the_start_is_a_collision_at_step_zero():
     episode = _run(prepared)
     assert int(episode.status) == Status.COLLISION and int(episode.metrics.steps) == 0
     assert not np.any(np.asarray(episode.trace.active))
+    assert bool(episode.metrics.disc_collision)  # with the disc, not the map
 
 
 def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():

@@ -48,6 +48,16 @@ class EpisodeConfig:
         the current one when the next is not; 0 steers to the current sub-goal always.
         Sub-goals still switch at ``subgoal_threshold_m``. "waypoints" guidance (the
         conventional pipeline's) tracks each waypoint in turn.
+      max_recoveries: with the hard choice, recovery behaviours (rotate, back up, wait, in
+        turn; `gapjax.episode.recovery`) an episode may run before a stall ends it as
+        STUCK; 0 = none (a stall is STUCK at once, as with the soft choice always).
+      blocked_steps: consecutive steps without an admissible DWA sample that start a
+        recovery behaviour (a stall starts one too).
+      rotate_steps, backup_steps, wait_steps: the step budgets of the three behaviours.
+      backup_speed_m_s: reversing speed of the backup [m/s] (> 0; it reverses even when
+        ``RobotConfig.v_min`` is 0, as nav2's backup behaviour does).
+      crumb_spacing_m: spacing of the breadcrumbs of the driven path that the backup
+        reverses to [m].
     """
 
     robot: RobotConfig = RobotConfig()
@@ -68,10 +78,22 @@ class EpisodeConfig:
     soft: bool = False
     chunk_steps: int = 50
     lookahead_m: float = 2.5
+    max_recoveries: int = 3
+    blocked_steps: int = 10
+    rotate_steps: int = 20
+    backup_steps: int = 20
+    wait_steps: int = 20
+    backup_speed_m_s: float = 0.15
+    crumb_spacing_m: float = 0.25
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
             check.integer(self, name, low=1)
+        for name in ("blocked_steps", "rotate_steps", "backup_steps", "wait_steps"):
+            check.integer(self, name, low=1)
+        check.integer(self, "max_recoveries", low=0)
+        for name in ("backup_speed_m_s", "crumb_spacing_m"):
+            check.number(self, name, positive=True)
         check.integer(self, "max_subgoals", low=self.num_subgoals)
         check.integer(self, "reference_points", low=2)
         for name in ("goal_tolerance_m", "subgoal_threshold_m", "subgoal_spacing_m"):

@@ -13,9 +13,13 @@ position after it (p_-1 the start) and e_k its distance to the reference polylin
 * IAE = sum a_k e_k dt, ITAE = sum a_k t_k e_k dt, ISE = sum a_k e_k^2 dt,
   ITSE = sum a_k t_k e_k^2 dt (the standard definitions; the paper's tables report these as
   differences to its own method's values);
+* disc_collision = a collision with a moving disc: the episode collided while the map's
+  clearance (`Trace.wall_clearance_m`) stayed > 0 (so ``collision and not disc_collision`` is
+  a collision with the map);
 * min_clearance = the smallest clearance of the start and of the positions [m], robot radius
   subtracted (> 0: collision-free at the control instants);
-* progress = |start - goal| - |p_last - goal| [m] (differentiable; the tuning loss).
+* progress = |start - goal| - |p_last - goal| [m] (differentiable; the tuning loss);
+* recoveries = recovery behaviours started (`gapjax.episode.recovery`).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ class Metrics(NamedTuple):
 
     success: jax.Array
     collision: jax.Array
+    disc_collision: jax.Array
     timeout: jax.Array
     steps: jax.Array
     motion_time_s: jax.Array
@@ -50,6 +55,7 @@ class Metrics(NamedTuple):
     itse: jax.Array
     min_clearance_m: jax.Array
     progress_m: jax.Array
+    recoveries: jax.Array
 
 
 def _norm(delta):
@@ -81,10 +87,12 @@ def episode_metrics(
     time = dt * jnp.arange(1, error.shape[0] + 1, dtype=dtype)
     mean_error = jnp.sum(on * error) / jnp.maximum(steps, 1)
     clearance = jnp.where(active, trace.clearance_m, jnp.inf)
+    min_wall_clearance = jnp.min(trace.wall_clearance_m)  # done-masked rows: the last pose
     last_xy = trace.xy[-1]
     return Metrics(
         success=status == Status.OK,
         collision=status == Status.COLLISION,
+        disc_collision=(status == Status.COLLISION) & (min_wall_clearance > 0),
         timeout=status == Status.TIMEOUT,
         steps=steps,
         motion_time_s=steps * jnp.asarray(dt, dtype),
@@ -99,4 +107,12 @@ def episode_metrics(
         itse=jnp.sum(on * time * error**2) * dt,
         min_clearance_m=jnp.minimum(start_clearance_m, jnp.min(clearance)),
         progress_m=_norm(start.xy - reference.goal_xy) - _norm(last_xy - reference.goal_xy),
+        recoveries=_recoveries(trace.recovery),
     )
+
+
+def _recoveries(modes) -> jax.Array:
+    """int32 recovery behaviours started in a trace: steps whose behaviour is not NONE (0)
+    after a step driven by the DWA."""
+    previous = jnp.concatenate([jnp.zeros((1,), modes.dtype), modes[:-1]])
+    return jnp.sum((modes != 0) & (previous == 0), dtype=jnp.int32)

@@ -3,7 +3,10 @@
 Each step: the current guidance sub-goal -> one DWA step (hard choice, or its soft twin; it
 sees the world's moving discs where they are at the step's time and predicts them along its
 arcs) -> the unicycle advances one control period -> collision (with the map or a disc),
-arrival, progress along the reference, sub-goal switch, stuck and time-out checks. Once an
+arrival, progress along the reference, sub-goal switch, recovery, stuck and time-out checks.
+With the hard choice a stall (or a long run of steps without an admissible sample) starts
+the next recovery behaviour (`gapjax.episode.recovery`: rotate, back up, wait), whose
+commands replace the DWA's while it runs; a stall with none left ends the episode. Once an
 episode has ended its state is frozen (done-masking), so every episode of a batch runs the
 same number of steps and `jax.vmap` batches them.
 
@@ -28,11 +31,18 @@ from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.metrics import Metrics, episode_metrics
+from gapjax.episode.recovery import (
+    NONE,
+    RecoveryState,
+    after_step,
+    recovery_command,
+    start_recovery,
+)
 from gapjax.episode.reference import Reference
 from gapjax.local.dwa import dwa_step, soft_command
 from gapjax.local.model import RobotState, advance
 from gapjax.local.weights import DWAWeights
-from gapjax.local.world import LocalWorld, at_time, clearance_now
+from gapjax.local.world import LocalWorld, at_time, clearance_at, clearance_now
 from gapjax.trajectory.guidance import (
     distance_to_polyline,
     next_subgoal_index,
@@ -53,6 +63,9 @@ class Trace(NamedTuple):
       active: (T,) bool, whether the step ran (the episode had not ended before it).
       tracking_error_m: (T,) distance from the position to the reference polyline [m].
       clearance_m: (T,) clearance of the position, robot radius subtracted [m].
+      wall_clearance_m: (T,) the same from the map alone (the moving discs left out).
+      recovery: (T,) int32 the recovery behaviour that drove the step
+        (`gapjax.episode.recovery`: NONE = the DWA's command).
     """
 
     xy: jax.Array
@@ -65,6 +78,8 @@ class Trace(NamedTuple):
     active: jax.Array
     tracking_error_m: jax.Array
     clearance_m: jax.Array
+    wall_clearance_m: jax.Array
+    recovery: jax.Array
 
 
 class Episode(NamedTuple):
@@ -83,6 +98,7 @@ class _Carry(NamedTuple):
     step: jax.Array
     anchor_xy: jax.Array
     anchor_step: jax.Array
+    recovery: RecoveryState
 
 
 def start_state(reference: Reference) -> RobotState:
@@ -131,26 +147,57 @@ def _target(carry: _Carry, world, reference: Reference, config: EpisodeConfig):
     )
 
 
-def _end_status(carry: _Carry, moved_xy, clear, window_over, reference, config: EpisodeConfig):
-    """The episode's status after a step: collision, arrival, stuck (moved less than the stuck
-    distance over a window that is over), time-out or running."""
+def _end_status(carry: _Carry, moved_xy, clear, stuck, reference, config: EpisodeConfig):
+    """The episode's status after a step: collision, arrival, stuck, time-out or running."""
     arrived = jnp.linalg.norm(moved_xy - reference.goal_xy) <= config.goal_tolerance_m
-    still = jnp.linalg.norm(moved_xy - carry.anchor_xy) < config.stuck_distance_m
     status = jnp.where(carry.step + 1 >= config.max_steps, Status.TIMEOUT, Status.RUNNING)
-    status = jnp.where(window_over & still, Status.STUCK, status)
+    status = jnp.where(stuck, Status.STUCK, status)
     status = jnp.where(arrived, Status.OK, status)
     return jnp.where(clear <= 0, Status.COLLISION, status).astype(jnp.int32)
+
+
+def _recovers(config: EpisodeConfig) -> bool:
+    """Whether the loop runs recovery behaviours (the hard choice, with some allowed)."""
+    return not config.soft and config.max_recoveries > 0
+
+
+def _drive(carry: _Carry, subgoal_xy, now, after, weights, config: EpisodeConfig):
+    """(v, w, DWA status, whether a running recovery behaviour is over) of one step: the
+    DWA's command, or the running behaviour's."""
+    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
+    if not _recovers(config):
+        return v, w, dwa_status, jnp.asarray(False)
+
+    def clear_after(state):
+        return clearance_now(after, state.xy) - config.robot.radius_m
+
+    rv, rw, done = recovery_command(carry.recovery, carry.robot, subgoal_xy, clear_after, config)
+    recovering = carry.recovery.mode != NONE
+    return jnp.where(recovering, rv, v), jnp.where(recovering, rw, w), dwa_status, done
+
+
+def _stall(carry: _Carry, moved_xy, dwa_status, done, config: EpisodeConfig):
+    """(recovery state, stuck, whether the stall window ends) after a step: a stall window
+    that is over with the robot still is a stall; with recoveries, `after_step` decides."""
+    window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
+    still = jnp.linalg.norm(moved_xy - carry.anchor_xy) < config.stuck_distance_m
+    stalled = window_over & still
+    if not _recovers(config):
+        return carry.recovery, stalled, window_over
+    blocked = dwa_status == Status.NO_ADMISSIBLE
+    recovery, stuck, restart = after_step(carry.recovery, moved_xy, blocked, done, stalled, config)
+    return recovery, stuck, window_over | restart
 
 
 def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeConfig):
     """One control step (the body of the scan): the new carry and the step's trace row."""
     robot = config.robot
     now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
+    after = at_time(world, (carry.step + 1) * robot.dt)
     target = _target(carry, now, reference, config)
     subgoal_xy = reference.subgoals_xy[target]
-    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
+    v, w, dwa_status, done = _drive(carry, subgoal_xy, now, after, weights, config)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
-    after = at_time(world, (carry.step + 1) * robot.dt)
     clear = clearance_now(after, moved.xy) - robot.radius_m
     progress = path_progress(
         reference.path_xy, reference.arc_m, moved.xy, carry.progress_m, config.progress_window_m
@@ -164,20 +211,23 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         reference.subgoal_arc_m,
         progress,
     )
-    window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
-    status = _end_status(carry, moved.xy, clear, window_over, reference, config)
+    recovery, stuck, new_window = _stall(carry, moved.xy, dwa_status, done, config)
+    status = _end_status(carry, moved.xy, clear, stuck, reference, config)
     new = _Carry(
         robot=moved,
         subgoal=index,
         progress_m=progress,
         status=status,
         step=carry.step + 1,
-        anchor_xy=jnp.where(window_over, moved.xy, carry.anchor_xy),
-        anchor_step=jnp.where(window_over, carry.step + 1, carry.anchor_step),
+        anchor_xy=jnp.where(new_window, moved.xy, carry.anchor_xy),
+        anchor_step=jnp.where(new_window, carry.step + 1, carry.anchor_step),
+        recovery=recovery,
     )
     active = carry.status == Status.RUNNING
     kept = jax.tree.map(lambda a, b: jnp.where(active, a, b), new, carry)
     zero = jnp.zeros_like(v)
+    kept_clear = clearance_now(at_time(world, kept.step * robot.dt), kept.robot.xy)
+    wall_clear = kept_clear if world.discs is None else clearance_at(world, kept.robot.xy)
     row = Trace(
         xy=kept.robot.xy,
         yaw=kept.robot.yaw,
@@ -188,8 +238,9 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         status=kept.status,
         active=active,
         tracking_error_m=distance_to_polyline(reference.path_xy, kept.robot.xy),
-        clearance_m=clearance_now(at_time(world, kept.step * robot.dt), kept.robot.xy)
-        - robot.radius_m,
+        clearance_m=kept_clear - robot.radius_m,
+        wall_clearance_m=wall_clear - robot.radius_m,
+        recovery=jnp.where(active, carry.recovery.mode, NONE).astype(jnp.int32),
     )
     return kept, row
 
@@ -244,6 +295,7 @@ def begin_episode(world: LocalWorld, reference: Reference, config: EpisodeConfig
         step=jnp.int32(0),
         anchor_xy=start.xy,
         anchor_step=jnp.int32(0),
+        recovery=start_recovery(start.xy),
     )
     return carry, start_clearance
 
