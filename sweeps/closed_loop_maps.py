@@ -4,16 +4,20 @@ would").
 Maps: MovingAI's room-32-32-4, maze-32-32-2, random-32-32-20, random-64-64-10 and den312d at
 their full size and 1 m per cell (`gapjax.maps.load_map`); ``--queries`` rows of each map's
 scen file, evenly spaced over its rows (so short and long queries), whose start and goal leave
-room for the default 0.25 m robot. Every query runs the "gap" and the "conventional" pipeline
+room for the robot (``--radius``, default 0.25 m). ``depot`` (in ``--maps``) is the ROS depot
+map (0.05 m cells) with ``--depot-queries`` random pairs of its largest region with 0.3 m of
+clearance, at least 5 m apart (seed 1). Every query runs the "gap" and the "conventional" pipeline
 with the defaults of ``gapjax run`` (`gapjax.app.episode_run.episode_config`: 4,097 samples,
 the step budget from the reference's length), float64, batched per map
 (`gapjax.episode.run_episodes`). ``--field`` and ``--clearance-scale`` set
 `EpisodeConfig.clearance_field` and `DWAConfig.clearance_scale` (for comparisons; unset, the
 library's defaults). Reported per (map, pipeline): arrivals, statuses, median motion time over the
-arrivals. Writes ``sweeps/results/closed_loop_maps.json`` (``--name``).
+arrivals, with a 95% bootstrap interval of the arrival rate over every query; the rows carry
+each episode's smallest clearance and recoveries started. Writes
+``sweeps/results/closed_loop_maps.json`` (``--name``).
 
-Usage: python sweeps/closed_loop_maps.py [--queries N] [--field F] [--clearance-scale S]
-       [--name NAME] [--out DIR]
+Usage: python sweeps/closed_loop_maps.py [--queries N] [--maps A,B] [--radius R]
+       [--depot-queries N] [--field F] [--clearance-scale S] [--name NAME] [--out DIR]
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
+from scipy import ndimage  # noqa: E402
 
 from gapjax.app.episode_run import episode_config, step_budget  # noqa: E402
 from gapjax.core.status import status_name  # noqa: E402
@@ -47,8 +52,29 @@ from gapjax.testing.bench import machine, write_report  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPS = ROOT / "tests" / "data" / "movingai" / "mapf"
+DEPOT = ROOT / "tests" / "data" / "ros" / "depot.yaml"
 NAMES = ("room-32-32-4", "maze-32-32-2", "random-32-32-20", "random-64-64-10", "den312d")
+BOOTSTRAP = 2000
 PIPELINES = ("gap", "conventional")
+
+
+def depot_queries(count: int, robot: RobotConfig, margin_m: float = 0.3, apart_m: float = 5.0):
+    """(grid, pairs): ``count`` random (start, goal) cells of the depot's largest region with
+    ``margin_m`` of clearance, at least ``apart_m`` apart, free for the robot (seed 1)."""
+    grid = load_map(DEPOT)
+    res = float(grid.resolution)
+    blocked = np.asarray(inflate(grid.occupied, robot.radius_m / res))
+    roomy = ndimage.distance_transform_edt(~np.asarray(grid.occupied)) * res > margin_m
+    labels, _ = ndimage.label(roomy & ~blocked)
+    largest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
+    cells = np.argwhere(labels == largest)
+    rng = np.random.default_rng(1)
+    pairs = []
+    while len(pairs) < count:
+        a, b = cells[rng.integers(len(cells), size=2)]
+        if np.linalg.norm(a - b) * res > apart_m:
+            pairs.append((tuple(int(v) for v in a), tuple(int(v) for v in b)))
+    return grid, pairs
 
 
 def queries(name: str, count: int, robot: RobotConfig):
@@ -84,6 +110,7 @@ def run_map(grid, pairs, pipeline: str, config) -> list[dict]:
                 "status": status_name(int(episodes.status[k])),
                 "motion_time_s": float(episodes.metrics.motion_time_s[k]),
                 "min_clearance_m": float(episodes.metrics.min_clearance_m[k]),
+                "recoveries": int(episodes.metrics.recoveries[k]),
             }
         )
     return out
@@ -100,18 +127,29 @@ def summarize(rows: list[dict]) -> dict:
     }
 
 
+def arrival_interval(rows: list[dict], rng) -> list[float]:
+    """95% percentile bootstrap interval of the arrival rate of ``rows``."""
+    arrived = np.array([r["status"] == "OK" for r in rows], float)
+    if not len(arrived):
+        return [float("nan"), float("nan")]
+    means = rng.choice(arrived, (BOOTSTRAP, len(arrived))).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--queries", type=int, default=8, help="queries per map")
     parser.add_argument("--field", default=None, help="EpisodeConfig.clearance_field")
     parser.add_argument("--clearance-scale", default=None, help="DWAConfig.clearance_scale")
-    parser.add_argument("--maps", default=",".join(NAMES))
+    parser.add_argument("--maps", default=",".join(NAMES), help="MovingAI names and/or depot")
+    parser.add_argument("--radius", type=float, default=0.25, help="robot radius [m]")
+    parser.add_argument("--depot-queries", type=int, default=4, help="queries on the depot")
     parser.add_argument("--name", default="closed_loop_maps")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     t0 = time.perf_counter()
-    robot = RobotConfig()
+    robot = RobotConfig(radius_m=args.radius)
     config = episode_config(robot, 4097)
     if args.clearance_scale is not None:
         dwa = dataclasses.replace(config.dwa, clearance_scale=args.clearance_scale)
@@ -122,10 +160,14 @@ def main(argv=None) -> dict:
         "machine": machine(),
         "field": config.clearance_field,
         "clearance_scale": config.dwa.clearance_scale,
+        "radius_m": robot.radius_m,
     }
     report["maps"] = {}
     for name in args.maps.split(","):
-        grid, pairs = queries(name, args.queries, robot)
+        if name == "depot":
+            grid, pairs = depot_queries(args.depot_queries, robot)
+        else:
+            grid, pairs = queries(name, args.queries, robot)
         entry = {}
         for pipeline in PIPELINES:
             rows = run_map(grid, pairs, pipeline, config)
@@ -136,6 +178,11 @@ def main(argv=None) -> dict:
         p: sum(m[p]["summary"]["arrived"] for m in report["maps"].values()) for p in PIPELINES
     }
     report["queries"] = sum(m["gap"]["summary"]["queries"] for m in report["maps"].values())
+    rng = np.random.default_rng(0)
+    report["arrival_ci95"] = {
+        p: arrival_interval([r for m in report["maps"].values() for r in m[p]["rows"]], rng)
+        for p in PIPELINES
+    }
     report["wall_s"] = time.perf_counter() - t0
     print("arrived:", report["total"], "of", report["queries"])
     write_report(report, args.out, f"{args.name}.json")

@@ -1,0 +1,194 @@
+"""Moving discs in the report set: both pipelines on generated narrow-gap scenarios with a disc
+crossing the path, or a disc coming head-on through a gap.
+
+Scenarios: ``--count`` generated ones (`gapjax.maps.generators.narrow_gap_scenarios`, 30 x 30
+cells at 1/3 m; ``--seed 2``, the report set of `paper_hybrid.py`). For each scenario the
+discs are placed once on the gap pipeline's reference (`gapjax.episode.traffic`): "crossing"
+(`crossing_disc`: 0.2 m, 0.5 m/s, across the path at its middle) and "head_on"
+(`head_on_disc`: 0.15 m, 0.3 m/s, toward the robot through the gap nearest the path's middle;
+scenarios without such a gap are left out of that set), and both pipelines drive among the
+same discs, float64, with the default `EpisodeConfig` (recoveries on). Each (traffic,
+pipeline) runs in a child process, ``--jobs`` at a time. Reported per (traffic, pipeline):
+success rate with a 95% bootstrap interval, collisions with the map and with discs,
+statuses, recoveries started, and the mean motion time over arrivals. Writes
+``sweeps/results/traffic_study.json``.
+
+Usage: python sweeps/traffic_study.py [--count N] [--seed S] [--jobs J] [--quick] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import concurrent.futures
+import json
+import pathlib
+import subprocess
+import sys
+import time
+
+from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+
+add_xla_flag(NO_YNN_FUSION)  # before JAX starts its backend: the DWA's gathers fuse
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from gapjax.core.status import status_name  # noqa: E402
+from gapjax.episode import (  # noqa: E402
+    EpisodeConfig,
+    pipeline_weights,
+    prepare_episode,
+    run_in_batches,
+)
+from gapjax.episode.traffic import crossing_disc, head_on_disc  # noqa: E402
+from gapjax.local import DWAConfig, make_discs  # noqa: E402
+from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
+from gapjax.testing.bench import machine, write_report  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+TRAFFIC = ("crossing", "head_on")
+PIPELINES = ("gap", "conventional")
+BATCH = 16
+BOOTSTRAP = 2000
+
+
+def episode_config(quick: bool) -> EpisodeConfig:
+    if quick:
+        return EpisodeConfig(dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=20))
+    return EpisodeConfig()
+
+
+def _ends(scenario):
+    return np.asarray(scenario.start_ij), np.asarray(scenario.goal_ij), float(scenario.start_yaw)
+
+
+def disc_rows(scenario, traffic: str, config: EpisodeConfig):
+    """The scenario's disc row for ``traffic`` (placed on the gap pipeline's reference), or
+    None when the scenario has none (no path, or no gap near the path)."""
+    gap = prepare_episode(scenario.grid, *_ends(scenario), "gap", config)
+    if int(gap.reference.status) != 0:
+        return None
+    if traffic == "crossing":
+        return crossing_disc(gap.reference)
+    return head_on_disc(gap.reference, gap.world.gap_center_xy, gap.world.gap_valid)
+
+
+def run_cell(seed: int, count: int, traffic: str, pipeline: str, quick: bool) -> dict:
+    """{scenario index: row} of one (traffic, pipeline)."""
+    config = episode_config(quick)
+    names, prepared = [], []
+    for k, scenario in enumerate(narrow_gap_scenarios(seed, count)):
+        row = disc_rows(scenario, traffic, config)
+        if row is None:
+            continue
+        discs = make_discs([row])
+        names.append(k)
+        prepared.append(
+            prepare_episode(scenario.grid, *_ends(scenario), pipeline, config, discs=discs)
+        )
+    weights = pipeline_weights(pipeline, jnp.result_type(float))
+    rows = {}
+    for k, episode in zip(names, run_in_batches(prepared, weights, BATCH), strict=True):
+        m = episode.metrics
+        rows[str(k)] = {
+            "status": status_name(episode.status),
+            "success": bool(m.success),
+            "collision": bool(m.collision),
+            "disc_collision": bool(m.disc_collision),
+            "recoveries": int(m.recoveries),
+            "motion_time_s": float(m.motion_time_s),
+            "min_clearance_m": float(m.min_clearance_m),
+        }
+    return rows
+
+
+def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
+    """95% percentile bootstrap interval of the mean."""
+    if len(values) == 0:
+        return [float("nan"), float("nan")]
+    means = rng.choice(values, (BOOTSTRAP, len(values))).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def summarize(rows: dict, rng) -> dict:
+    values = list(rows.values())
+    success = np.array([r["success"] for r in values], float)
+    arrived = [r["motion_time_s"] for r in values if r["success"]]
+    disc = sum(r["disc_collision"] for r in values)
+    return {
+        "scenarios": len(values),
+        "success_rate": float(success.mean()) if len(values) else float("nan"),
+        "success_ci95": bootstrap_mean(success, rng),
+        "wall_collisions": int(sum(r["collision"] for r in values) - disc),
+        "disc_collisions": int(disc),
+        "statuses": dict(collections.Counter(r["status"] for r in values)),
+        "recoveries": int(sum(r["recoveries"] for r in values)),
+        "motion_time_s": float(np.mean(arrived)) if arrived else float("nan"),
+    }
+
+
+def run_in_child(args, traffic: str, pipeline: str) -> dict:
+    argv = [sys.executable, __file__, "--child", f"{traffic}:{pipeline}"]
+    argv += ["--seed", str(args.seed), "--count", str(args.count)]
+    argv += ["--quick"] if args.quick else []
+    child = subprocess.run(argv, capture_output=True, text=True)
+    if child.returncode != 0:
+        raise RuntimeError(f"{traffic}:{pipeline} failed:\n{child.stderr[-3000:]}")
+    return json.loads(child.stdout.splitlines()[-1])
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--count", type=int, default=200, help="generated scenarios")
+    parser.add_argument("--seed", type=int, default=2, help="generator seed (2: report set)")
+    parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
+    parser.add_argument("--quick", action="store_true", help="smoke size (2 scenarios)")
+    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    jax.config.update("jax_enable_x64", True)
+    if args.quick:
+        args.count = 2
+    if args.child:
+        traffic, pipeline = args.child.split(":")
+        print(json.dumps(run_cell(args.seed, args.count, traffic, pipeline, args.quick)))
+        return {}
+    t0 = time.perf_counter()
+    config = episode_config(args.quick)
+    cells = [(t, p) for t in TRAFFIC for p in PIPELINES]
+    with concurrent.futures.ThreadPoolExecutor(max(1, args.jobs)) as pool:
+        results = list(pool.map(lambda cell: run_in_child(args, *cell), cells))
+    rng = np.random.default_rng(0)
+    summary = collections.defaultdict(dict)
+    rows = collections.defaultdict(dict)
+    for (traffic, pipeline), cell_rows in zip(cells, results, strict=True):
+        summary[traffic][pipeline] = summarize(cell_rows, rng)
+        rows[traffic][pipeline] = cell_rows
+    report = {
+        "quick": args.quick,
+        "machine": machine(),
+        "seed": args.seed,
+        "scenarios": args.count,
+        "config": {"samples": config.dwa.num_samples, "max_steps": config.max_steps},
+        "summary": summary,
+        "rows": rows,
+        "wall_s": time.perf_counter() - t0,
+    }
+    print(f"{args.count} scenarios (seed {args.seed})")
+    print(f"{'traffic':<10}{'pipeline':<14}{'n':>5}{'success':>9}{'95% CI':>15}{'wall':>6}")
+    for traffic, by_pipeline in summary.items():
+        for pipeline, s in by_pipeline.items():
+            ci = "[{:.2f}, {:.2f}]".format(*s["success_ci95"])
+            print(
+                f"{traffic:<10}{pipeline:<14}{s['scenarios']:>5}{s['success_rate']:>9.3f}"
+                f"{ci:>15}{s['wall_collisions']:>6}  discs {s['disc_collisions']}"
+                f"  recoveries {s['recoveries']}  {s['statuses']}"
+            )
+    write_report(report, args.out, "traffic_study.json")
+    return report
+
+
+if __name__ == "__main__":
+    main()
