@@ -46,7 +46,7 @@ from gapjax.episode import (  # noqa: E402
     run_episodes,
     stack_episodes,  # noqa: E402
 )
-from gapjax.local import RobotConfig  # noqa: E402
+from gapjax.local import DWAConfig, RobotConfig  # noqa: E402
 from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
 from gapjax.testing.bench import machine, write_report  # noqa: E402
 
@@ -58,12 +58,17 @@ BOOTSTRAP = 2000
 PIPELINES = ("gap", "conventional")
 
 
+def keep_m(robot: RobotConfig) -> float:
+    """The clearance the closed loop's global half keeps [m]: radius plus the DWA's margin."""
+    return robot.radius_m + DWAConfig().margin_m
+
+
 def depot_queries(count: int, robot: RobotConfig, margin_m: float = 0.3, apart_m: float = 5.0):
     """(grid, pairs): ``count`` random (start, goal) cells of the depot's largest region with
     ``margin_m`` of clearance, at least ``apart_m`` apart, free for the robot (seed 1)."""
     grid = load_map(DEPOT)
     res = float(grid.resolution)
-    blocked = np.asarray(inflate(grid.occupied, robot.radius_m / res))
+    blocked = np.asarray(inflate(grid.occupied, keep_m(robot) / res))
     roomy = ndimage.distance_transform_edt(~np.asarray(grid.occupied)) * res > margin_m
     labels, _ = ndimage.label(roomy & ~blocked)
     largest = np.argmax(np.bincount(labels.ravel())[1:]) + 1
@@ -82,7 +87,7 @@ def queries(name: str, count: int, robot: RobotConfig):
     when both ends leave room for the robot."""
     grid = load_map(MAPS / f"{name}.map")
     scen = load_scen(MAPS / f"{name}-random-1.scen", grid.occupied.shape)
-    blocked = np.asarray(inflate(grid.occupied, robot.radius_m / float(grid.resolution)))
+    blocked = np.asarray(inflate(grid.occupied, keep_m(robot) / float(grid.resolution)))
     rows = []
     for k in np.linspace(0, len(scen.start_xy) - 1, 4 * count).astype(int):
         start = (int(scen.start_xy[k, 1]), int(scen.start_xy[k, 0]))

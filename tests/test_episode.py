@@ -11,12 +11,14 @@ from helpers import run_python
 from gapjax.core.status import Status
 from gapjax.episode import (
     EpisodeConfig,
+    PipelineConfig,
     Trace,
     episode_metrics,
     make_reference,
     pad_world,
     pipeline_config,
     pipeline_weights,
+    plan_global,
     prepare_episode,
     run_episode,
     run_episodes,
@@ -356,3 +358,24 @@ def test_vmap_over_worlds_with_and_without_discs_equals_loop(corridor_episode):
         alone = _run(prepared)
         np.testing.assert_array_equal(np.asarray(batch.trace.xy[k]), np.asarray(alone.trace.xy))
         assert int(batch.status[k]) == int(alone.status)
+
+
+def test_the_global_half_keeps_the_dwa_margin_beyond_the_radius():
+    """`prepare_episode` plans with the DWA's margin: the plan equals that of a robot larger
+    by the margin, and a door the robot fits by less than two margins is closed to it."""
+    occupied = np.zeros((15, 21), bool)
+    occupied[:, 10] = True
+    occupied[6:9, 10] = False  # a 0.6 m door at 0.2 m cells
+    grid = make_grid(occupied, 0.2)
+    robot = RobotConfig(radius_m=0.29)  # fits by 2 cm: 1 cm a side, not more
+    wide = dataclasses.replace(SMALL, robot=robot)
+    plain = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=robot))
+    assert int(plain.path.search.status) == Status.OK
+    margin = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=robot, margin_m=0.011))
+    assert int(margin.path.search.status) == Status.NO_PATH
+    larger = RobotConfig(radius_m=0.29 + 0.011)
+    bigger = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=larger))
+    assert int(bigger.path.search.status) == Status.NO_PATH
+    prepared = prepare_episode(grid, (7, 2), (7, 18), 0.0, "gap", wide)
+    assert wide.dwa.margin_m == 0.01 and int(prepared.reference.status) == Status.OK
+    np.testing.assert_array_equal(prepared.plan.waypoints_ij(), plain.waypoints_ij())

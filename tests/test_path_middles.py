@@ -89,6 +89,12 @@ def _check_against_reference(radius, configs):
             )
             k = int(got.count)
             assert [tuple(p) for p in np.asarray(got.waypoints_ij)[:k].tolist()] == want, config
+            if radius:  # every segment keeps the radius, and the slack unless it is one step
+                points = np.asarray(got.waypoints_ij)[:k]
+                for a, b in zip(points[:-1], points[1:], strict=True):
+                    step = np.abs(b - a).max() <= 1
+                    keep = radius + (0.0 if step else config.sight_slack)
+                    assert keeps_reference(occ, a, b, keep), (config, a, b)
 
 
 def test_middle_moves_the_crossing_to_the_door_middle():

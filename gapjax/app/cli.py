@@ -329,19 +329,22 @@ def _run_goal(grid, text: str, world: bool) -> np.ndarray:
     return np.asarray(world_to_cell(grid, _position_m(grid, x, y, world, "--goal")))
 
 
-def _check_room(grid, cell_ij, robot, flag: str, text: str) -> None:
-    """The robot fits at the cell: not on an obstacle, not within its radius of one."""
+def _check_room(grid, cell_ij, robot, flag: str, text: str, margin_m: float = 0.0) -> None:
+    """The robot fits at the cell: not on an obstacle, not within its radius (plus the
+    local planner's margin) of one."""
     from gapjax.maps.grid import inflate
 
     occupied = np.asarray(grid.occupied)
     if occupied[tuple(cell_ij)]:
         raise CliError(f"{flag} {text} is on an obstacle cell")
     resolution = float(grid.resolution)
-    if np.asarray(inflate(occupied, robot.radius_m / resolution))[tuple(cell_ij)]:
+    keep_m = robot.radius_m + margin_m
+    if np.asarray(inflate(occupied, keep_m / resolution))[tuple(cell_ij)]:
+        margin = f" plus the DWA's {margin_m:g} m margin" if margin_m > 0 else ""
         raise CliError(
-            f"{flag} {text} is within the robot radius ({robot.radius_m:g} m) of an obstacle "
-            f"(the distance from the cell's centre to the nearest obstacle cell is less than "
-            f"the radius)"
+            f"{flag} {text} is within the robot radius ({robot.radius_m:g} m){margin} of an "
+            f"obstacle (the distance from the cell's centre to the nearest obstacle cell is "
+            f"less than {keep_m:g} m)"
         )
 
 
@@ -374,10 +377,10 @@ def cmd_run(args) -> None:
     robot = _robot(args)
     start_ij, yaw = _run_start(grid, args.start, args.world)
     goal_ij = _run_goal(grid, args.goal, args.world)
-    _check_room(grid, start_ij, robot, "--start", args.start)
-    _check_room(grid, goal_ij, robot, "--goal", args.goal)
-    weights = _weights(args)
     config = episode_config(robot, args.samples, args.max_steps)
+    _check_room(grid, start_ij, robot, "--start", args.start, config.dwa.margin_m)
+    _check_room(grid, goal_ij, robot, "--goal", args.goal, config.dwa.margin_m)
+    weights = _weights(args)
     discs = _discs(args.disc or [])
     report = run_report(
         grid,

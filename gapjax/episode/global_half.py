@@ -177,6 +177,9 @@ class PipelineConfig:
         unless set explicitly).
       search: search settings; None = `gapjax.search.default_config` for the map.
       prune: pruning settings.
+      margin_m: clearance beyond the robot radius that search, pruning and corridors keep
+        [m]: the closed loop sets the DWA's `DWAConfig.margin_m`, so that the plan passes
+        only where the local planner admits the robot.
     """
 
     pipeline: str = "gap"
@@ -184,9 +187,16 @@ class PipelineConfig:
     trajectory: TrajectoryConfig | None = None
     search: AStarConfig | None = None
     prune: PruneConfig = PruneConfig()
+    margin_m: float = 0.0
 
     def __post_init__(self):
         check.one_of(self, "pipeline", tuple(PIPELINES))
+        check.number(self, "margin_m", low=0)
+
+    @property
+    def keep_m(self) -> float:
+        """The clearance the global half keeps from obstacles [m]: radius plus margin."""
+        return self.robot.radius_m + self.margin_m
 
     @property
     def planner(self) -> str:
@@ -246,13 +256,13 @@ def fit_waypoints(grid: Grid, waypoints_ij, config: PipelineConfig) -> Trajector
     if len(waypoints_ij) < 2:
         return None
     waypoints_world = cell_to_world(grid, waypoints_ij)
-    return fit_trajectory(waypoints_world, config.trajectory_config(), grid, config.robot.radius_m)
+    return fit_trajectory(waypoints_world, config.trajectory_config(), grid, config.keep_m)
 
 
 def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> GlobalPlan:
     """Gap map -> A* -> pruning -> trajectory for one query (each stage is jitted; the
     corridor QP is eager). Start and goal must be free cells inside the grid."""
-    radius_cells = config.robot.radius_m / float(grid.resolution)
+    radius_cells = config.keep_m / float(grid.resolution)
     gapmap = guide = None
     if config.uses_gaps:
         gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))

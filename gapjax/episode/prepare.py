@@ -95,7 +95,8 @@ def prepare_episode(
     """
     part = parts(pipeline)
     config = pipeline_config(pipeline, config or EpisodeConfig())
-    plan = plan_global(grid, start_ij, goal_ij, PipelineConfig(pipeline, robot=config.robot))
+    global_config = PipelineConfig(pipeline, robot=config.robot, margin_m=config.dwa.margin_m)
+    plan = plan_global(grid, start_ij, goal_ij, global_config)
     qp_s = plan.trajectory.qp_time_s if plan.trajectory is not None else 0.0
     global_s = plan.time_s + qp_s
     gapmap = plan.gapmap if part.local == "gap" else None

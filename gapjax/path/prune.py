@@ -59,9 +59,15 @@ class PruneConfig:
         themselves (a waypoint goes when its neighbours see each other), as
         `simplify_line_of_sight` does over the grid path.
       keep_clearance: robot radius [cells]: a segment counts as in sight only if every point
-        of it also lies farther than this from every obstacle cell's square of the
-        un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs ``obstacles``); None:
-        the inflated grid's cells alone decide. Static (one program per radius).
+        of it also lies at least this plus ``sight_slack`` from every obstacle cell's square
+        of the un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs
+        ``obstacles``); None: the inflated grid's cells alone decide. Static (one program
+        per radius).
+      sight_slack: with ``keep_clearance``, the clearance beyond it [cells] that a segment
+        longer than one grid step needs (a step between neighbours free on the exactly
+        inflated grid keeps the radius, `gapjax.maps.inflate`, and needs none): the
+        trajectory's corridor boxes around a segment that keeps the radius by nothing
+        cannot keep it (docs/decisions.md, "Exact disc inflation").
     """
 
     capacity: int | None = None
@@ -70,6 +76,7 @@ class PruneConfig:
     walk: str = "farthest"
     smooth: bool = True
     keep_clearance: float | None = None
+    sight_slack: float = 0.25
 
     def __post_init__(self):
         check.integer(self, "capacity", low=2, optional=True)
@@ -78,6 +85,7 @@ class PruneConfig:
         check.one_of(self, "walk", WALKS)
         if self.keep_clearance is not None:
             check.number(self, "keep_clearance", low=0)
+        check.number(self, "sight_slack", low=0)
 
 
 def with_clearance(config: PruneConfig, radius_cells: float) -> PruneConfig:
@@ -115,12 +123,15 @@ class _Sight(NamedTuple):
     inflated: jax.Array
     obstacles: jax.Array | None
     radius: float | None
+    slack: float = 0.0
 
     def keeps(self, a_ij, b_ij) -> jax.Array:
-        """Whether the segment a -> b keeps the radius (True without one)."""
+        """Whether the segment a -> b keeps the radius, plus the slack unless it is one grid
+        step (True without a radius)."""
         if self.radius is None:
             return jnp.asarray(True)
-        return segment_keeps(self.obstacles, a_ij, b_ij, self.radius)
+        step = jnp.max(jnp.abs(jnp.asarray(b_ij) - jnp.asarray(a_ij))) <= 1
+        return step | segment_keeps(self.obstacles, a_ij, b_ij, self.radius + self.slack)
 
 
 def _sight(occupied, obstacles, config: PruneConfig) -> _Sight:
@@ -129,7 +140,8 @@ def _sight(occupied, obstacles, config: PruneConfig) -> _Sight:
         return _Sight(occupied, None, None)
     if obstacles is None:
         raise ValueError("PruneConfig.keep_clearance needs the un-inflated grid (obstacles=...)")
-    return _Sight(occupied, jnp.asarray(obstacles, bool), float(config.keep_clearance))
+    radius = float(config.keep_clearance)
+    return _Sight(occupied, jnp.asarray(obstacles, bool), radius, float(config.sight_slack))
 
 
 class PrunedPath(NamedTuple):

@@ -75,11 +75,13 @@ def keeps_reference(obstacles, a, b, radius: float) -> bool:
     return all(d >= radius and d > 0 for d in distances)
 
 
-def _sight(inflated, obstacles, radius):
+def _sight(inflated, obstacles, radius, slack=0.0):
     def sees(a, b):
         if not los_reference(inflated, tuple(a), tuple(b)):
             return False
-        return radius is None or keeps_reference(obstacles, a, b, radius)
+        if radius is None or max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= 1:
+            return True
+        return keeps_reference(obstacles, a, b, radius + slack)
 
     return sees
 
@@ -142,7 +144,7 @@ def walk_reference(path, candidate, sees, walk: str):
 
 def prune_reference(inflated, path, gap_mask, config, crossings=None, obstacles=None):
     """Waypoints of `gapjax.path.prune_path` by plain loops (``path``: the valid cells)."""
-    sees = _sight(np.asarray(inflated), obstacles, config.keep_clearance)
+    sees = _sight(np.asarray(inflated), obstacles, config.keep_clearance, config.sight_slack)
     path = [tuple(int(v) for v in p) for p in path]
     if config.gap_points == "middle":
         path, candidate = crossing_reference(path, *crossings, np.asarray(inflated), sees)
