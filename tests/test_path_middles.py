@@ -89,11 +89,12 @@ def _check_against_reference(radius, configs):
             )
             k = int(got.count)
             assert [tuple(p) for p in np.asarray(got.waypoints_ij)[:k].tolist()] == want, config
-            if radius:  # every segment keeps the radius, and the slack unless it is one step
+            if radius:  # every segment keeps the radius, slanted ones the slack too
                 points = np.asarray(got.waypoints_ij)[:k]
                 for a, b in zip(points[:-1], points[1:], strict=True):
-                    step = np.abs(b - a).max() <= 1
-                    keep = radius + (0.0 if step else config.sight_slack)
+                    delta = np.abs(b - a)
+                    exempt = delta.max() <= 1 or delta.min() == 0
+                    keep = radius + (0.0 if exempt else config.sight_slack)
                     assert keeps_reference(occ, a, b, keep), (config, a, b)
 
 

@@ -63,11 +63,12 @@ class PruneConfig:
         of the un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs
         ``obstacles``); None: the inflated grid's cells alone decide. Static (one program
         per radius).
-      sight_slack: with ``keep_clearance``, the clearance beyond it [cells] that a segment
-        longer than one grid step needs (a step between neighbours free on the exactly
-        inflated grid keeps the radius, `gapjax.maps.inflate`, and needs none): the
-        trajectory's corridor boxes around a segment that keeps the radius by nothing
-        cannot keep it (docs/decisions.md, "Exact disc inflation").
+      sight_slack: with ``keep_clearance``, the clearance beyond it [cells] that a slanted
+        segment longer than one grid step needs: the trajectory's axis-aligned corridor boxes
+        around a slanted segment that keeps the radius by nothing cannot keep it
+        (docs/decisions.md, "Exact disc inflation"). A step between neighbours free on the
+        exactly inflated grid (`gapjax.maps.inflate`) and a segment along a row or column
+        need none.
     """
 
     capacity: int | None = None
@@ -127,11 +128,16 @@ class _Sight(NamedTuple):
 
     def keeps(self, a_ij, b_ij) -> jax.Array:
         """Whether the segment a -> b keeps the radius, plus the slack unless it is one grid
-        step (True without a radius)."""
+        step or runs along a row or column (True without a radius)."""
         if self.radius is None:
             return jnp.asarray(True)
-        step = jnp.max(jnp.abs(jnp.asarray(b_ij) - jnp.asarray(a_ij))) <= 1
-        return step | segment_keeps(self.obstacles, a_ij, b_ij, self.radius + self.slack)
+        delta = jnp.abs(jnp.asarray(b_ij) - jnp.asarray(a_ij))
+        exempt = (jnp.max(delta) <= 1) | (jnp.min(delta) == 0)  # one step, or along an axis
+        return jax.lax.cond(
+            exempt,
+            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius),
+            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius + self.slack),
+        )
 
 
 def _sight(occupied, obstacles, config: PruneConfig) -> _Sight:

@@ -79,9 +79,11 @@ def _sight(inflated, obstacles, radius, slack=0.0):
     def sees(a, b):
         if not los_reference(inflated, tuple(a), tuple(b)):
             return False
-        if radius is None or max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= 1:
+        if radius is None:
             return True
-        return keeps_reference(obstacles, a, b, radius + slack)
+        d_row, d_col = abs(a[0] - b[0]), abs(a[1] - b[1])
+        exempt = max(d_row, d_col) <= 1 or min(d_row, d_col) == 0  # one step, or an axis
+        return keeps_reference(obstacles, a, b, radius if exempt else radius + slack)
 
     return sees
 
