@@ -369,13 +369,15 @@ def test_the_global_half_keeps_the_dwa_margin_beyond_the_radius():
     grid = make_grid(occupied, 0.2)
     robot = RobotConfig(radius_m=0.29)  # fits by 2 cm: 1 cm a side, not more
     wide = dataclasses.replace(SMALL, robot=robot)
-    plain = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=robot))
+    plain = plan_global(grid, (7, 2), (7, 18), PipelineConfig("conventional", robot=robot))
     assert int(plain.path.search.status) == Status.OK
-    margin = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=robot, margin_m=0.011))
+    margin = plan_global(
+        grid, (7, 2), (7, 18), PipelineConfig("conventional", robot=robot, margin_m=0.011)
+    )
     assert int(margin.path.search.status) == Status.NO_PATH
     larger = RobotConfig(radius_m=0.29 + 0.011)
-    bigger = plan_global(grid, (7, 2), (7, 18), PipelineConfig("gap", robot=larger))
+    bigger = plan_global(grid, (7, 2), (7, 18), PipelineConfig("conventional", robot=larger))
     assert int(bigger.path.search.status) == Status.NO_PATH
-    prepared = prepare_episode(grid, (7, 2), (7, 18), 0.0, "gap", wide)
+    prepared = prepare_episode(grid, (7, 2), (7, 18), 0.0, "conventional", wide)
     assert wide.dwa.margin_m == 0.01 and int(prepared.reference.status) == Status.OK
     np.testing.assert_array_equal(prepared.plan.waypoints_ij(), plain.waypoints_ij())
