@@ -1,4 +1,4 @@
-"""The ``gapjax`` command line (contract in the README, "Command line").
+"""The ``gapjax`` command line (contract in docs/command_line.md).
 
 Bad input ends with exit status 2 and one line ``gapjax: error: ...``; no traceback and no
 partial output file.
@@ -542,7 +542,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     dwa.add_argument("--world", action="store_true", help="--pose/--subgoal positions are metres")
     dwa.add_argument("--pipeline", choices=("gap", "conventional"), default="gap")
-    dwa.add_argument("--weights", type=pathlib.Path, help="weights file (JSON, see the README)")
+    dwa.add_argument(
+        "--weights", type=pathlib.Path, help="weights file (JSON, see docs/command_line.md)"
+    )
     dwa.add_argument(
         "--samples", type=_positive_int, default=4097, help="arcs scored (default 4097)"
     )
@@ -558,7 +560,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--goal", required=True, help="X,Y: goal cell (or metres with --world)")
     run.add_argument("--world", action="store_true", help="--start/--goal positions are metres")
     run.add_argument("--pipeline", choices=("gap", "conventional"), default="gap")
-    run.add_argument("--weights", type=pathlib.Path, help="weights file (JSON, see the README)")
+    run.add_argument(
+        "--weights", type=pathlib.Path, help="weights file (JSON, see docs/command_line.md)"
+    )
     run.add_argument(
         "--samples", type=_positive_int, default=4097, help="DWA arcs per step (default 4097)"
     )

@@ -2,8 +2,8 @@
 
 A ``gapjax`` command compiles its programs once per (shapes, static settings); with the cache
 on, a later call that needs the same programs loads them from disk instead. The command line
-turns it on unless ``--no-cache`` is given; the library never does (see the README,
-"Compilation cache", for turning it on in a script or notebook).
+turns it on unless ``--no-cache`` is given; the library never does (see docs/command_line.md,
+"Start-up and the compilation cache", for turning it on in a script or notebook).
 
 The folder is ``$GAPJAX_JAX_CACHE`` when that is set (an empty value turns the cache off),
 else JAX's own ``JAX_COMPILATION_CACHE_DIR`` when that is set, else
