@@ -48,13 +48,12 @@ from gapjax.episode import (  # noqa: E402
 )
 from gapjax.local import DWAConfig, RobotConfig  # noqa: E402
 from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import bootstrap_interval, machine, write_report  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPS = ROOT / "tests" / "data" / "movingai" / "mapf"
 DEPOT = ROOT / "tests" / "data" / "ros" / "depot.yaml"
 NAMES = ("room-32-32-4", "maze-32-32-2", "random-32-32-20", "random-64-64-10", "den312d")
-BOOTSTRAP = 2000
 PIPELINES = ("gap", "conventional")
 
 
@@ -132,15 +131,6 @@ def summarize(rows: list[dict]) -> dict:
     }
 
 
-def arrival_interval(rows: list[dict], rng) -> list[float]:
-    """95% percentile bootstrap interval of the arrival rate of ``rows``."""
-    arrived = np.array([r["status"] == "OK" for r in rows], float)
-    if not len(arrived):
-        return [float("nan"), float("nan")]
-    means = rng.choice(arrived, (BOOTSTRAP, len(arrived))).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
-
-
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--queries", type=int, default=8, help="queries per map")
@@ -185,7 +175,9 @@ def main(argv=None) -> dict:
     report["queries"] = sum(m["gap"]["summary"]["queries"] for m in report["maps"].values())
     rng = np.random.default_rng(0)
     report["arrival_ci95"] = {
-        p: arrival_interval([r for m in report["maps"].values() for r in m[p]["rows"]], rng)
+        p: bootstrap_interval(
+            [r["status"] == "OK" for m in report["maps"].values() for r in m[p]["rows"]], rng
+        )
         for p in PIPELINES
     }
     report["wall_s"] = time.perf_counter() - t0

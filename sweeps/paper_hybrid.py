@@ -30,7 +30,6 @@ import collections
 import concurrent.futures
 import json
 import pathlib
-import subprocess
 import sys
 import time
 
@@ -54,12 +53,16 @@ from gapjax.episode import (  # noqa: E402
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
 from gapjax.maps.scenarios import paper_scenario  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    bootstrap_interval,
+    machine,
+    run_json_child,
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 METRICS = ("motion_time_s", "path_length_m", "avg_curvature", "tracking_error_m")
 BATCH = 16
-BOOTSTRAP = 2000
 
 
 def scenarios(count: int, seed: int) -> dict[str, object]:
@@ -107,19 +110,8 @@ def _child_args(args, pipeline: str) -> list[str]:
 def run_in_child(args, pipeline: str) -> tuple[dict, dict]:
     """`run_pipeline` in a fresh child process (each compiles its own programs: one process
     accumulating every pipeline's programs ran out of memory maps), its rows and timing."""
-    child = subprocess.run(_child_args(args, pipeline), capture_output=True, text=True)
-    if child.returncode != 0:
-        raise RuntimeError(f"{pipeline} failed:\n{child.stderr[-3000:]}")
-    result = json.loads(child.stdout.splitlines()[-1])
+    result = run_json_child(_child_args(args, pipeline), pipeline)
     return result["rows"], result["timing"]
-
-
-def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
-    """95% percentile bootstrap interval of the mean."""
-    if len(values) == 0:
-        return [float("nan"), float("nan")]
-    means = rng.choice(values, (BOOTSTRAP, len(values))).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
 def summarize(rows: dict, baseline: dict | None, rng) -> dict:
@@ -129,7 +121,7 @@ def summarize(rows: dict, baseline: dict | None, rng) -> dict:
     out = {
         "scenarios": len(names),
         "success_rate": float(success.mean()) if len(names) else float("nan"),
-        "success_ci95": bootstrap_mean(success, rng),
+        "success_ci95": bootstrap_interval(success, rng),
         "collisions": int(sum(rows[n]["collision"] for n in names)),
         "statuses": dict(collections.Counter(rows[n]["status"] for n in names)),
     }
@@ -145,7 +137,7 @@ def summarize(rows: dict, baseline: dict | None, rng) -> dict:
             theirs = np.array([baseline[n][metric] for n in both])
             diff = ours - theirs
             out[f"{metric}_diff"] = float(diff.mean()) if len(both) else float("nan")
-            out[f"{metric}_diff_ci95"] = bootstrap_mean(diff, rng)
+            out[f"{metric}_diff_ci95"] = bootstrap_interval(diff, rng)
             out[f"{metric}_diff_pct"] = (
                 float(100 * diff.sum() / theirs.sum()) if len(both) else float("nan")
             )

@@ -23,7 +23,6 @@ import collections
 import concurrent.futures
 import json
 import pathlib
-import subprocess
 import sys
 import time
 
@@ -45,13 +44,17 @@ from gapjax.episode import (  # noqa: E402
 from gapjax.episode.traffic import crossing_disc, head_on_disc  # noqa: E402
 from gapjax.local import DWAConfig, make_discs  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    bootstrap_interval,
+    machine,
+    run_json_child,
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TRAFFIC = ("crossing", "head_on")
 PIPELINES = ("gap", "conventional")
 BATCH = 16
-BOOTSTRAP = 2000
 
 
 def episode_config(quick: bool) -> EpisodeConfig:
@@ -104,14 +107,6 @@ def run_cell(seed: int, count: int, traffic: str, pipeline: str, quick: bool) ->
     return rows
 
 
-def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
-    """95% percentile bootstrap interval of the mean."""
-    if len(values) == 0:
-        return [float("nan"), float("nan")]
-    means = rng.choice(values, (BOOTSTRAP, len(values))).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
-
-
 def summarize(rows: dict, rng) -> dict:
     values = list(rows.values())
     success = np.array([r["success"] for r in values], float)
@@ -120,7 +115,7 @@ def summarize(rows: dict, rng) -> dict:
     return {
         "scenarios": len(values),
         "success_rate": float(success.mean()) if len(values) else float("nan"),
-        "success_ci95": bootstrap_mean(success, rng),
+        "success_ci95": bootstrap_interval(success, rng),
         "wall_collisions": int(sum(r["collision"] for r in values) - disc),
         "disc_collisions": int(disc),
         "statuses": dict(collections.Counter(r["status"] for r in values)),
@@ -133,10 +128,7 @@ def run_in_child(args, traffic: str, pipeline: str) -> dict:
     argv = [sys.executable, __file__, "--child", f"{traffic}:{pipeline}"]
     argv += ["--seed", str(args.seed), "--count", str(args.count)]
     argv += ["--quick"] if args.quick else []
-    child = subprocess.run(argv, capture_output=True, text=True)
-    if child.returncode != 0:
-        raise RuntimeError(f"{traffic}:{pipeline} failed:\n{child.stderr[-3000:]}")
-    return json.loads(child.stdout.splitlines()[-1])
+    return run_json_child(argv, f"{traffic}:{pipeline}")
 
 
 def main(argv=None) -> dict:

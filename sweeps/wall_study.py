@@ -22,7 +22,6 @@ import concurrent.futures
 import dataclasses
 import json
 import pathlib
-import subprocess
 import sys
 import time
 
@@ -38,11 +37,15 @@ from gapjax.core.status import status_name  # noqa: E402
 from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_in_batches  # noqa: E402
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    bootstrap_interval,
+    machine,
+    run_json_child,
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BATCH = 16
-BOOTSTRAP = 2000
 
 
 def episode_config(decay_m: float, quick: bool) -> EpisodeConfig:
@@ -79,21 +82,13 @@ def run_weight(seed: int, count: int, wall: float, decay_m: float, quick: bool) 
     return rows
 
 
-def bootstrap_mean(values: np.ndarray, rng) -> list[float]:
-    """95% percentile bootstrap interval of the mean."""
-    if len(values) == 0:
-        return [float("nan"), float("nan")]
-    means = rng.choice(values, (BOOTSTRAP, len(values))).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
-
-
 def summarize(rows: list[dict], rng) -> dict:
     success = np.array([r["success"] for r in rows], float)
     solved = [r for r in rows if r["success"]]
     clearance = np.array([r["min_clearance_m"] for r in solved])
     return {
         "success_rate": float(success.mean()),
-        "success_ci95": bootstrap_mean(success, rng),
+        "success_ci95": bootstrap_interval(success, rng),
         "collisions": int(sum(r["collision"] for r in rows)),
         "statuses": dict(collections.Counter(r["status"] for r in rows)),
         "motion_time_s": float(np.mean([r["motion_time_s"] for r in solved])),
@@ -108,10 +103,7 @@ def run_in_child(args, wall: float) -> list[dict]:
     argv = [sys.executable, __file__, "--child", str(wall), "--seed", str(args.seed)]
     argv += ["--count", str(args.count), "--decay", str(args.decay)]
     argv += ["--quick"] if args.quick else []
-    child = subprocess.run(argv, capture_output=True, text=True)
-    if child.returncode != 0:
-        raise RuntimeError(f"wall weight {wall} failed:\n{child.stderr[-3000:]}")
-    return json.loads(child.stdout.splitlines()[-1])
+    return run_json_child(argv, f"wall weight {wall}")
 
 
 def main(argv=None) -> dict:

@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import json
 import pathlib
+import subprocess
+
+import numpy as np
 
 from gapjax.search import AStarConfig
 
@@ -83,3 +86,24 @@ def write_report(report: dict, folder, name: str) -> pathlib.Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(report, indent=1) + "\n")
     return path
+
+
+BOOTSTRAP_DRAWS = 2000
+
+
+def bootstrap_interval(values, rng, draws: int = BOOTSTRAP_DRAWS) -> list[float]:
+    """95% percentile bootstrap interval of the mean of ``values`` (NaNs when empty)."""
+    values = np.asarray(values, float)
+    if len(values) == 0:
+        return [float("nan"), float("nan")]
+    means = rng.choice(values, (draws, len(values))).mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def run_json_child(argv: list[str], label: str):
+    """Runs ``argv`` (a study's child process) and returns the JSON of its last stdout line;
+    raises RuntimeError with the end of its stderr when it fails."""
+    child = subprocess.run(argv, capture_output=True, text=True)
+    if child.returncode != 0:
+        raise RuntimeError(f"{label} failed:\n{child.stderr[-3000:]}")
+    return json.loads(child.stdout.splitlines()[-1])
