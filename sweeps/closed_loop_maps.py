@@ -9,15 +9,18 @@ map (0.05 m cells) with ``--depot-queries`` random pairs of its largest region w
 clearance, at least 5 m apart (seed 1). Every query runs the "gap" and the "conventional" pipeline
 with the defaults of ``gapjax run`` (`gapjax.app.episode_run.episode_config`: 4,097 samples,
 the step budget from the reference's length), float64, batched per map
-(`gapjax.episode.run_episodes`). ``--field`` and ``--clearance-scale`` set
-`EpisodeConfig.clearance_field` and `DWAConfig.clearance_scale` (for comparisons; unset, the
-library's defaults). Reported per (map, pipeline): arrivals, statuses, median motion time over the
-arrivals, with a 95% bootstrap interval of the arrival rate over every query; the rows carry
-each episode's smallest clearance and recoveries started. Writes
+(`gapjax.episode.run_in_batches`, which replans between chunks as ``gapjax run`` does).
+``--field``, ``--clearance-scale`` and ``--search-clearance`` set
+`EpisodeConfig.clearance_field`, `DWAConfig.clearance_scale` and
+`EpisodeConfig.search_clearance` (for comparisons; unset, the library's defaults). Reported per
+(map, pipeline): arrivals, statuses, median motion time over the arrivals, with a 95%
+bootstrap interval of the arrival rate over every query; the rows carry each episode's
+smallest clearance, recoveries started and replans. Writes
 ``sweeps/results/closed_loop_maps.json`` (``--name``).
 
 Usage: python sweeps/closed_loop_maps.py [--queries N] [--maps A,B] [--radius R]
-       [--depot-queries N] [--field F] [--clearance-scale S] [--name NAME] [--out DIR]
+       [--depot-queries N] [--field F] [--clearance-scale S] [--search-clearance W]
+       [--name NAME] [--out DIR]
 """
 
 from __future__ import annotations
@@ -43,8 +46,7 @@ from gapjax.core.status import status_name  # noqa: E402
 from gapjax.episode import (  # noqa: E402
     pipeline_weights,
     prepare_episode,
-    run_episodes,
-    stack_episodes,  # noqa: E402
+    run_in_batches,
 )
 from gapjax.local import DWAConfig, RobotConfig  # noqa: E402
 from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
@@ -98,23 +100,25 @@ def queries(name: str, count: int, robot: RobotConfig):
 
 
 def run_map(grid, pairs, pipeline: str, config) -> list[dict]:
-    """Rows of one map's queries for one pipeline, in one batch."""
+    """Rows of one map's queries for one pipeline, in one batch of slots (with replans)."""
     prepared = [prepare_episode(grid, s, g, 0.0, pipeline, config) for s, g in pairs]
     longest = max(float(np.asarray(p.reference.arc_m)[-1]) for p in prepared)
     budget = dataclasses.replace(prepared[0].config, max_steps=step_budget(longest, config))
-    worlds, references = stack_episodes(prepared)
+    prepared = [p._replace(config=budget) for p in prepared]
     weights = pipeline_weights(pipeline, jnp.float64)
-    episodes = jax.block_until_ready(run_episodes(worlds, references, budget, weights))
+    episodes = run_in_batches(prepared, weights, len(prepared))
     out = []
-    for k, (start, goal) in enumerate(pairs):
+    for (start, goal), episode in zip(pairs, episodes, strict=True):
+        m = episode.metrics
         out.append(
             {
                 "start_ij": list(start),
                 "goal_ij": list(goal),
-                "status": status_name(int(episodes.status[k])),
-                "motion_time_s": float(episodes.metrics.motion_time_s[k]),
-                "min_clearance_m": float(episodes.metrics.min_clearance_m[k]),
-                "recoveries": int(episodes.metrics.recoveries[k]),
+                "status": status_name(int(episode.status)),
+                "motion_time_s": float(m.motion_time_s),
+                "min_clearance_m": float(m.min_clearance_m),
+                "recoveries": int(m.recoveries),
+                "replans": int(m.replans),
             }
         )
     return out
@@ -139,6 +143,12 @@ def main(argv=None) -> dict:
     parser.add_argument("--maps", default=",".join(NAMES), help="MovingAI names and/or depot")
     parser.add_argument("--radius", type=float, default=0.25, help="robot radius [m]")
     parser.add_argument("--depot-queries", type=int, default=4, help="queries on the depot")
+    parser.add_argument(
+        "--search-clearance",
+        type=float,
+        default=None,
+        help="EpisodeConfig.search_clearance (unset: the default)",
+    )
     parser.add_argument("--name", default="closed_loop_maps")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     args = parser.parse_args(argv)
@@ -151,11 +161,15 @@ def main(argv=None) -> dict:
         config = dataclasses.replace(config, dwa=dwa)
     if args.field is not None:
         config = dataclasses.replace(config, clearance_field=args.field)
+    if args.search_clearance is not None:
+        config = dataclasses.replace(config, search_clearance=args.search_clearance)
     report = {
         "machine": machine(),
         "field": config.clearance_field,
         "clearance_scale": config.dwa.clearance_scale,
         "radius_m": robot.radius_m,
+        "search_clearance": config.search_clearance,
+        "max_replans": config.max_replans,
     }
     report["maps"] = {}
     for name in args.maps.split(","):

@@ -1,5 +1,6 @@
 """Recovery behaviours of the hard closed loop (gapjax.episode.recovery): the round robin's
-state machine, each behaviour's command, and episodes that a stall no longer ends."""
+state machine, each behaviour's command, episodes that a stall no longer ends, and replans
+from where the robot stands (gapjax.episode.prepare.replan_reference)."""
 
 import dataclasses
 
@@ -8,11 +9,19 @@ import numpy as np
 import pytest
 
 from gapjax.core.status import Status
-from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_episode
+from gapjax.episode import (
+    EpisodeConfig,
+    pipeline_weights,
+    prepare_episode,
+    run_episode,
+    run_in_batches,
+)
+from gapjax.episode.prepare import replan_reference, with_discs
 from gapjax.episode.recovery import (
     BACKUP,
     CRUMBS,
     NONE,
+    REPLAN,
     ROTATE,
     WAIT,
     after_step,
@@ -20,7 +29,7 @@ from gapjax.episode.recovery import (
     start_recovery,
 )
 from gapjax.local import DWAConfig, RobotState, make_discs
-from gapjax.maps.grid import cell_to_world, make_grid
+from gapjax.maps.grid import cell_to_world, make_grid, world_to_cell_float
 
 CONFIG = EpisodeConfig(  # a 2.5 s stall window: the blocked robot below waits longer
     dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=20),
@@ -142,3 +151,84 @@ def test_a_lane_blocked_for_good_is_stuck_after_every_behaviour_failed():
     assert (np.asarray(episode.trace.v)[backing] <= 0).all()
     assert (np.asarray(episode.trace.v)[backing] < 0).any()  # it reversed
     assert (np.asarray(episode.trace.clearance_m) > 0).all()
+
+
+def test_a_spent_round_robin_asks_for_replans_up_to_the_limit():
+    config = dataclasses.replace(CONFIG, max_replans=2)
+    spent = start_recovery(jnp.zeros(2))._replace(used=jnp.int32(config.max_recoveries))
+    for replans in range(config.max_replans):
+        asked, stuck, restart = after_step(
+            spent._replace(replans=jnp.int32(replans)),
+            jnp.zeros(2),
+            FALSE,
+            FALSE,
+            TRUE,
+            config,
+            TRUE,
+        )
+        assert int(asked.mode) == REPLAN and not bool(stuck) and bool(restart)
+        assert int(asked.replans) == replans + 1
+        waiting, stuck, _ = after_step(asked, jnp.zeros(2), FALSE, FALSE, TRUE, config, TRUE)
+        assert int(waiting.mode) == REPLAN and not bool(stuck)  # it waits for the host
+        v, w, done = recovery_command(asked, _state(0.0, v=0.3), (1.0, 0.0), lambda s: 1.0, config)
+        assert float(v) < 0.3 and not bool(done)  # comes to rest
+    last = spent._replace(replans=jnp.int32(config.max_replans))
+    _, stuck, _ = after_step(last, jnp.zeros(2), FALSE, FALSE, TRUE, config, TRUE)
+    assert bool(stuck)
+    _, stuck, _ = after_step(spent, jnp.zeros(2), FALSE, FALSE, TRUE, config, FALSE)
+    assert bool(stuck)  # a loop that cannot replan (run_episode)
+
+
+def _two_lanes():
+    """A block between a 1.6 m upper lane (the shorter way) and a 1 m lower lane; a disc of
+    0.9 m stands in the upper lane for good."""
+    occupied = np.zeros((21, 40), bool)
+    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    occupied[9:15, 8:32] = True
+    grid = make_grid(occupied, 0.2)
+    x, y = (float(c) for c in cell_to_world(grid, np.array([4.5, 20.0])))
+    return grid, make_discs([(x, y, x, y, 0.0, 0.9)])
+
+
+def test_a_replan_marks_the_disc_and_takes_the_other_lane():
+    grid, discs = _two_lanes()
+    weights = pipeline_weights("gap", jnp.float64)
+    ended = {}
+    for replans in (0, 2):
+        config = dataclasses.replace(CONFIG, max_steps=900, max_replans=replans)
+        prepared = prepare_episode(grid, (10, 3), (10, 36), 0.0, "gap", config, discs=discs)
+        ended[replans] = run_in_batches([prepared], weights, 2)[0]
+    assert int(ended[0].status) == Status.STUCK and int(ended[0].metrics.replans) == 0
+    episode = ended[2]
+    assert int(episode.status) == Status.OK and not bool(episode.metrics.collision)
+    assert int(episode.metrics.replans) == 1
+    rows = np.asarray(world_to_cell_float(grid, np.asarray(episode.trace.xy)))[:, 0]
+    assert rows.max() > 15  # it drove through the lower lane
+
+
+def test_a_replan_from_a_pose_is_a_fresh_plan_from_there():
+    grid, _ = _two_lanes()
+    config = dataclasses.replace(CONFIG, max_replans=1)
+    prepared = prepare_episode(grid, (10, 3), (10, 36), 0.0, "gap", config)
+    cell = (17, 12)
+    xy = np.asarray(cell_to_world(grid, np.asarray(cell, float)))
+    again = replan_reference(prepared, xy + 0.03, 0.4, 12.0)  # the nearest free cell: (17, 12)
+    fresh = prepare_episode(grid, cell, (10, 36), 0.4, "gap", config).reference
+    for name, a, b in zip(fresh._fields, again, fresh, strict=True):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), err_msg=name)
+    blocked = prepare_episode(grid, (10, 3), (10, 36), 0.0, "gap", config)
+    assert (
+        replan_reference(blocked, np.asarray(cell_to_world(grid, np.array([11.0, 20.0]))), 0, 0)
+        is None
+    )
+
+
+def test_with_discs_marks_the_cells_a_disc_overlaps():
+    grid, discs = _two_lanes()
+    marked = with_discs(grid, discs, 5.0) & ~np.asarray(grid.occupied)
+    centre = np.array([4.5, 20.0])
+    cells = np.argwhere(np.ones(marked.shape, bool))
+    gap = np.maximum(np.abs(cells - centre) - 0.5, 0.0) * 0.2
+    want = (np.hypot(gap[:, 0], gap[:, 1]) < 0.9).reshape(marked.shape) & ~np.asarray(grid.occupied)
+    np.testing.assert_array_equal(marked, want)
+    assert not with_discs(grid, None, 0.0)[~np.asarray(grid.occupied)].any()

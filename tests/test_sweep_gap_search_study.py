@@ -62,7 +62,8 @@ def test_default_weights_are_the_committed_choice():
     result = json.loads((ROOT / "sweeps" / "results" / "gap_search_study.json").read_text())
     chosen = result["candidates"][result["chosen"]]
     weights = default_weights("gap", (30, 30))
-    np.testing.assert_allclose([float(x) for x in weights], chosen, atol=1e-6)
+    np.testing.assert_allclose([float(x) for x in weights][: len(chosen)], chosen, atol=1e-6)
+    assert float(weights.clearance) == 0.0  # the study ran without the clearance cost
     assert result["choice"]["candidates"][result["chosen"]]["lengths_within_goal"]
 
 

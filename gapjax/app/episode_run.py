@@ -9,12 +9,11 @@ import statistics
 import time
 from typing import NamedTuple
 
-import jax
 import numpy as np
 
 from gapjax.app.local_step import grid_size
 from gapjax.core.status import status_name
-from gapjax.episode import Episode, EpisodeConfig, Prepared, prepare_episode, run_episode
+from gapjax.episode import Episode, EpisodeConfig, Prepared, prepare_episode, run_in_batches
 from gapjax.local import DWAConfig, DWAWeights, RobotConfig
 from gapjax.maps.grid import Grid
 
@@ -66,6 +65,7 @@ def _row(prepared: Prepared, episode: Episode, step_s: float, pipeline: str) -> 
         "min_clearance": float(m.min_clearance_m),
         "steps": int(m.steps),
         "recoveries": int(m.recoveries),
+        "replans": int(m.replans),
         "max_steps": prepared.config.max_steps,
         "control_time_s": step_s,
         "global_time_s": prepared.global_s,
@@ -97,8 +97,10 @@ def run_report(
 ) -> RunReport:
     """Plans, runs the episode (compiled once, then timed) and makes its row.
 
-    ``control_time_s`` is the median over ``timed_runs`` runs of the episode's wall time
-    divided by the steps its loop ran. With ``auto_budget`` the step budget comes from the
+    The episode runs in chunks of steps with replanning between them
+    (`gapjax.episode.run_in_batches`, one slot). ``control_time_s`` is the median over
+    ``timed_runs`` runs (after one that compiles) of the episode's wall time, replans
+    included, divided by the steps its loop ran. With ``auto_budget`` the step budget comes from the
     reference's length (`step_budget`). ``discs``: scripted moving discs
     (`gapjax.local.make_discs`) or None.
     """
@@ -109,11 +111,11 @@ def run_report(
         prepared = prepared._replace(config=budget)
     dtype = prepared.reference.path_xy.dtype
     weights = DWAWeights(*(np.asarray(x, dtype) for x in weights))
-    compiled = run_episode.precompile(prepared.world, prepared.reference, prepared.config, weights)
+    run_in_batches([prepared], weights, 1)  # compiles (and replans, as the timed runs do)
     times, episode = [], None
     for _ in range(max(1, timed_runs)):
         start = time.perf_counter()
-        episode = jax.block_until_ready(compiled(prepared.world, prepared.reference, weights))
+        episode = run_in_batches([prepared], weights, 1)[0]
         times.append(time.perf_counter() - start)
     step_s = statistics.median(times) / _steps_run(int(episode.metrics.steps), prepared.config)
     row = _row(prepared, episode, step_s, pipeline)

@@ -21,10 +21,12 @@ from gapjax.core.validate import validate_weights
 from gapjax.episode import GlobalPath, plan_paths
 from gapjax.episode.global_half import replan_overflows
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_clearance
-from gapjax.maps.grid import inflate
+from gapjax.maps.grid import inflate, proximity_field
 from gapjax.path import PruneConfig, with_clearance
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
 from gapjax.search.defaults import default_config, default_guide, default_weights
+
+CLEARANCE_DECAY_CELLS = 2.0  # `solve_queries`' decay of the clearance cost (with a weight)
 
 
 def _cells_ij(name: str, cells_xy, shape) -> np.ndarray:
@@ -108,6 +110,24 @@ def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]
     return jax.device_put(occ_inflated), guide
 
 
+def _proximity(occ, weights: AStarWeights, keep_cells, decay_cells, bucket: bool):
+    """The clearance cost's proximity plane when ``weights.clearance`` is nonzero (padded
+    with zeros to `bucket_shape` when ``bucket``), else None; eager checks."""
+    weight = float(weights.clearance)
+    if weight == 0.0:
+        return None
+    if weight < 0.0:
+        raise ValueError(f"AStarWeights.clearance must be >= 0, got {weight}")
+    if not (np.isfinite(decay_cells) and decay_cells > 0):
+        raise ValueError(f"clearance_decay_cells must be a finite number > 0, got {decay_cells}")
+    proximity = np.asarray(proximity_field(occ, keep_cells, decay_cells))
+    if bucket:
+        shape = bucket_shape(occ.shape)
+        padding = ((0, shape[0] - occ.shape[0]), (0, shape[1] - occ.shape[1]))
+        proximity = np.pad(proximity, padding)
+    return jax.device_put(proximity)
+
+
 def _pad_free(occupied, shape: tuple[int, int]):
     """``occupied`` padded at the bottom and right to ``shape`` with free cells (what the
     clearance measures see off the map anyway)."""
@@ -170,6 +190,7 @@ def solve_queries(
     prune_config: PruneConfig | None = None,
     threads: int | None = None,
     bucket: bool = False,
+    clearance_decay_cells: float = CLEARANCE_DECAY_CELLS,
 ) -> tuple[GlobalPath, float]:
     """Plans N queries on one map with one compiled function (eager; validates its input).
 
@@ -201,6 +222,9 @@ def solve_queries(
         `bucket_shape`, so that maps of similar sizes share one compiled program (what
         ``gapjax plan`` does). The settings, the gap map and the results are those of the
         unpadded grid (``iterations`` of the tiled engines aside).
+      clearance_decay_cells: decay length [cells] of the clearance cost's proximity plane
+        (`gapjax.maps.proximity_field`, measured from ``inflate_cells``), used when
+        ``weights.clearance`` is nonzero (`gapjax.search.costs`).
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
@@ -226,6 +250,7 @@ def solve_queries(
     if weights is None:
         weights = default_weights(planner, occ.shape)
     validate_weights(weights)
+    proximity = _proximity(occ, weights, inflate_cells, clearance_decay_cells, bucket)
     uses_eq6 = float(weights.dynamic) != 0.0
     config = config or default_config(planner, occ.shape, eq6=uses_eq6)
     if config.mode == "gap" and uses_eq6 and not registry.get(config.engine).eq6:
@@ -250,15 +275,24 @@ def solve_queries(
     share = _interleaved_parts(len(starts), threads)[0]
     shares = (starts[share], goals[share])
     compiled = plan_paths.precompile(
-        occ_inflated, *shares, weights, guide, *static, obstacles=obstacles
+        occ_inflated, *shares, weights, guide, *static, obstacles=obstacles, proximity=proximity
     )
 
     def run_share(index):
-        out = compiled(occ_inflated, starts[index], goals[index], weights, guide, obstacles)
+        ends = (starts[index], goals[index])
+        out = compiled(occ_inflated, *ends, weights, guide, obstacles, proximity)
         return jax.block_until_ready(out)
 
     paths, wall = _run_in_threads(run_share, len(starts), threads)
     paths, replan_s = replan_overflows(
-        paths, occ_inflated, starts, goals, weights, guide, *static, obstacles=obstacles
+        paths,
+        occ_inflated,
+        starts,
+        goals,
+        weights,
+        guide,
+        *static,
+        obstacles=obstacles,
+        proximity=proximity,
     )
     return paths, (wall + replan_s) / len(starts)

@@ -4,7 +4,8 @@
 right, the origin moved so that world coordinates are unchanged) and stacks everything for
 `jax.vmap`; `run_episodes` is that vmapped, jitted call. `run_in_batches` runs any number of
 episodes through a batch of slots and hands a slot to the next episode as soon as its episode
-ends, so that no slot idles until the longest episode of a batch is over.
+ends, so that no slot idles until the longest episode of a batch is over; between chunks it
+also plans the global half again for the episodes that ask for it (`EpisodeConfig.max_replans`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ import numpy as np
 from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.episode.config import EpisodeConfig
+from gapjax.episode.prepare import replan_reference
+from gapjax.episode.recovery import NONE
 from gapjax.episode.reference import Reference
 from gapjax.episode.rollout import (
     Episode,
@@ -26,7 +29,9 @@ from gapjax.episode.rollout import (
     advance_episodes,
     begin_episode,
     finish_episode,
+    replanned_carry,
     run_episode,
+    wants_replan,
 )
 from gapjax.local.discs import make_discs, pad_discs
 from gapjax.local.world import CellFloor, LocalWorld, cell_floor_of, corners_table
@@ -127,6 +132,22 @@ class _Slots:
         carry, self.start_clearance[k] = begin_episode(world, one.reference, self.config)
         return world, one.reference, carry
 
+    def replan(self, slot: int, one) -> bool:
+        """Plans the episode in ``slot`` (`Prepared` ``one``) again from where its robot stands
+        (`gapjax.episode.prepare.replan_reference`) and resumes it on the new reference;
+        False (the slot unchanged) when there is no new plan."""
+        carry = jax.tree.map(lambda c: c[slot], self.carries)
+        time_s = float(carry.step) * self.config.robot.dt
+        xy, yaw = np.asarray(carry.robot.xy), float(carry.robot.yaw)
+        reference = replan_reference(one, xy, yaw, time_s) if one.query is not None else None
+        if reference is None:
+            return False
+        resumed = replanned_carry(carry, reference)
+        for batch, leaves in ((self.references, reference), (self.carries, resumed)):
+            for target, leaf in zip(jax.tree.leaves(batch), jax.tree.leaves(leaves), strict=True):
+                target[slot] = np.asarray(leaf)
+        return True
+
     def load(self, slot: int, k: int | None, one) -> None:
         """Puts episode ``k`` (`Prepared` ``one``) into ``slot``; None leaves it idle (its
         ended episode stays in it, frozen)."""
@@ -160,13 +181,21 @@ def run_in_batches(
     whose episode has ended is given the next episode, longest reference first (the batch
     ends with the short ones, so that the last slots to finish end close together). Every
     world is padded to the largest map, gap and disc count of ``prepared`` (one shape, one
-    compile). An episode's result equals `run_episode`'s: its trace after the end repeats
-    the done-masked row. Fewer episodes than ``batch_size`` run in a batch of their number.
+    compile). Fewer episodes than ``batch_size`` run in a batch of their number.
+
+    With ``config.max_replans`` > 0 (and recoveries, the hard choice) an episode whose
+    recovery behaviours are spent waits at rest for the chunk's end; its global half is then
+    planned again from where the robot stands (`gapjax.episode.prepare.replan_reference`,
+    on the map with the moving discs where they are then) and it resumes on the new
+    reference, or ends STUCK when there is none. Otherwise (and for every episode that never
+    asks) its result equals `run_episode`'s: its trace after the end repeats the
+    done-masked row.
     """
     prepared = list(prepared)
     if not prepared:
         return []
     config, chunk = _checked(prepared, batch_size, chunk_steps)
+    replanning = config.max_replans > 0 and config.max_recoveries > 0 and not config.soft
     length = [-float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
     queue = collections.deque(int(k) for k in np.argsort(length, kind="stable"))  # longest first
     size = min(batch_size, len(prepared))
@@ -175,17 +204,23 @@ def run_in_batches(
     pieces: dict[int, list] = {k: [] for k in first}  # episode -> its trace rows so far
     results: list[Episode | None] = [None] * len(prepared)
     while any(k is not None for k in slots.episode):
+        batch = (slots.worlds, slots.references, slots.carries)
         carries, rows, frozen = jax.device_get(
-            advance_episodes(slots.worlds, slots.references, slots.carries, config, weights, chunk)
+            advance_episodes(*batch, config, weights, chunk, replanning)
         )
         slots.carries = jax.tree.map(np.array, carries)  # writable: slots get reloaded
         for slot, k in enumerate(slots.episode):
             if k is None:
                 continue
             pieces[k].append(jax.tree.map(lambda r, s=slot: r[s], rows))
+            last = jax.tree.map(lambda f, s=slot: f[s], frozen)
+            if wants_replan(jax.tree.map(lambda c, s=slot: c[s], slots.carries)):
+                if slots.replan(slot, prepared[k]):
+                    continue
+                slots.carries.status[slot] = Status.STUCK  # no new plan: the stall stands
+                last = _ended_row(last)
             if slots.carries.status[slot] == Status.RUNNING:
                 continue
-            last = jax.tree.map(lambda f, s=slot: f[s], frozen)
             results[k] = _ended(
                 slots, slot, prepared[k], _whole_trace(pieces.pop(k), last, config.max_steps)
             )
@@ -194,6 +229,18 @@ def run_in_batches(
             if nxt is not None:
                 pieces[nxt] = []
     return results
+
+
+def _ended_row(row: Trace) -> Trace:
+    """A done-masked trace row of an episode that ended STUCK where ``row`` stands."""
+    return row._replace(
+        v=np.zeros_like(row.v),
+        w=np.zeros_like(row.w),
+        dwa_status=np.int32(Status.OK),
+        status=np.int32(Status.STUCK),
+        active=np.asarray(False),
+        recovery=np.int32(NONE),
+    )
 
 
 def _checked(prepared, batch_size: int, chunk_steps: int | None):

@@ -58,6 +58,14 @@ class EpisodeConfig:
         ``RobotConfig.v_min`` is 0, as nav2's backup behaviour does).
       crumb_spacing_m: spacing of the breadcrumbs of the driven path that the backup
         reverses to [m].
+      max_replans: with the hard choice in `gapjax.episode.run_in_batches`, new global plans
+        an episode may ask for once its recovery behaviours are spent (from where the robot
+        stands, on the map with the moving discs where they are then;
+        `gapjax.episode.recovery`); each gives the behaviours again. `run_episode` (one
+        scan, no host) does not replan.
+      search_clearance: the global search's clearance cost weight
+        (`gapjax.episode.PipelineConfig.clearance_weight`; >= 0, 0 = shortest paths).
+      search_decay_m: its decay length [m] (`PipelineConfig.clearance_decay_m`).
     """
 
     robot: RobotConfig = RobotConfig()
@@ -85,6 +93,9 @@ class EpisodeConfig:
     wait_steps: int = 20
     backup_speed_m_s: float = 0.15
     crumb_spacing_m: float = 0.25
+    max_replans: int = 2
+    search_clearance: float = 0.0
+    search_decay_m: float = 0.3
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
@@ -92,7 +103,9 @@ class EpisodeConfig:
         for name in ("blocked_steps", "rotate_steps", "backup_steps", "wait_steps"):
             check.integer(self, name, low=1)
         check.integer(self, "max_recoveries", low=0)
-        for name in ("backup_speed_m_s", "crumb_spacing_m"):
+        check.integer(self, "max_replans", low=0)
+        check.number(self, "search_clearance", low=0)
+        for name in ("backup_speed_m_s", "crumb_spacing_m", "search_decay_m"):
             check.number(self, name, positive=True)
         check.integer(self, "max_subgoals", low=self.num_subgoals)
         check.integer(self, "reference_points", low=2)

@@ -22,7 +22,7 @@ from gapjax.core.status import Status
 from gapjax.episode.pipelines import PIPELINES, parts
 from gapjax.gaps import GapConfig, GapMap, gap_map
 from gapjax.local.robot import RobotConfig
-from gapjax.maps.grid import Grid, cell_to_world, inflate
+from gapjax.maps.grid import Grid, cell_to_world, inflate, proximity_field
 from gapjax.path import (
     GapCrossings,
     PruneConfig,
@@ -51,9 +51,10 @@ class GlobalPath(NamedTuple):
     turning_points: jax.Array
 
 
-def _one_query(occ_inflated, obstacles, ends, weights, guide, rooms, config, prune_config, pruning):
+def _one_query(occ_inflated, obstacles, proximity, ends, weights, guide, rooms, *static):
     """Search, prune (gap points or plain line of sight), count turning points."""
-    result = plan(occ_inflated, *ends, config, weights, guide, rooms)
+    config, prune_config, pruning = static
+    result = plan(occ_inflated, *ends, config, weights, guide, rooms, proximity)
     path = (result.path_ij, result.path_len)
     if pruning == "gap":
         crossings = None
@@ -77,6 +78,7 @@ def plan_paths(
     planner: str,
     pruning: str | None = None,
     obstacles=None,
+    proximity=None,
 ) -> GlobalPath:
     """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
 
@@ -91,6 +93,8 @@ def plan_paths(
         "gap" for the gap planner, else "sight".
       obstacles: (H, W) bool un-inflated grid (traced), needed when
         ``prune_config.keep_clearance`` is set (`gapjax.path.with_clearance`).
+      proximity: (H, W) float `gapjax.maps.proximity_field` of the clearance cost (traced,
+        weighed by ``weights.clearance``; `gapjax.search.costs`), or None.
 
     Returns:
       `GlobalPath` with a leading axis of N. The gap route's room graph is computed once for
@@ -102,8 +106,9 @@ def plan_paths(
         rooms = gap_rooms(occupied_inflated, guide, config, jnp.result_type(float))
 
     def query(ends):
+        static = (config, prune_config, pruning)
         return _one_query(
-            occupied_inflated, obstacles, ends, weights, guide, rooms, config, prune_config, pruning
+            occupied_inflated, obstacles, proximity, ends, weights, guide, rooms, *static
         )
 
     return jax.lax.map(query, (starts_ij, goals_ij))
@@ -129,24 +134,24 @@ def replan_overflows(
     guide,
     *static,
     obstacles=None,
+    proximity=None,
 ):
     """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
     `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
-    cell, as they are); ``obstacles`` as for `plan_paths`. Returns (paths, seconds of the new
-    plans, compile excluded)."""
+    cell, as they are); ``obstacles`` and ``proximity`` as for `plan_paths`. Returns (paths,
+    seconds of the new plans, compile excluded)."""
     overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
     if overflow.size == 0:
         return paths, 0.0
     config, *rest = static
     whole = (whole_path_config(config, occupied_inflated), *rest)
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
-    compiled = plan_paths.precompile(
-        occupied_inflated, *ends, weights, guide, *whole, obstacles=obstacles
-    )
+    arrays = (occupied_inflated, *ends, weights, guide)
+    compiled = plan_paths.precompile(*arrays, *whole, obstacles=obstacles, proximity=proximity)
     start = time.perf_counter()
-    again = jax.block_until_ready(compiled(occupied_inflated, *ends, weights, guide, obstacles))
+    again = jax.block_until_ready(compiled(*arrays, obstacles, proximity))
     seconds = time.perf_counter() - start
     return jax.tree.map(lambda old, new: _merged(old, new, overflow), paths, again), seconds
 
@@ -180,6 +185,11 @@ class PipelineConfig:
       margin_m: clearance beyond the robot radius that search, pruning and corridors keep
         [m]: the closed loop sets the DWA's `DWAConfig.margin_m`, so that the plan passes
         only where the local planner admits the robot.
+      clearance_weight: the search's clearance cost (`AStarWeights.clearance`, >= 0): a move
+        into a cell costs its length times ``1 + clearance_weight * proximity``, the
+        proximity decaying from 1 at ``keep_m`` with ``clearance_decay_m``
+        (`gapjax.maps.proximity_field`); 0 = shortest paths.
+      clearance_decay_m: decay length of that proximity [m], > 0.
     """
 
     pipeline: str = "gap"
@@ -188,10 +198,14 @@ class PipelineConfig:
     search: AStarConfig | None = None
     prune: PruneConfig = PruneConfig()
     margin_m: float = 0.0
+    clearance_weight: float = 0.0
+    clearance_decay_m: float = 0.3
 
     def __post_init__(self):
         check.one_of(self, "pipeline", tuple(PIPELINES))
         check.number(self, "margin_m", low=0)
+        check.number(self, "clearance_weight", low=0)
+        check.number(self, "clearance_decay_m", positive=True)
 
     @property
     def keep_m(self) -> float:
@@ -218,6 +232,18 @@ class PipelineConfig:
 
     def search_config(self, shape: tuple[int, int]) -> AStarConfig:
         return self.search or default_config(self.planner, shape)
+
+    def search_weights(self, shape: tuple[int, int]) -> AStarWeights:
+        """The planner's default weights on a grid of ``shape`` with ``clearance_weight``."""
+        return default_weights(self.planner, shape).with_clearance(self.clearance_weight)
+
+    def proximity(self, grid: Grid):
+        """The clearance cost's proximity plane on ``grid`` (None at weight 0)."""
+        if self.clearance_weight == 0:
+            return None
+        resolution = float(grid.resolution)
+        keep, decay = self.keep_m / resolution, self.clearance_decay_m / resolution
+        return proximity_field(grid.occupied, keep, decay)
 
 
 class GlobalPlan(NamedTuple):
@@ -268,19 +294,21 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
         gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))
         guide = GapGuide.from_gapmap(gapmap)
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
-    weights = default_weights(config.planner, grid.shape)
+    weights = config.search_weights(grid.shape)
     ends = (np.asarray(start_ij, np.int32)[None], np.asarray(goal_ij, np.int32)[None])
     prune = with_clearance(config.prune, radius_cells)
     static = (config.search_config(grid.shape), prune, config.planner, config.pruning)
-    obstacles = grid.occupied if prune.keep_clearance is not None else None
-    compiled = plan_paths.precompile(occupied, *ends, weights, guide, *static, obstacles=obstacles)
+    costs = {
+        "obstacles": grid.occupied if prune.keep_clearance is not None else None,
+        "proximity": config.proximity(grid),
+    }
+    arrays = (occupied, *ends, weights, guide)
+    compiled = plan_paths.precompile(*arrays, *static, **costs)
     start = time.perf_counter()
-    batch = jax.block_until_ready(compiled(occupied, *ends, weights, guide, obstacles))
+    batch = jax.block_until_ready(compiled(*arrays, *costs.values()))
     plan_time = time.perf_counter() - start
     batch = jax.tree.map(np.asarray, batch)
-    batch, replan_time = replan_overflows(
-        batch, occupied, *ends, weights, guide, *static, obstacles=obstacles
-    )
+    batch, replan_time = replan_overflows(batch, *arrays, *static, **costs)
     plan_time += replan_time
     path = jax.tree.map(lambda x: x[0], batch)
     trajectory = None

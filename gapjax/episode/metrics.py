@@ -19,7 +19,8 @@ position after it (p_-1 the start) and e_k its distance to the reference polylin
 * min_clearance = the smallest clearance of the start and of the positions [m], robot radius
   subtracted (> 0: collision-free at the control instants);
 * progress = |start - goal| - |p_last - goal| [m] (differentiable; the tuning loss);
-* recoveries = recovery behaviours started (`gapjax.episode.recovery`).
+* recoveries = recovery behaviours started (`gapjax.episode.recovery`: rotate, back up,
+  wait); replans = new global plans asked for (REPLAN runs).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.status import Status
+from gapjax.episode.recovery import NONE, REPLAN
 from gapjax.local.model import RobotState, wrap
 
 CURVATURE_MIN_SPEED = 0.05  # fraction of v_max below which max_curvature ignores an arc
@@ -56,6 +58,7 @@ class Metrics(NamedTuple):
     min_clearance_m: jax.Array
     progress_m: jax.Array
     recoveries: jax.Array
+    replans: jax.Array
 
 
 def _norm(delta):
@@ -107,12 +110,15 @@ def episode_metrics(
         itse=jnp.sum(on * time * error**2) * dt,
         min_clearance_m=jnp.minimum(start_clearance_m, jnp.min(clearance)),
         progress_m=_norm(start.xy - reference.goal_xy) - _norm(last_xy - reference.goal_xy),
-        recoveries=_recoveries(trace.recovery),
+        recoveries=_starts(trace.recovery, "behaviours"),
+        replans=_starts(trace.recovery, "replans"),
     )
 
 
-def _recoveries(modes) -> jax.Array:
-    """int32 recovery behaviours started in a trace: steps whose behaviour is not NONE (0)
-    after a step driven by the DWA."""
-    previous = jnp.concatenate([jnp.zeros((1,), modes.dtype), modes[:-1]])
-    return jnp.sum((modes != 0) & (previous == 0), dtype=jnp.int32)
+def _starts(modes, kind: str) -> jax.Array:
+    """int32 runs started in a trace of recovery modes: of the behaviours (a step whose mode
+    is one after a step driven by the DWA) or of REPLAN."""
+    previous = jnp.concatenate([jnp.full((1,), NONE, modes.dtype), modes[:-1]])
+    if kind == "replans":
+        return jnp.sum((modes == REPLAN) & (previous != REPLAN), dtype=jnp.int32)
+    return jnp.sum((modes != NONE) & (modes != REPLAN) & (previous == NONE), dtype=jnp.int32)

@@ -3,7 +3,8 @@
 `prepare_episode` runs the global half once for a (map, query, pipeline): gap map, A*,
 pruning, trajectory (`plan_global`), then builds the `LocalWorld` and the `Reference`. A query
 with no path, or whose trajectory failed, becomes a reference with that status (its episode
-ends at step 0), not an exception. `gapjax.episode.batches` runs many of them.
+ends at step 0), not an exception. `gapjax.episode.batches` runs many of them, and
+`replan_reference` plans again from where a robot stands when an episode asks for it.
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.global_half import GlobalPlan, PipelineConfig, plan_global
 from gapjax.episode.pipelines import parts, pipeline_dwa
 from gapjax.episode.reference import Reference, make_reference
-from gapjax.local.discs import Discs
+from gapjax.local.discs import Discs, disc_centers
 from gapjax.local.world import LocalWorld, local_world
-from gapjax.maps.grid import Grid, cell_to_world
+from gapjax.maps.grid import Grid, cell_to_world, inflate, world_to_cell_float
 from gapjax.trajectory.bernstein import basis
 
 TRAJECTORY_SAMPLES_PER_SEGMENT = 16  # dense samples of the quintic per segment
@@ -39,6 +40,7 @@ class Prepared(NamedTuple):
       global_s: wall time of the global half [s]: search and pruning (compile excluded) plus
         the trajectory QP.
       qp_s: the trajectory solver's share of it [s].
+      query: the `Query` it was planned for (what a replan needs), or None.
     """
 
     world: LocalWorld
@@ -47,6 +49,16 @@ class Prepared(NamedTuple):
     config: EpisodeConfig
     global_s: float
     qp_s: float
+    query: Query | None = None
+
+
+class Query(NamedTuple):
+    """What an episode was planned for: the map, the goal cell, the pipeline, the discs."""
+
+    grid: Grid
+    goal_ij: tuple[int, int]
+    pipeline: str
+    discs: Discs | None
 
 
 def pipeline_config(pipeline: str, config: EpisodeConfig) -> EpisodeConfig:
@@ -95,18 +107,37 @@ def prepare_episode(
     """
     part = parts(pipeline)
     config = pipeline_config(pipeline, config or EpisodeConfig())
-    global_config = PipelineConfig(pipeline, robot=config.robot, margin_m=config.dwa.margin_m)
-    plan = plan_global(grid, start_ij, goal_ij, global_config)
+    plan = plan_global(grid, start_ij, goal_ij, global_config(pipeline, config))
     qp_s = plan.trajectory.qp_time_s if plan.trajectory is not None else 0.0
     global_s = plan.time_s + qp_s
     gapmap = plan.gapmap if part.local == "gap" else None
     dtype = jnp.result_type(float)
     world = local_world(grid, gapmap, dtype, discs, field=config.clearance_field)
-    points, status = _polyline(grid, plan, start_ij, goal_ij, part.reference)
+    reference = _reference(grid, plan, start_ij, goal_ij, start_yaw, part.reference, world, config)
+    query = Query(grid, tuple(int(c) for c in goal_ij), pipeline, discs)
+    return Prepared(world, reference, plan, config, global_s, qp_s, query)
+
+
+def global_config(pipeline: str, config: EpisodeConfig) -> PipelineConfig:
+    """The global half's settings of an episode: the robot, the DWA's margin, the search's
+    clearance cost."""
+    return PipelineConfig(
+        pipeline,
+        robot=config.robot,
+        margin_m=config.dwa.margin_m,
+        clearance_weight=config.search_clearance,
+        clearance_decay_m=config.search_decay_m,
+    )
+
+
+def _reference(grid, plan, start_ij, goal_ij, start_yaw, kind: str, world, config) -> Reference:
+    """The `Reference` of a plan (its polyline padded to a bucket of 16 points)."""
+    dtype = world.clearance_m.dtype
+    points, status = _polyline(grid, plan, start_ij, goal_ij, kind)
     padded = np.zeros((programs.bucket(len(points), 16), 2))
     padded[: len(points)] = points
     padded[len(points) :] = points[-1]
-    reference = make_reference(  # numpy arguments: no eager conversion programs
+    return make_reference(  # numpy arguments: no eager conversion programs
         padded.astype(dtype),
         np.int32(len(points)),
         np.asarray(start_yaw, dtype),
@@ -114,4 +145,63 @@ def prepare_episode(
         world,
         config,
     )
-    return Prepared(world, reference, plan, config, global_s, qp_s)
+
+
+def replan_reference(one: Prepared, xy_m, yaw: float, time_s: float) -> Reference | None:
+    """A new `Reference` for episode ``one`` from the robot at ``xy_m`` [m] heading ``yaw``
+    [rad] at episode time ``time_s`` [s]: the global half planned again (the same pipeline
+    and settings) on the map with the moving discs where they are then marked as obstacles,
+    from the cell nearest the robot that the inflated grid leaves free (within
+    `REPLAN_REACH_CELLS`) to the episode's goal. None when there is no such cell or no path.
+    """
+    query = one.query
+    occupied = with_discs(query.grid, query.discs, time_s)
+    grid = query.grid._replace(occupied=occupied)
+    keep_cells = global_config(query.pipeline, one.config).keep_m / float(grid.resolution)
+    start_ij = nearest_free_cell(inflate(occupied, keep_cells), grid, xy_m)
+    if start_ij is None:
+        return None
+    plan = plan_global(grid, start_ij, query.goal_ij, global_config(query.pipeline, one.config))
+    if int(plan.path.search.status) != Status.OK:
+        return None
+    kind = parts(query.pipeline).reference
+    reference = _reference(grid, plan, start_ij, query.goal_ij, yaw, kind, one.world, one.config)
+    return reference if int(reference.status) == Status.OK else None
+
+
+REPLAN_REACH_CELLS = 3  # how far from the robot a replan's start cell may lie [cells]
+
+
+def with_discs(grid: Grid, discs: Discs | None, time_s: float) -> np.ndarray:
+    """(H, W) bool: ``grid``'s obstacles and every cell whose square a disc overlaps at
+    ``time_s`` [s] (a padding slot overlaps nothing)."""
+    occupied = np.asarray(grid.occupied, bool).copy()
+    if discs is None:
+        return occupied
+    centres = np.asarray(cell_to_world(grid, np.indices(occupied.shape).reshape(2, -1).T))
+    half = float(grid.resolution) / 2
+    for centre, radius in zip(
+        np.asarray(disc_centers(discs, time_s)), np.asarray(discs.radius_m), strict=True
+    ):
+        if not np.isfinite(radius):
+            continue
+        gap = np.maximum(np.abs(centres - centre) - half, 0.0)
+        occupied |= (np.hypot(gap[:, 0], gap[:, 1]) < radius).reshape(occupied.shape)
+    return occupied
+
+
+def nearest_free_cell(inflated, grid: Grid, xy_m) -> tuple[int, int] | None:
+    """The free cell of ``inflated`` whose centre is nearest ``xy_m`` [m], within
+    `REPLAN_REACH_CELLS` of the robot's cell; None if there is none."""
+    row, col = (int(round(c)) for c in np.asarray(world_to_cell_float(grid, np.asarray(xy_m))))
+    free = ~np.asarray(inflated, bool)
+    reach = REPLAN_REACH_CELLS
+    rows = np.arange(max(row - reach, 0), min(row + reach + 1, free.shape[0]))
+    cols = np.arange(max(col - reach, 0), min(col + reach + 1, free.shape[1]))
+    cells = np.stack(np.meshgrid(rows, cols, indexing="ij"), -1).reshape(-1, 2)
+    cells = cells[free[cells[:, 0], cells[:, 1]]]
+    if len(cells) == 0:
+        return None
+    centres = np.asarray(cell_to_world(grid, cells.astype(float)))
+    nearest = cells[np.argmin(np.linalg.norm(centres - np.asarray(xy_m), axis=1))]
+    return int(nearest[0]), int(nearest[1])

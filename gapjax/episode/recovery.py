@@ -11,7 +11,12 @@ computed here, inside the loop, within the robot's acceleration limits:
 * BACKUP: reverse at ``backup_speed_m_s`` toward a breadcrumb of the driven path (the
   breadcrumbs are positions at least ``crumb_spacing_m`` apart, the newest last), stopping
   early at it or where the next pose would come within the DWA's margin of an obstacle;
-* WAIT: come to rest (moving discs may pass).
+* WAIT: come to rest (moving discs may pass);
+* REPLAN: when the loop may replan (`gapjax.episode.run_in_batches`, up to
+  ``max_replans`` times) a stall with no behaviour left comes to rest and asks for a new
+  global plan from where the robot stands; the host plans between chunks of steps and
+  resumes the episode on the new reference with the behaviours available again
+  (`gapjax.episode.batches`). Without replanning that stall is STUCK.
 
 After a behaviour the stall window starts anew. Everything is array code (`jnp.where` over
 the modes), so the loop stays one trace and batches with `vmap`.
@@ -26,23 +31,25 @@ import jax.numpy as jnp
 
 from gapjax.local.model import RobotState, advance, bearing, wrap
 
-NONE, ROTATE, BACKUP, WAIT = 0, 1, 2, 3
+NONE, ROTATE, BACKUP, WAIT, REPLAN = 0, 1, 2, 3, 4
 BEHAVIOURS = (ROTATE, BACKUP, WAIT)  # the round robin's order
 CRUMBS = 16  # breadcrumb slots (the newest CRUMBS positions of the driven path)
 DONE_ANGLE = 0.1  # a rotation within this of its target is done [rad]
 DONE_DISTANCE_M = 0.05  # a backup within this of its breadcrumb is done [m]
+UNTIL_REPLANNED = 2**30  # REPLAN's step budget: it runs until the host replans
 
 
 class RecoveryState(NamedTuple):
     """The recovery part of the loop's carry.
 
     Attributes:
-      mode: int32 the behaviour running (`NONE`, `ROTATE`, `BACKUP`, `WAIT`).
+      mode: int32 the behaviour running (`NONE`, `ROTATE`, `BACKUP`, `WAIT`, `REPLAN`).
       left: int32 steps the running behaviour still has.
-      used: int32 behaviours started so far.
+      used: int32 behaviours started since the last plan.
       blocked: int32 consecutive steps without an admissible DWA sample.
       crumbs_xy: (CRUMBS, 2) breadcrumbs of the driven path [m], the newest last.
       crumb_count: int32 breadcrumbs recorded (at most CRUMBS count).
+      replans: int32 new global plans asked for so far.
     """
 
     mode: jax.Array
@@ -51,19 +58,22 @@ class RecoveryState(NamedTuple):
     blocked: jax.Array
     crumbs_xy: jax.Array
     crumb_count: jax.Array
+    replans: jax.Array
 
 
-def start_recovery(start_xy) -> RecoveryState:
-    """No behaviour running, none used, the start as the only breadcrumb."""
-    crumbs = jnp.broadcast_to(start_xy, (CRUMBS, 2))
+def start_recovery(start_xy, replans=0) -> RecoveryState:
+    """No behaviour running, none used, the start as the only breadcrumb; ``replans`` asked
+    for before."""
+    crumbs = jnp.broadcast_to(jnp.asarray(start_xy), (CRUMBS, 2))
     zero = jnp.int32(0)
-    return RecoveryState(jnp.int32(NONE), zero, zero, zero, crumbs, jnp.int32(1))
+    replans = jnp.asarray(replans, jnp.int32)
+    return RecoveryState(jnp.int32(NONE), zero, zero, zero, crumbs, jnp.int32(1), replans)
 
 
 def behaviour_steps(mode, config) -> jax.Array:
     """The step budget of behaviour ``mode`` under the `EpisodeConfig` ``config``."""
-    budgets = jnp.array([0, config.rotate_steps, config.backup_steps, config.wait_steps])
-    return budgets[mode].astype(jnp.int32)
+    budgets = [0, config.rotate_steps, config.backup_steps, config.wait_steps, UNTIL_REPLANNED]
+    return jnp.array(budgets, jnp.int32)[mode]
 
 
 def _limited(state: RobotState, v, w, robot):
@@ -112,12 +122,16 @@ def _dropped(recovery: RecoveryState, moved_xy) -> RecoveryState:
     )
 
 
-def after_step(recovery: RecoveryState, moved_xy, no_admissible, done, stalled, config):
+def after_step(
+    recovery: RecoveryState, moved_xy, no_admissible, done, stalled, config, replan=False
+):
     """(recovery after the step, whether the episode is STUCK, whether a behaviour started or
     ended: the stall window starts anew). The running behaviour counts down (and ends when
     ``done``); a stall or ``config.blocked_steps`` steps without an admissible sample start
-    the next behaviour while any are left; a stall with none left is STUCK. Breadcrumbs are
-    dropped only while no behaviour runs (a backup lays no trail to reverse along)."""
+    the next behaviour while any are left; a stall with none left starts REPLAN when
+    ``replan`` (bool: the loop may replan) and fewer than ``config.max_replans`` were asked
+    for, else it is STUCK. Breadcrumbs are dropped only while no behaviour runs (a backup
+    lays no trail to reverse along)."""
     running = recovery.mode != NONE
     blocked = jnp.where(no_admissible & ~running, recovery.blocked + 1, 0).astype(jnp.int32)
     spacing = jnp.linalg.norm(moved_xy - recovery.crumbs_xy[-1]) >= config.crumb_spacing_m
@@ -138,5 +152,11 @@ def after_step(recovery: RecoveryState, moved_xy, no_admissible, done, stalled, 
         used=(recovery.used + start).astype(jnp.int32),
         blocked=jnp.where(start, 0, blocked).astype(jnp.int32),
     )
-    stuck = ~running & stalled & ~start
-    return updated, stuck, start | ended
+    given_up = ~running & stalled & ~start
+    ask = given_up & replan & (recovery.replans < config.max_replans)
+    updated = updated._replace(
+        mode=jnp.where(ask, REPLAN, updated.mode).astype(jnp.int32),
+        left=jnp.where(ask, UNTIL_REPLANNED, updated.left).astype(jnp.int32),
+        replans=(recovery.replans + ask).astype(jnp.int32),
+    )
+    return updated, given_up & ~ask, start | ended | ask

@@ -6,7 +6,9 @@ arcs) -> the unicycle advances one control period -> collision (with the map or 
 arrival, progress along the reference, sub-goal switch, recovery, stuck and time-out checks.
 With the hard choice a stall (or a long run of steps without an admissible sample) starts
 the next recovery behaviour (`gapjax.episode.recovery`: rotate, back up, wait), whose
-commands replace the DWA's while it runs; a stall with none left ends the episode. Once an
+commands replace the DWA's while it runs; a stall with none left ends the episode, or, in
+`advance_episodes` with ``replanning``, waits at rest for the host to plan again from there
+(`replanned_carry` resumes it). Once an
 episode has ended its state is frozen (done-masking), so every episode of a batch runs the
 same number of steps and `jax.vmap` batches them.
 
@@ -33,6 +35,7 @@ from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.metrics import Metrics, episode_metrics
 from gapjax.episode.recovery import (
     NONE,
+    REPLAN,
     RecoveryState,
     after_step,
     recovery_command,
@@ -176,20 +179,23 @@ def _drive(carry: _Carry, subgoal_xy, now, after, weights, config: EpisodeConfig
     return jnp.where(recovering, rv, v), jnp.where(recovering, rw, w), dwa_status, done
 
 
-def _stall(carry: _Carry, moved_xy, dwa_status, done, config: EpisodeConfig):
+def _stall(carry: _Carry, moved_xy, dwa_status, done, config: EpisodeConfig, replanning: bool):
     """(recovery state, stuck, whether the stall window ends) after a step: a stall window
-    that is over with the robot still is a stall; with recoveries, `after_step` decides."""
+    that is over with the robot still is a stall; with recoveries, `after_step` decides
+    (``replanning``: the host replans, so a stall with no behaviour left may ask for it)."""
     window_over = carry.step + 1 - carry.anchor_step >= config.stuck_steps
     still = jnp.linalg.norm(moved_xy - carry.anchor_xy) < config.stuck_distance_m
     stalled = window_over & still
     if not _recovers(config):
         return carry.recovery, stalled, window_over
     blocked = dwa_status == Status.NO_ADMISSIBLE
-    recovery, stuck, restart = after_step(carry.recovery, moved_xy, blocked, done, stalled, config)
+    recovery, stuck, restart = after_step(
+        carry.recovery, moved_xy, blocked, done, stalled, config, replanning
+    )
     return recovery, stuck, window_over | restart
 
 
-def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeConfig):
+def _step(carry: _Carry, world, reference, weights, config: EpisodeConfig, replanning=False):
     """One control step (the body of the scan): the new carry and the step's trace row."""
     robot = config.robot
     now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
@@ -211,7 +217,7 @@ def _step(carry: _Carry, world, reference: Reference, weights, config: EpisodeCo
         reference.subgoal_arc_m,
         progress,
     )
-    recovery, stuck, new_window = _stall(carry, moved.xy, dwa_status, done, config)
+    recovery, stuck, new_window = _stall(carry, moved.xy, dwa_status, done, config, replanning)
     status = _end_status(carry, moved.xy, clear, stuck, reference, config)
     new = _Carry(
         robot=moved,
@@ -310,9 +316,9 @@ def finish_episode(reference: Reference, start_clearance, final, trace: Trace, c
     return Episode(trace, metrics, status.astype(jnp.int32))
 
 
-def _stepper(world, reference, weights, config: EpisodeConfig):
+def _stepper(world, reference, weights, config: EpisodeConfig, replanning: bool = False):
     """The scan body of one episode: a checkpointed `_step`."""
-    return jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config))
+    return jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config, replanning))
 
 
 @programs.jit(static_argnames=("config",))
@@ -344,15 +350,38 @@ def run_episode(
     return finish_episode(reference, start_clearance, final, trace, config)
 
 
-@programs.jit(static_argnames=("config", "steps"))
-def advance_episodes(worlds, references, carries, config: EpisodeConfig, weights, steps: int):
+@programs.jit(static_argnames=("config", "steps", "replanning"))
+def advance_episodes(
+    worlds, references, carries, config: EpisodeConfig, weights, steps: int, replanning=False
+):
     """``steps`` more control steps of a batch of episodes (leading axis): (carries, trace
     rows (B, steps, ...), and each episode's done-masked row after them, which is what
-    every later row of its trace will be once it has ended)."""
+    every later row of its trace will be once it has ended). ``replanning`` (static): a
+    stall with no recovery behaviour left asks for a new plan (`replanned_carry`) instead
+    of ending STUCK, up to ``config.max_replans`` times."""
 
     def one(world, reference, carry):
-        step = _stepper(world, reference, weights, config)
+        step = _stepper(world, reference, weights, config, replanning)
         carry, rows = jax.lax.scan(step, carry, None, length=steps)
         return carry, rows, step(carry, None)[1]
 
     return jax.vmap(one)(worlds, references, carries)
+
+
+def wants_replan(carry) -> bool:
+    """Whether the episode of ``carry`` (one, numpy or jax) waits for a new global plan."""
+    return int(carry.status) == Status.RUNNING and int(carry.recovery.mode) == REPLAN
+
+
+def replanned_carry(carry: _Carry, reference: Reference) -> _Carry:
+    """``carry`` of an episode that waited for a plan, resumed on its new ``reference``: the
+    robot as it is, progress and sub-goals from the new reference's start, a new stall
+    window, the recovery behaviours available again (the replans asked for kept)."""
+    xy = jnp.asarray(carry.robot.xy)
+    return carry._replace(
+        subgoal=jnp.int32(0),
+        progress_m=jnp.zeros_like(carry.progress_m),
+        anchor_xy=xy,
+        anchor_step=carry.step,
+        recovery=start_recovery(xy, carry.recovery.replans),
+    )

@@ -175,6 +175,27 @@ def square_distance_field(occupied: jax.Array) -> jax.Array:
     return _separable_distance(occupied, lambda offset: jnp.maximum(offset - 0.5, 0.0))
 
 
+@programs.jit
+def proximity_field(occupied: jax.Array, keep_cells, decay_cells) -> jax.Array:
+    """How near each cell is to an obstacle, for the global search's clearance cost
+    (`gapjax.search.costs`): ``exp(-(d - keep) / decay)`` with d the exact distance from the
+    cell's centre to the nearest obstacle square (`square_distance_field`), clipped to [0, 1]
+    (1 within ``keep`` of an obstacle, where a robot of that radius is blocked anyway).
+
+    nav2's inflation cost with its exponential decay: ``decay`` = 1 / cost_scaling_factor.
+
+    Args:
+      occupied: (H, W) bool, the un-inflated grid.
+      keep_cells: clearance the robot keeps [cells] (radius plus margin; traced).
+      decay_cells: decay length [cells], > 0 (traced).
+
+    Returns:
+      (H, W) float in [0, 1].
+    """
+    excess = jnp.maximum(square_distance_field(occupied) - keep_cells, 0.0)
+    return jnp.exp(-excess / decay_cells)
+
+
 SQUARE_REACH = math.sqrt(0.5)  # a cell square's farthest point from its centre [cells]
 REACHES = ("exact", "squares", "centres")
 

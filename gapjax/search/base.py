@@ -26,6 +26,8 @@ class SearchProblem(NamedTuple):
       weights: `AStarWeights`.
       guide: `GapGuide` of the gap mode, or None.
       rooms: `gapjax.search.route.RoomGraph` shared by the queries on one map, or None.
+      proximity: (H, W) float in [0, 1] of the clearance cost (`gapjax.search.costs`), or
+        None: moves cost their length.
     """
 
     occupied: jax.Array
@@ -34,6 +36,7 @@ class SearchProblem(NamedTuple):
     weights: AStarWeights
     guide: GapGuide | None = None
     rooms: object = None
+    proximity: jax.Array | None = None
 
 
 class SearchOutcome(NamedTuple):
@@ -104,7 +107,7 @@ def move_masks(occupied: jax.Array, config: AStarConfig) -> jax.Array:
     return jnp.stack(masks)
 
 
-def relax_moves(g_src: jax.Array, masks: jax.Array, allowed, config: AStarConfig):
+def relax_moves(g_src: jax.Array, masks: jax.Array, allowed, config: AStarConfig, cost=None):
     """Best candidate cost and move index into every cell from the costs ``g_src``.
 
     Args:
@@ -112,6 +115,7 @@ def relax_moves(g_src: jax.Array, masks: jax.Array, allowed, config: AStarConfig
       masks: (D, H, W) `move_masks`.
       allowed: (D, H, W) bool per *source* cell (direction pruning), or None.
       config: `AStarConfig` (static).
+      cost: (H, W) float surcharge of moving into each cell (`gapjax.search.costs`), or None.
 
     Returns:
       (best (H, W) float, move (H, W) int8 index of the best move, -1 where none).
@@ -121,6 +125,8 @@ def relax_moves(g_src: jax.Array, masks: jax.Array, allowed, config: AStarConfig
     for d, (d_row, d_col) in enumerate(moves(config.connectivity)):
         src = g_src if allowed is None else jnp.where(allowed[d], g_src, jnp.inf)
         step = SQRT2 if d_row and d_col else 1.0
+        if cost is not None:
+            step = step * (1.0 + cost)
         cand = jnp.where(masks[d], shift(src, d_row, d_col, jnp.inf) + step, jnp.inf)
         better = cand < best
         best = jnp.where(better, cand, best)

@@ -24,6 +24,7 @@ import jax.numpy as jnp
 from gapjax.core.grid_ops import DIRECTIONS, moves, shift
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
+from gapjax.search.costs import cell_cost
 from gapjax.search.gap_terms import priority
 from gapjax.search.keys import heuristic_keys, query_heuristic_keys, step_keys
 from gapjax.search.registry import Engine, register
@@ -42,10 +43,11 @@ class _Search(NamedTuple):
     found: jax.Array  # bool
 
 
-def out_keys(occupied: jax.Array, config: AStarConfig, allowed=None) -> jax.Array:
+def out_keys(occupied: jax.Array, config: AStarConfig, allowed=None, cost=None) -> jax.Array:
     """(H, W, D) int32 key cost of the move DIRECTIONS[d] *out of* each cell, ``key_limit``
-    where invalid (or dropped by direction pruning: ``allowed`` (D, H, W) per source cell)."""
-    return out_from_into(step_keys(occupied, config), config, allowed)
+    where invalid (or dropped by direction pruning: ``allowed`` (D, H, W) per source cell);
+    ``cost`` the clearance surcharge plane (`gapjax.search.costs`) or None."""
+    return out_from_into(step_keys(occupied, config, cost), config, allowed)
 
 
 def out_from_into(into: jax.Array, config: AStarConfig, allowed=None) -> jax.Array:
@@ -129,12 +131,12 @@ def _close(state: _Search, cell, any_open, out, goal_flat, unreached: int) -> _S
 def query_keys(problem: SearchProblem, config: AStarConfig):
     """(h_keys (H, W) int32, out (H, W, D) int32) of one query: the heuristic the engines of
     ``config.mode`` use (the gap terms folded in) and the move costs (with direction pruning)."""
-    occupied = problem.occupied
+    occupied, cost = problem.occupied, cell_cost(problem)
     if config.mode == "classical":
         h_keys = query_heuristic_keys(occupied.shape, problem.goal_ij, config, problem.weights)
-        return h_keys, out_keys(occupied, config)
+        return h_keys, out_keys(occupied, config, cost=cost)
     prio, allowed = priority(problem, config, jnp.result_type(float))
-    return heuristic_keys(prio.h_eff, config), out_keys(occupied, config, allowed)
+    return heuristic_keys(prio.h_eff, config), out_keys(occupied, config, allowed, cost)
 
 
 def best_first(problem: SearchProblem, config: AStarConfig) -> _Search:
@@ -231,7 +233,7 @@ def count_expanded(
     """
     if g_exact is None or config.mode != "classical":
         return best_first(problem, config).closures
-    into = step_keys(problem.occupied, config)
+    into = step_keys(problem.occupied, config, cell_cost(problem))
     out = out_from_into(into, config)
     h_keys = query_heuristic_keys(problem.occupied.shape, problem.goal_ij, config, problem.weights)
     w = problem.weights

@@ -127,6 +127,10 @@ class AStarWeights(NamedTuple):
       landmark: 1 raises h to the landmark bound where that is larger (``h = max(h,
         landmark * alt)``, `gapjax.search.landmarks`; admissible), 0 disables it; needs
         ``AStarConfig.landmarks > 0``.
+      clearance: weight of the clearance cost (`gapjax.search.costs`): with a proximity
+        plane given to `plan`, a move into a cell costs its length times ``1 + clearance *
+        proximity``; >= 0. Costs only grow, so every heuristic above stays admissible
+        (consistent) where it was; 0 (every preset) leaves the costs as they are.
     """
 
     h_grid: jax.Array
@@ -137,6 +141,7 @@ class AStarWeights(NamedTuple):
     dynamic: jax.Array
     gap_route: jax.Array
     landmark: jax.Array
+    clearance: jax.Array
 
     @classmethod
     def classical(cls, dtype=None) -> AStarWeights:
@@ -181,11 +186,16 @@ class AStarWeights(NamedTuple):
         dynamic,
         gap_route=0.0,
         landmark=0.0,
+        clearance=0.0,
         dtype=None,
     ):
         """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
         values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route, landmark)
-        return cls(*(_leaf(v, dtype) for v in values))
+        return cls(*(_leaf(v, dtype) for v in (*values, clearance)))
+
+    def with_clearance(self, weight) -> AStarWeights:
+        """These weights with ``clearance = weight`` (same dtype)."""
+        return self._replace(clearance=jnp.asarray(weight, dtype=jnp.asarray(self.h_grid).dtype))
 
     def inflation_bound(self) -> float:
         """Eager upper bound k on L / optimal for these weights (without direction pruning).

@@ -36,6 +36,7 @@ def plan(
     weights: AStarWeights,
     guide: GapGuide | None = None,
     rooms: RoomGraph | None = None,
+    proximity=None,
 ) -> PlanResult:
     """Plans one query with the engine ``config.engine`` (classical, or the paper's gap mode).
 
@@ -48,6 +49,9 @@ def plan(
       guide: `GapGuide` for ``mode="gap"`` (traced); None = no gaps (gap terms vanish).
       rooms: `gapjax.search.route.gap_rooms` of (occupied, guide) (traced): pass it to share
         that work between the queries on one map; None computes it per query.
+      proximity: (H, W) float in [0, 1] (traced; `gapjax.maps.proximity_field`): a move into a
+        cell then costs its length times ``1 + weights.clearance * proximity``
+        (`gapjax.search.costs`); None = the grid metric. ``length`` stays the path's length.
 
     Engines without Eq 6 (`gapjax.search.registry.Engine.eq6`) ignore ``weights.dynamic`` (w = 1);
     `gapjax.app.plan_queries` rejects a nonzero value with them eagerly.
@@ -61,7 +65,7 @@ def plan(
     shape = occupied.shape
     dtype = jnp.result_type(float)
     tol = 16 * float(jnp.finfo(dtype).eps) * (shape[0] + shape[1])
-    problem = SearchProblem(occupied, start_ij, goal_ij, weights, guide, rooms)
+    problem = SearchProblem(occupied, start_ij, goal_ij, weights, guide, rooms, proximity)
     outcome = get_engine(config.engine).search(problem, config, dtype, tol)
     path = extract_path(
         outcome.parent, start_ij, goal_ij, outcome.found, config.capacity_for(shape)

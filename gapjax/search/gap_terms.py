@@ -104,7 +104,7 @@ def _route_factor(occupied, goal_ij, config, weights, guide, rooms, dtype) -> ja
 def _landmark_plane(problem: SearchProblem, config: AStarConfig, dtype) -> jax.Array:
     """``landmark * alt``: the weighted landmark bound (`gapjax.search.landmarks.alt_bound`),
     zeros unless the weight is nonzero (a `lax.cond`)."""
-    occupied, _, goal_ij, weights, guide, rooms = problem
+    occupied, _, goal_ij, weights, guide, rooms, _ = problem
 
     def plane():
         graph = gap_rooms(occupied, guide, config, dtype) if rooms is None else rooms
@@ -118,7 +118,7 @@ def _landmark_plane(problem: SearchProblem, config: AStarConfig, dtype) -> jax.A
 def priority(problem: SearchProblem, config: AStarConfig, dtype):
     """The `Priority` planes of one query and its per-source move masks (None unless
     direction pruning). Classical mode (or no guide): the base heuristic alone."""
-    occupied, start_ij, goal_ij, weights, guide, rooms = problem
+    occupied, start_ij, goal_ij, weights, guide, rooms, _ = problem
     shape = occupied.shape
     h = heuristic(shape, goal_ij, config, weights, dtype)
     if config.mode == "classical" or guide is None:

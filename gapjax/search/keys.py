@@ -16,18 +16,24 @@ import jax.numpy as jnp
 from gapjax.core.grid_ops import moves, shift
 from gapjax.search.base import SearchOutcome, heuristic, move_masks
 from gapjax.search.config import AStarConfig
+from gapjax.search.costs import surcharge_keys
 
 CARDINAL_KEY = 13860
 DIAGONAL_KEY = 19601
 
 
-def step_keys(occupied: jax.Array, config: AStarConfig) -> jax.Array:
+def step_keys(occupied: jax.Array, config: AStarConfig, cost=None) -> jax.Array:
     """(D, H, W) int32 key cost of the move DIRECTIONS[d] *into* each cell, ``key_limit``
-    where the move is invalid (`gapjax.search.base.move_masks`)."""
+    where the move is invalid (`gapjax.search.base.move_masks`); with ``cost`` (H, W) the
+    surcharge of each target cell (`gapjax.search.costs`) is added, never past
+    ``key_limit - 1``."""
     masks = move_masks(occupied, config)
     steps = moves(config.connectivity)
-    costs = [DIAGONAL_KEY if d_row and d_col else CARDINAL_KEY for d_row, d_col in steps]
-    costs = jnp.asarray(costs, jnp.int32)[:, None, None]
+    keys = [DIAGONAL_KEY if d_row and d_col else CARDINAL_KEY for d_row, d_col in steps]
+    costs = jnp.asarray(keys, jnp.int32)[:, None, None]
+    if cost is not None:
+        extra = jnp.stack([surcharge_keys(key, cost) for key in keys])
+        costs = jnp.minimum(costs + extra, config.key_limit - 1)
     return jnp.where(masks, costs, config.key_limit).astype(jnp.int32)
 
 

@@ -30,7 +30,8 @@ import jax.numpy as jnp
 from gapjax.core.grid_ops import DIRECTIONS, shift
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
-from gapjax.search.keys import CARDINAL_KEY, finish, query_heuristic_keys, step_keys
+from gapjax.search.costs import cell_cost
+from gapjax.search.keys import finish, query_heuristic_keys, step_keys
 from gapjax.search.registry import Engine, register
 
 CHECK_EVERY = 4
@@ -39,15 +40,16 @@ CHECK_EVERY = 4
 class _Planes(NamedTuple):
     """Move costs of the loop, grid axes first and the batch axis last (size 1 or B)."""
 
-    cardinal: jax.Array  # (H, W, b) CARDINAL_KEY into a free cell, unreached into an obstacle
+    cardinal: jax.Array  # (H, W, b) key of a cardinal move into the cell, unreached if none
     diagonal: jax.Array  # (n, H, W, b) key of each valid diagonal move into the cell
 
 
 def _planes(steps: jax.Array, unreached: int) -> _Planes:
     """From (b, D, H, W) `step_keys`. A cardinal move is valid iff both cells are free, and an
-    obstacle's key stays ``unreached``, so one plane (is the target free?) serves all four."""
+    obstacle's key stays ``unreached``; the four valid cardinal moves into a cell cost the same
+    (the surcharge is the target's), so one plane serves all four."""
     steps = jnp.moveaxis(steps, 0, -1)  # (D, H, W, b)
-    cardinal = jnp.where(jnp.any(steps[:4] < unreached, axis=0), CARDINAL_KEY, unreached)
+    cardinal = jnp.minimum(jnp.min(steps[:4], axis=0), unreached)
     return _Planes(cardinal.astype(jnp.int32), steps[4:])
 
 
@@ -152,7 +154,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     """
     occupied, start_ij, goal_ij = problem.occupied, problem.start_ij, problem.goal_ij
     shape = occupied.shape
-    steps = step_keys(occupied, config)
+    steps = step_keys(occupied, config, cell_cost(problem))
     h_keys = query_heuristic_keys(shape, goal_ij, config, problem.weights)
     ends_free = ~occupied[start_ij[0], start_ij[1]] & ~occupied[goal_ij[0], goal_ij[1]]
     g0 = jnp.full(shape, config.key_limit, jnp.int32)

@@ -39,6 +39,7 @@ import numpy as np
 from gapjax.core.grid_ops import DIRECTIONS, shift
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
+from gapjax.search.costs import cell_cost, surcharge_keys
 from gapjax.search.keys import CARDINAL_KEY, DIAGONAL_KEY, finish, query_heuristic_keys, step_keys
 from gapjax.search.registry import Engine, register
 from gapjax.search.tiles import TileLayout
@@ -81,30 +82,35 @@ def _shift(a: jax.Array, d_row: int, d_col: int, fill) -> jax.Array:
 
 class _Terrain(NamedTuple):
     """Obstacles of the visited windows as keys: 0 free, ``key_limit`` blocked, (T + 2, T + 2, K).
-    ``side[d]`` is ``blocked`` shifted by the cardinal move d (the side cells of a diagonal)."""
+    ``side[d]`` is ``blocked`` shifted by the cardinal move d (the side cells of a diagonal);
+    ``cardinal`` and ``diagonal`` are the keys of a move into each cell: the constants, or
+    (T + 2, T + 2, K) windows with the clearance surcharge (`gapjax.search.costs`)."""
 
     blocked: jax.Array
     side: tuple
+    cardinal: jax.Array | int = CARDINAL_KEY
+    diagonal: jax.Array | int = DIAGONAL_KEY
 
 
 def _round(g: jax.Array, terrain: _Terrain, cells: np.ndarray, config) -> jax.Array:
     """One Jacobi step on the ``cells`` (static mask) of (T + 2, T + 2, K) windows: the
     interiors, or the halo ring for the offers of `_visit`; the other cells stay as they are.
 
-    A move into a cell costs CARDINAL_KEY or DIAGONAL_KEY; ``max`` with ``key_limit`` blocks a
+    A move into a cell costs ``terrain.cardinal`` or ``terrain.diagonal``; ``max`` with
+    ``key_limit`` blocks a
     move from an obstacle (its g is ``key_limit``), past an occupied side cell (no corner
     cutting) or into an obstacle (the last ``max``)."""
     unreached = config.key_limit
     near = [_shift(g, d_row, d_col, unreached) for d_row, d_col in DIRECTIONS[:4]]
     nearest = jnp.minimum(jnp.minimum(near[0], near[1]), jnp.minimum(near[2], near[3]))
-    best = jnp.minimum(g, nearest + CARDINAL_KEY)
+    best = jnp.minimum(g, nearest + terrain.cardinal)
     if config.connectivity == 8:
         for d_row, d_col in DIRECTIONS[4:]:
             source = _shift(g, d_row, d_col, unreached)
             if not config.corner_cutting:
                 source = jnp.maximum(source, terrain.side[DIRECTIONS.index((d_row, 0))])
                 source = jnp.maximum(source, terrain.side[DIRECTIONS.index((0, d_col))])
-            best = jnp.minimum(best, source + DIAGONAL_KEY)
+            best = jnp.minimum(best, source + terrain.diagonal)
     return jnp.where(cells, jnp.maximum(best, terrain.blocked), g)
 
 
@@ -168,15 +174,19 @@ class _Loop(NamedTuple):
     settled: jax.Array  # bool: the goal test passed (or nothing is pending)
 
 
-def _visit(loop: _Loop, tile_id, live, goal_p, h_free, layout: TileLayout, config) -> _Loop:
+def _visit(loop: _Loop, tile_id, live, goal_p, h_free, move_keys, layout, config) -> _Loop:
     """Steps 2 and 3 of the module docstring for the tiles ``tile_id`` (dummy where not
-    ``live``); ``h_free`` is the padded heuristic plane with ``key_limit`` on obstacles."""
+    ``live``); ``h_free`` is the padded heuristic plane with ``key_limit`` on obstacles and
+    ``move_keys`` the padded (cardinal, diagonal) key planes with the surcharge, or None."""
     unreached = config.key_limit
     g_win = _windows(loop.g, tile_id, layout)
     h_win = _windows(h_free, tile_id, layout)
     blocked_win = jnp.where(h_win < unreached, 0, unreached)
     side = tuple(_shift(blocked_win, d_row, d_col, unreached) for d_row, d_col in DIRECTIONS[:4])
     terrain = _Terrain(blocked_win, side)
+    if move_keys is not None:
+        cardinal, diagonal = (_windows(plane, tile_id, layout) for plane in move_keys)
+        terrain = terrain._replace(cardinal=cardinal, diagonal=diagonal)
     g_last, g_before = _local_rounds(g_win, terrain, config)
     # What the new interiors offer the halo: a halo cell that would improve wakes its tile
     # with its new g + h (a consistent h: no less than the g + h of the cell it comes from).
@@ -201,6 +211,16 @@ def _visit(loop: _Loop, tile_id, live, goal_p, h_free, layout: TileLayout, confi
     return loop._replace(g=g, g_goal=g[goal_p[0], goal_p[1]], key=key)
 
 
+def _move_key_planes(cost: jax.Array, layout: TileLayout, config):
+    """Padded int32 (cardinal, diagonal) keys of a move into each cell with its surcharge
+    (`gapjax.search.keys.step_keys`' values on valid moves)."""
+    planes = []
+    for key in (CARDINAL_KEY, DIAGONAL_KEY):
+        plane = jnp.minimum(key + surcharge_keys(key, cost), config.key_limit - 1)
+        planes.append(layout.pad(plane.astype(jnp.int32), config.key_limit - 1))
+    return tuple(planes)
+
+
 def _tile_groups(layout: TileLayout, count: int) -> np.ndarray:
     """(count, M) static tile ids, padded with the dummy: tile (r, c) is in group
     ``(r % a) * b + c % b`` with ``a * b = count`` (a the largest divisor <= sqrt count), so
@@ -216,7 +236,7 @@ def _tile_groups(layout: TileLayout, count: int) -> np.ndarray:
     return out
 
 
-def _step(loop: _Loop, goal_p, h_free, groups: np.ndarray, layout: TileLayout, config) -> _Loop:
+def _step(loop: _Loop, goal_p, h_free, move_keys, groups: np.ndarray, layout, config) -> _Loop:
     """One outer iteration (module docstring): each group's smallest-key tile is visited
     when its key is within the band (so the tile of the smallest key always is)."""
     unreached = config.key_limit
@@ -233,7 +253,7 @@ def _step(loop: _Loop, goal_p, h_free, groups: np.ndarray, layout: TileLayout, c
     bound = jnp.minimum(jnp.minimum(g_goal, unreached), smallest + 1 + band)
     live = (picked_key < bound) & ~settled
     tile_id = jnp.where(live, picked, _dummy(layout)).astype(jnp.int32)
-    loop = _visit(loop, tile_id, live, goal_p, h_free, layout, config)
+    loop = _visit(loop, tile_id, live, goal_p, h_free, move_keys, layout, config)
     return loop._replace(iterations=loop.iterations + (~settled).astype(jnp.int32), settled=settled)
 
 
@@ -247,7 +267,9 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     unreached = config.key_limit
     shape = occupied.shape
     layout = _layout(shape, config.tile)
-    steps = step_keys(occupied, config)
+    cost = cell_cost(problem)
+    steps = step_keys(occupied, config, cost)
+    move_keys = None if cost is None else _move_key_planes(cost, layout, config)
     h_keys = query_heuristic_keys(shape, goal_ij, config, problem.weights)
     h_free = jnp.where(occupied, unreached, jnp.minimum(h_keys, unreached - 1))
     h_free = layout.pad(h_free.astype(jnp.int32), unreached)  # one plane: h and obstacles
@@ -267,7 +289,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     groups = _tile_groups(layout, min(config.tile_capacity, _dummy(layout)))
 
     def body(loop):
-        return _step(loop, goal_p, h_free, groups, layout, config)
+        return _step(loop, goal_p, h_free, move_keys, groups, layout, config)
 
     init = _Loop(g, g[goal_p[0], goal_p[1]], key, jnp.int32(0), jnp.asarray(False))
     final = jax.lax.while_loop(running, body, init)

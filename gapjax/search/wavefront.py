@@ -21,6 +21,7 @@ import jax.numpy as jnp
 
 from gapjax.search.base import SearchOutcome, SearchProblem, move_masks, relax_moves
 from gapjax.search.config import AStarConfig
+from gapjax.search.costs import cell_cost
 from gapjax.search.gap_terms import Priority, dynamic_weight, priority
 from gapjax.search.registry import Engine, register
 
@@ -49,7 +50,7 @@ def _f_values(state: _Search, prio: Priority, config: AStarConfig) -> jax.Array:
     return state.g + (1.0 + prio.dynamic * (w - 1.0)) * prio.h_eff
 
 
-def _step(state, goal_ij, masks, allowed, prio, config, tol):
+def _step(state, goal_ij, masks, allowed, cost, prio, config, tol):
     """One wavefront iteration: settle-test, close the f-band, relax its neighbours."""
     f = _f_values(state, prio, config)
     f_min = jnp.min(jnp.where(state.open, f, jnp.inf))
@@ -58,7 +59,7 @@ def _step(state, goal_ij, masks, allowed, prio, config, tol):
     stop = found | ~jnp.isfinite(f_min)
     goal_open = state.open[goal_ij[0], goal_ij[1]]
     expand = state.open & (f <= f_min + config.band + tol) & ~stop
-    best, move = relax_moves(jnp.where(expand, state.g, jnp.inf), masks, allowed, config)
+    best, move = relax_moves(jnp.where(expand, state.g, jnp.inf), masks, allowed, config, cost)
     improved = best < state.g - tol
     searched = state.searched
     if config.mode == "gap":
@@ -105,6 +106,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
     occupied, start_ij, goal_ij = problem.occupied, problem.start_ij, problem.goal_ij
     prio, allowed = priority(problem, config, dtype)
     masks = move_masks(occupied, config)
+    cost = cell_cost(problem)
     n_slots = 1 if prio.valid is None else prio.valid.shape[0]
     budget = config.iterations_for(occupied.shape)
     init = _initial(occupied, start_ij, goal_ij, n_slots, prio.h_eff.dtype)
@@ -113,7 +115,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
         return ~state.done & (state.iterations < budget)
 
     def body(state):
-        return _step(state, goal_ij, masks, allowed, prio, config, tol)
+        return _step(state, goal_ij, masks, allowed, cost, prio, config, tol)
 
     state = jax.lax.while_loop(running, body, init)
     return SearchOutcome(state.parent, state.expanded, state.iterations, state.done, state.found)

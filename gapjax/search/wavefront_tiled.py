@@ -23,6 +23,7 @@ import numpy as np
 
 from gapjax.search.base import SearchOutcome, SearchProblem, move_masks, relax_moves
 from gapjax.search.config import AStarConfig
+from gapjax.search.costs import cell_cost
 from gapjax.search.gap_terms import priority
 from gapjax.search.registry import Engine, register
 from gapjax.search.tiles import TileLayout
@@ -89,8 +90,9 @@ class _Window(NamedTuple):
     expanded: jax.Array
 
 
-def _visit(win: _Window, h, masks, active, threshold, config, tol) -> _Window:
-    """``local_steps`` closing/relaxation rounds inside one tile window (halo never closes)."""
+def _visit(win: _Window, h, masks, cost, active, threshold, config, tol) -> _Window:
+    """``local_steps`` closing/relaxation rounds inside one tile window (halo never closes);
+    ``cost`` is the window's surcharge plane (`gapjax.search.costs`) or None."""
     interior = jnp.zeros(win.g.shape, bool).at[1:-1, 1:-1].set(True)
 
     def expandable(w):
@@ -103,7 +105,7 @@ def _visit(win: _Window, h, masks, active, threshold, config, tol) -> _Window:
     def round_(carry):
         step, w = carry
         expand = expandable(w)
-        best, move = relax_moves(jnp.where(expand, w.g, jnp.inf), masks, None, config)
+        best, move = relax_moves(jnp.where(expand, w.g, jnp.inf), masks, None, config, cost)
         improved = best < w.g - tol
         return step + 1, _Window(
             g=jnp.where(improved, best, w.g),
@@ -134,7 +136,7 @@ def _merge(state, idx, before, after, layout, tol):
     return g, open_, closed, parent
 
 
-def _step(state: _Loop, goal_flat, h, masks, layout, config, tol) -> _Loop:
+def _step(state: _Loop, goal_flat, h, masks, cost, layout, config, tol) -> _Loop:
     f_min = jnp.min(state.key)
     g_goal = state.g[goal_flat]
     found = jnp.isfinite(g_goal) & (g_goal <= f_min + tol)
@@ -154,8 +156,9 @@ def _step(state: _Loop, goal_flat, h, masks, layout, config, tol) -> _Loop:
         jnp.zeros(real.shape, jnp.int32),
     )
     win_masks = jnp.moveaxis(masks[:, idx], 0, 1)
-    visit = jax.vmap(_visit, in_axes=(0, 0, 0, 0, None, None, None))
-    after = visit(before, h[idx], win_masks, active, threshold, config, tol)
+    win_cost = None if cost is None else cost[idx]
+    visit = jax.vmap(_visit, in_axes=(0, 0, 0, 0, 0, None, None, None))
+    after = visit(before, h[idx], win_masks, win_cost, active, threshold, config, tol)
     g, open_, closed, parent = _merge(state, idx, before, after, layout, tol)
     touched = _neighbours(jnp.where(active, real, real[0]), layout)
     key = state.key.at[touched].set(_tile_keys(touched, g, open_, h, layout))
@@ -188,6 +191,8 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
     occ_p = layout.pad(occupied, True)
     masks = move_masks(occ_p, config).reshape(config.connectivity, -1)
     h_p = layout.pad(h, 0.0).ravel()
+    cost = cell_cost(problem)
+    cost_p = None if cost is None else layout.pad(cost, 0.0).ravel()
     start = (start_ij[0] + row) * layout.width + start_ij[1] + col
     goal_flat = (goal_ij[0] + row) * layout.width + goal_ij[1] + col
     ends_free = ~occ_p.ravel()[start] & ~occ_p.ravel()[goal_flat]
@@ -214,7 +219,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype, tol: float) -> Se
         return ~state.done & (state.iterations < budget)
 
     def body(state):
-        return _step(state, goal_flat, h_p, masks, layout, config, tol)
+        return _step(state, goal_flat, h_p, masks, cost_p, layout, config, tol)
 
     final = jax.lax.while_loop(running, body, init)
 
