@@ -37,7 +37,19 @@ GENERATORS = [
     (sc.rooms_with_doors, sc.RoomsConfig()),
     (sc.rooms_with_doors, sc.RoomsConfig(height=41, width=33, rooms_y=3, rooms_x=2)),
     (sc.corridor_maze, sc.MazeConfig()),
+    (sc.cluttered_field, sc.ClutterConfig()),
 ]
+
+
+def _disc_blocked(occupied, radius_cells):
+    """Cells whose centre lies within ``radius_cells`` of an obstacle cell's square, by a
+    loop over the obstacle cells (exact inflation, independent of gapjax)."""
+    cells = np.argwhere(np.ones(occupied.shape, bool))
+    nearest = np.full(len(cells), np.inf)
+    for obstacle in np.argwhere(occupied):
+        gap = np.maximum(np.abs(cells - obstacle) - 0.5, 0.0)
+        nearest = np.minimum(nearest, np.hypot(gap[:, 0], gap[:, 1]))
+    return (nearest < radius_cells).reshape(occupied.shape)
 
 
 @pytest.mark.parametrize("generator,config", GENERATORS)
@@ -55,6 +67,9 @@ def test_generators_are_deterministic_free_and_connected(generator, config):
         if isinstance(config, sc.NarrowGapConfig):  # ends and connection for the robot's disc
             reach = config.robot_radius_m / config.resolution_m + np.sqrt(0.5)
             blocked = ndi.distance_transform_edt(~occupied[k]) <= reach
+        if isinstance(config, sc.ClutterConfig):  # the same, with exact inflation
+            blocked = _disc_blocked(occupied[k], config.robot_radius_m / config.resolution_m)
+            assert start[0] > goal[0]  # from the bottom band to the top one
         assert bool(ok[k]) == _connected(blocked, start, goal)
         if isinstance(config, sc.RoomsConfig | sc.MazeConfig):
             assert bool(ok[k])  # by construction
@@ -126,3 +141,19 @@ def test_narrow_gap_scenarios_compile_once_per_wall_count_with_the_drawn_widths(
         np.testing.assert_array_equal(np.asarray(static.grid.occupied), traced.grid.occupied)
         np.testing.assert_array_equal(np.asarray(static.start_ij), traced.start_ij)
         assert bool(ok) == bool(ok_traced)
+
+
+def test_clutter_is_dense_and_the_largest_radius_is_the_connectivity_threshold():
+    worlds = sc.cluttered_scenarios(3, 3)
+    assert len(worlds) == 3
+    for world in worlds:
+        occupied = np.asarray(world.grid.occupied)
+        config = sc.ClutterConfig()
+        field = occupied[config.band_rows + 1 : -config.band_rows - 1, 1:-1]
+        assert 0.05 < field.mean() < 0.5
+        start, goal = np.asarray(world.start_ij), np.asarray(world.goal_ij)
+        radius = sc.largest_radius_m(world)
+        res = float(world.grid.resolution)
+        assert radius >= config.robot_radius_m  # the world was drawn connected for that disc
+        assert _connected(_disc_blocked(occupied, radius / res), start, goal)
+        assert not _connected(_disc_blocked(occupied, (radius + 2e-4) / res), start, goal)

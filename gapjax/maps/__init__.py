@@ -1,11 +1,15 @@
 """Occupancy grids: the `Grid` pytree and its frames, map file loaders, scenarios."""
 
 from gapjax.maps.generators import (
+    ClutterConfig,
     MazeConfig,
     NarrowGapConfig,
     RandomFieldConfig,
     RoomsConfig,
+    cluttered_field,
+    cluttered_scenarios,
     corridor_maze,
+    largest_radius_m,
     narrow_gap_walls,
     random_field,
     rooms_with_doors,
@@ -35,6 +39,10 @@ from gapjax.maps.scenarios import (
 )
 
 __all__ = [
+    "ClutterConfig",
+    "cluttered_field",
+    "cluttered_scenarios",
+    "largest_radius_m",
     "PAPER_RESOLUTION_M",
     "Grid",
     "MapFormatError",

@@ -93,6 +93,35 @@ class MazeConfig:
         return self.cells_y * pitch + 1, self.cells_x * pitch + 1
 
 
+@dataclasses.dataclass(frozen=True)
+class ClutterConfig:
+    """A dense obstacle field grown by a cellular automaton, after the BARN benchmark's worlds
+    (Perille et al. 2020, "Benchmarking Metric Ground Navigation": 30 x 30 cells of 0.15 m,
+    random fill smoothed by neighbour counts), between a free start band at the bottom and a
+    free goal band at the top (static settings).
+
+    Attributes:
+      height, width: map size [cells], border included.
+      resolution_m: metres per cell.
+      fill: probability that a field cell starts as an obstacle.
+      smoothing: automaton rounds: a free cell with at least ``birth`` of its 8 neighbours
+        occupied becomes an obstacle, an obstacle with fewer than ``survive`` becomes free.
+      birth, survive: the automaton's neighbour counts.
+      band_rows: free rows above the bottom border (start) and below the top one (goal).
+      robot_radius_m: the disc whose connectivity ``ok`` judges (exact inflation).
+    """
+
+    height: int = 30
+    width: int = 30
+    resolution_m: float = 0.15
+    fill: float = 0.3
+    smoothing: int = 3
+    birth: int = 5
+    survive: int = 2
+    band_rows: int = 4
+    robot_radius_m: float = 0.25
+
+
 def _border(shape) -> jax.Array:
     rows = jnp.arange(shape[0])[:, None]
     cols = jnp.arange(shape[1])[None, :]
@@ -177,6 +206,78 @@ def random_field(key, config: RandomFieldConfig) -> tuple[Scenario, jax.Array]:
     candidates = reachable(~occupied, start) & far
     goal = _sample_cell(k_goal, candidates)
     return _make(occupied, config.resolution_m, start, goal), jnp.any(candidates)
+
+
+def _neighbours(occupied: jax.Array) -> jax.Array:
+    """(H, W) int32 count of occupied cells among each cell's 8 neighbours (off the map:
+    occupied)."""
+    padded = jnp.pad(occupied, 1, constant_values=True).astype(jnp.int32)
+    height, width = occupied.shape
+    total = -padded[1:-1, 1:-1]
+    for d_row in range(3):
+        for d_col in range(3):
+            total = total + padded[d_row : d_row + height, d_col : d_col + width]
+    return total
+
+
+def cluttered_field(key, config: ClutterConfig) -> tuple[Scenario, jax.Array]:
+    """A `ClutterConfig` world: the start in the bottom band, the goal in the top band (each
+    at a random column, facing up), ``ok`` when the disc of ``robot_radius_m`` can drive from
+    one to the other. Jit-able; ``config`` is static."""
+    shape = (config.height, config.width)
+    k_fill, k_start, k_goal = jax.random.split(key, 3)
+    rows = jnp.arange(shape[0])[:, None] + jnp.zeros(shape, jnp.int32)
+    bands = (rows <= config.band_rows) | (rows >= shape[0] - 1 - config.band_rows)
+    field = jax.random.bernoulli(k_fill, config.fill, shape) & ~bands
+    for _ in range(config.smoothing):
+        count = _neighbours(field)
+        field = jnp.where(field, count >= config.survive, count >= config.birth) & ~bands
+    occupied = _border(shape) | field
+    radius_cells = config.robot_radius_m / config.resolution_m
+    blocked = inflate(occupied, radius_cells)
+    start = _sample_cell(k_start, ~blocked & (rows >= shape[0] - 1 - config.band_rows))
+    goal = _sample_cell(k_goal, ~blocked & (rows <= config.band_rows))
+    scenario = _make(occupied, config.resolution_m, start, goal, start_yaw=jnp.pi / 2)
+    free_ends = ~blocked[start[0], start[1]] & ~blocked[goal[0], goal[1]]
+    return scenario, free_ends & _connected(blocked, start, goal)
+
+
+def cluttered_scenarios(seed: int, count: int, **config) -> list[Scenario]:
+    """``count`` connected `cluttered_field` worlds, eagerly, keys drawn from
+    ``numpy.random.default_rng(seed)``; ``config``: `ClutterConfig` fields. Same seed, same
+    list (a longer list starts with the shorter)."""
+    rng = np.random.default_rng(seed)
+    settings = ClutterConfig(**config)
+    out = []
+    for _ in range(100 * count):
+        if len(out) == count:
+            break
+        scenario, ok = _cluttered_jit(jax.random.key(int(rng.integers(1 << 30))), settings)
+        if bool(ok):
+            out.append(scenario)
+    return out
+
+
+def largest_radius_m(scenario: Scenario, low_m: float = 0.0, high_m: float = 2.0) -> float:
+    """The largest disc radius [m] for which the scenario's start and goal stay free and
+    connected on the exactly inflated grid (bisection to 0.1 mm; ``low_m`` must admit it)."""
+    grid = scenario.grid
+    res = float(grid.resolution)
+    start, goal = np.asarray(scenario.start_ij), np.asarray(scenario.goal_ij)
+
+    def admits(radius_m: float) -> bool:
+        blocked = inflate(grid.occupied, radius_m / res)
+        free = ~bool(blocked[start[0], start[1]]) and ~bool(blocked[goal[0], goal[1]])
+        return bool(free and _connected_jit(blocked, start, goal))
+
+    while high_m - low_m > 1e-4:
+        middle = 0.5 * (low_m + high_m)
+        low_m, high_m = (middle, high_m) if admits(middle) else (low_m, middle)
+    return low_m
+
+
+_cluttered_jit = jax.jit(cluttered_field, static_argnums=1)
+_connected_jit = jax.jit(_connected)
 
 
 def rooms_with_doors(key, config: RoomsConfig) -> tuple[Scenario, jax.Array]:
