@@ -191,17 +191,17 @@ def _two_lanes():
 
 
 def test_a_replan_marks_the_disc_and_takes_the_other_lane():
+    """The disc blocks the shorter lane for good: the behaviours fail (as on the lane above,
+    where `run_episode` ends STUCK), one replan marks the disc and the robot arrives through
+    the lower lane."""
     grid, discs = _two_lanes()
-    weights = pipeline_weights("gap", jnp.float64)
-    ended = {}
-    for replans in (0, 2):
-        config = dataclasses.replace(CONFIG, max_steps=900, max_replans=replans)
-        prepared = prepare_episode(grid, (10, 3), (10, 36), 0.0, "gap", config, discs=discs)
-        ended[replans] = run_in_batches([prepared], weights, 2)[0]
-    assert int(ended[0].status) == Status.STUCK and int(ended[0].metrics.replans) == 0
-    episode = ended[2]
+    config = dataclasses.replace(CONFIG, max_steps=900, max_replans=2)
+    prepared = prepare_episode(grid, (10, 3), (10, 36), 0.0, "gap", config, discs=discs)
+    upper = np.asarray(world_to_cell_float(grid, np.asarray(prepared.reference.path_xy)))
+    assert upper[:, 0].min() < 9  # the first plan takes the upper lane
+    episode = run_in_batches([prepared], pipeline_weights("gap", jnp.float64), 2)[0]
     assert int(episode.status) == Status.OK and not bool(episode.metrics.collision)
-    assert int(episode.metrics.replans) == 1
+    assert int(episode.metrics.replans) == 1 and int(episode.metrics.recoveries) >= 3
     rows = np.asarray(world_to_cell_float(grid, np.asarray(episode.trace.xy)))[:, 0]
     assert rows.max() > 15  # it drove through the lower lane
 

@@ -69,8 +69,9 @@ def test_proximity_field_matches_brute_force():
 
 CASES = [("classical", engine) for engine in CLASSICAL_ENGINES] + [
     ("gap", "best_first"),
-    ("gap", "tiled"),
+    pytest.param("gap", "tiled", marks=pytest.mark.slow),  # make test-slow
 ]
+DEFAULT_ENGINES = ("relax", "relax_tiled", "best_first")  # the planners' defaults
 
 
 @pytest.mark.parametrize(("mode", "engine"), CASES)
@@ -96,7 +97,13 @@ def test_clearance_cost_matches_scipy(clutter, mode, engine):
         assert path_cost(result, proximity, weight) == pytest.approx(best, abs=1e-3)
 
 
-@pytest.mark.parametrize("engine", CLASSICAL_ENGINES)
+@pytest.mark.parametrize(
+    "engine",
+    [
+        e if e in DEFAULT_ENGINES else pytest.param(e, marks=pytest.mark.slow)
+        for e in CLASSICAL_ENGINES
+    ],
+)
 def test_zero_clearance_weight_keeps_lengths_exact(clutter, engine):
     occ, proximity, pairs = clutter
     config = AStarConfig(engine=engine)
