@@ -14,8 +14,10 @@ the average speed over the reference's length as a fraction of the speed limit
 10th percentile of the smallest clearance. No setting is chosen here: a report set only.
 Writes ``sweeps/results/clutter_study.json`` (``--name``).
 
+``--velocity`` overrides `DWAWeights.velocity` in every cell (for choosing it).
+
 Usage: python sweeps/clutter_study.py [--seed S] [--count N] [--pipelines A,B]
-       [--robots 0.25,narrow] [--jobs J] [--quick] [--name NAME] [--out DIR]
+       [--robots 0.25,narrow] [--velocity W] [--jobs J] [--quick] [--name NAME] [--out DIR]
 """
 
 from __future__ import annotations
@@ -61,8 +63,9 @@ def robot_radii(scenarios, robot: str) -> list[float]:
     return [round(largest_radius_m(s) - NARROWER_M, 4) for s in scenarios]
 
 
-def run_group(scenarios, radius_m: float, pipeline: str, samples: int) -> list[dict]:
-    """Rows of the worlds of one robot radius for one pipeline, in one batch of slots."""
+def run_group(scenarios, radius_m: float, pipeline: str, samples: int, velocity=None):
+    """Rows of the worlds of one robot radius for one pipeline, in one batch of slots
+    (``velocity``: `DWAWeights.velocity`, None = the pipeline's default)."""
     config = episode_config(RobotConfig(radius_m=radius_m), samples)
     prepared = [
         prepare_episode(
@@ -78,7 +81,10 @@ def run_group(scenarios, radius_m: float, pipeline: str, samples: int) -> list[d
     lengths = [float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
     budget = dataclasses.replace(prepared[0].config, max_steps=step_budget(max(lengths), config))
     prepared = [p._replace(config=budget) for p in prepared]
-    episodes = run_in_batches(prepared, pipeline_weights(pipeline, jnp.float64), 16)
+    weights = pipeline_weights(pipeline, jnp.float64)
+    if velocity is not None:
+        weights = weights._replace(velocity=jnp.asarray(velocity, jnp.float64))
+    episodes = run_in_batches(prepared, weights, 16)
     v_max = config.robot.v_max
     rows = []
     for episode, length in zip(episodes, lengths, strict=True):
@@ -101,14 +107,14 @@ def run_group(scenarios, radius_m: float, pipeline: str, samples: int) -> list[d
     return rows
 
 
-def run_cell(seed: int, count: int, pipeline: str, robot: str, samples: int) -> list[dict]:
+def run_cell(seed: int, count: int, pipeline: str, robot: str, samples: int, velocity=None):
     """One row per world (in the generator's order) for one (pipeline, robot) cell."""
     scenarios = cluttered_scenarios(seed, count)
     radii = robot_radii(scenarios, robot)
     rows: list[dict | None] = [None] * len(scenarios)
     for radius in sorted(set(radii)):
         picked = [k for k, r in enumerate(radii) if r == radius]
-        group = run_group([scenarios[k] for k in picked], radius, pipeline, samples)
+        group = run_group([scenarios[k] for k in picked], radius, pipeline, samples, velocity)
         for k, row in zip(picked, group, strict=True):
             rows[k] = {"world": k, **row}
     return rows
@@ -140,6 +146,7 @@ def summarize(rows: list[dict], rng) -> dict:
 def run_in_child(args, pipeline: str, robot: str) -> list[dict]:
     argv = [sys.executable, __file__, "--child", f"{pipeline}:{robot}", "--seed", str(args.seed)]
     argv += ["--count", str(args.count)] + (["--quick"] if args.quick else [])
+    argv += [] if args.velocity is None else ["--velocity", str(args.velocity)]
     return run_json_child(argv, f"{pipeline} with robot {robot}")
 
 
@@ -151,6 +158,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--robots", default="0.25,narrow", help="radii [m] or 'narrow', commas")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
     parser.add_argument("--quick", action="store_true", help="smoke size (2 worlds, few samples)")
+    parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
     parser.add_argument("--name", default="clutter_study")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument("--child", help=argparse.SUPPRESS)
@@ -161,7 +169,8 @@ def main(argv=None) -> dict:
     samples = 135 if args.quick else SAMPLES
     if args.child is not None:
         pipeline, robot = args.child.split(":")
-        print(json.dumps(run_cell(args.seed, args.count, pipeline, robot, samples)))
+        rows = run_cell(args.seed, args.count, pipeline, robot, samples, args.velocity)
+        print(json.dumps(rows))
         return {}
     t0 = time.perf_counter()
     cells = [(p, r) for r in args.robots.split(",") for p in args.pipelines.split(",")]
@@ -175,6 +184,7 @@ def main(argv=None) -> dict:
         "seed": args.seed,
         "worlds": args.count,
         "narrower_m": NARROWER_M,
+        "velocity_weight": args.velocity,
         "summary": {n: summarize(rows, rng) for n, rows in zip(names, results, strict=True)},
         "rows": dict(zip(names, results, strict=True)),
         "wall_s": time.perf_counter() - t0,

@@ -8,14 +8,16 @@ cells at 1/3 m, as in `paper_hybrid.py`); ``--seed 1`` is the choosing set, ``--
 report set. Every pair of a ``--weights`` value and a ``--search`` value runs the gap pipeline
 with `DWAWeights.paper`, that wall weight (``--decay``: `DWAConfig.wall_decay_m`) and that
 search clearance weight (``--search-decay``: `EpisodeConfig.search_decay_m`), float64, in its
-own child process, ``--jobs`` at a time. Reported per pair (keyed by the wall weight alone when
-``--search`` is 0): success rate with a 95% bootstrap interval,
-collisions, statuses, and over the successful episodes motion time, the smallest clearance
-of each episode (mean and 10th percentile) and the mean tracking error. Writes
+own child process, ``--jobs`` at a time (``--velocity``: `DWAWeights.velocity` in every
+run). Reported per pair (keyed by the wall weight alone when ``--search`` is 0): success
+rate with a 95% bootstrap interval, collisions, statuses, and over the successful episodes
+motion time, the smallest clearance of each episode (mean and 10th percentile) and the mean
+tracking error. Writes
 ``sweeps/results/wall_study_seed<S>.json`` (``--name``: another file name).
 
 Usage: python sweeps/wall_study.py [--seed S] [--count N] [--weights 0,0.5] [--decay D]
-       [--search 0,1] [--search-decay D] [--jobs J] [--quick] [--name NAME] [--out DIR]
+       [--search 0,1] [--search-decay D] [--velocity W] [--jobs J] [--quick] [--name NAME]
+       [--out DIR]
 """
 
 from __future__ import annotations
@@ -59,12 +61,22 @@ def episode_config(decay_m: float, quick: bool, search=0.0, search_decay_m=0.3) 
     return EpisodeConfig(dwa=dwa, search_clearance=search, search_decay_m=search_decay_m)
 
 
-def run_weight(seed: int, count: int, wall: float, decay_m: float, quick: bool, search=(0.0, 0.3)):
-    """One row per scenario: the gap pipeline with wall weight ``wall`` and the search's
-    clearance cost ``search`` = (weight, decay [m])."""
+def run_weight(
+    seed: int,
+    count: int,
+    wall: float,
+    decay_m: float,
+    quick: bool,
+    search=(0.0, 0.3),
+    velocity=None,
+):
+    """One row per scenario: the gap pipeline with wall weight ``wall``, the search's
+    clearance cost ``search`` = (weight, decay [m]) and ``velocity`` (None: the default)."""
     config = episode_config(decay_m, quick, *search)
     dtype = jnp.result_type(float)
     weights = pipeline_weights("gap", dtype)._replace(wall=jnp.asarray(wall, dtype))
+    if velocity is not None:
+        weights = weights._replace(velocity=jnp.asarray(velocity, dtype))
     prepared = [
         prepare_episode(
             s.grid, np.asarray(s.start_ij), np.asarray(s.goal_ij), float(s.start_yaw), "gap", config
@@ -109,6 +121,7 @@ def run_in_child(args, wall: float, search: float) -> list[dict]:
     argv += ["--count", str(args.count), "--decay", str(args.decay)]
     argv += ["--search", str(search), "--search-decay", str(args.search_decay)]
     argv += ["--quick"] if args.quick else []
+    argv += [] if args.velocity is None else ["--velocity", str(args.velocity)]
     return run_json_child(argv, f"wall weight {wall}, search clearance {search}")
 
 
@@ -126,6 +139,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--search", default="0", help="search clearance weights, commas")
     parser.add_argument("--search-decay", type=float, default=0.3, help="search_decay_m [m]")
     parser.add_argument("--name", help="results file name (default wall_study_seed<S>.json)")
+    parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
     parser.add_argument("--jobs", type=int, default=2, help="weights run at once (processes)")
     parser.add_argument("--quick", action="store_true", help="smoke size (2 scenarios)")
     parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
@@ -136,7 +150,9 @@ def main(argv=None) -> dict:
         args.count = 2
     if args.child is not None:
         search = (float(args.search), args.search_decay)
-        rows = run_weight(args.seed, args.count, args.child, args.decay, args.quick, search)
+        rows = run_weight(
+            args.seed, args.count, args.child, args.decay, args.quick, search, args.velocity
+        )
         print(json.dumps(rows))
         return {}
     t0 = time.perf_counter()
@@ -154,6 +170,7 @@ def main(argv=None) -> dict:
         "scenarios": args.count,
         "decay_m": args.decay,
         "search_decay_m": args.search_decay,
+        "velocity_weight": args.velocity,
         "summary": summary,
         "rows": dict(zip(names, results, strict=True)),
         "wall_s": time.perf_counter() - t0,

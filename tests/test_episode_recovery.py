@@ -108,12 +108,12 @@ def test_each_behaviour_commands_within_the_acceleration_limits():
 
 def _blocked_corridor(speed_mps: float):
     """An 8 m corridor whose lane a disc of 1.2 m (it fills the lane) comes down into from
-    3 m above, at ``speed_mps``, and leaves again; at 0 it stands in the lane."""
+    1.5 m above, at ``speed_mps``, and leaves again; at 0 it stands in the lane."""
     occupied = np.zeros((13, 40), bool)
     occupied[[0, -1], :] = occupied[:, [0, -1]] = True
     grid = make_grid(occupied, 0.2)
     x, y = (float(c) for c in cell_to_world(grid, np.array([6.0, 24.0])))
-    above = 3.0 if speed_mps > 0 else 0.0
+    above = 1.5 if speed_mps > 0 else 0.0
     return grid, make_discs([(x, y + above, x, y, speed_mps, 1.2)])
 
 
@@ -135,9 +135,9 @@ def _starts(episode) -> list[int]:
 def test_a_lane_blocked_for_a_while_is_stuck_without_recoveries_and_arrives_with():
     """The disc blocks the lane for several stall windows: without recoveries the stall
     ends the episode; with them a rotation bridges it and the robot arrives."""
-    without = _episode(0.3, 0)
+    without = _episode(0.15, 0)
     assert int(without.status) == Status.STUCK and _starts(without) == []
-    episode = _episode(0.3, 3)
+    episode = _episode(0.15, 3)
     assert int(episode.status) == Status.OK and not bool(episode.metrics.collision)
     used = int(episode.metrics.recoveries)
     assert 1 <= used <= 3 and _starts(episode) == [ROTATE, BACKUP, WAIT][:used]

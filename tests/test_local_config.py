@@ -7,15 +7,18 @@ import pytest
 
 from gapjax.core.validate import validate_weights
 from gapjax.local import DWAWeights
+from gapjax.local.weights import VELOCITY_WEIGHT
 
 
-def test_presets_have_explicit_dtypes_and_differ_only_in_gap_and_wall():
+def test_presets_have_explicit_dtypes_and_differ_only_in_speed_gap_and_wall():
     classical, paper = DWAWeights.classical(), DWAWeights.paper()
     for leaf in (*classical, *paper):
         assert leaf.dtype == jnp.float32 and not leaf.weak_type
     assert float(classical.gap) == 0.0 and float(paper.gap) > 0.0
     assert float(classical.wall) == 0.0 and float(paper.wall) > 0.0
-    moved = classical._replace(gap=paper.gap, wall=paper.wall)
+    assert float(classical.velocity) == pytest.approx(0.3)  # Fox et al.'s ratio
+    assert float(paper.velocity) == VELOCITY_WEIGHT
+    moved = classical._replace(gap=paper.gap, wall=paper.wall, velocity=paper.velocity)
     assert all(bool(a == b) for a, b in zip(moved, paper, strict=True))
 
 
