@@ -411,6 +411,47 @@ def cmd_run(args) -> None:
         print(f"{key:20s} {value}")
 
 
+def cmd_sweep(args) -> None:
+    """``gapjax sweep SPEC --out DIR`` runs a sweep (resuming one that stopped);
+    ``gapjax sweep --summary DIR`` prints its tables and writes DIR/summary.png and
+    DIR/summary.json."""
+    from gapjax.sweep import load_spec, read_rows, run_sweep
+    from gapjax.sweep.summary import summarize
+
+    if args.summary is not None:
+        if args.spec is not None or args.out is not None:
+            raise CliError("--summary DIR takes no SPEC and no --out")
+        _write_summary(args.summary, summarize(read_rows(args.summary)), args.json)
+        return
+    if args.spec is None or args.out is None:
+        raise CliError("give SPEC --out DIR (or --summary DIR)")
+    if args.workers is not None and args.scheduler is not None:
+        raise CliError("--workers and --scheduler exclude each other")
+    spec = load_spec(args.spec)
+    result = run_sweep(
+        spec,
+        args.out,
+        chunk_size=args.chunk,
+        workers=args.workers or 0,
+        scheduler=args.scheduler,
+        quiet=args.quiet,
+    )
+    done = f"{result.ran} episodes run, {result.episodes - result.ran} already there"
+    print(f"{args.out}: {result.episodes} rows ({done}) in {result.wall_s:.1f} s")
+
+
+def _write_summary(folder: pathlib.Path, summary: dict, as_json: bool) -> None:
+    from gapjax.plot.sweeps import summary_figure
+    from gapjax.sweep.summary import format_summary
+
+    text = json.dumps(summary, indent=1)
+    temporary = folder / "summary.json.tmp"
+    temporary.write_text(text + "\n")
+    temporary.replace(folder / "summary.json")
+    summary_figure(summary, folder / "summary.png")
+    print(text if as_json else format_summary(summary))
+
+
 def cmd_demo(args) -> None:
     from gapjax.app import demo
 
@@ -584,6 +625,22 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gif", type=pathlib.Path, help="animation of the episode (GIF)")
     _robot_flags(run, radius_default=RobotConfig().radius_m, rates=True)
     run.set_defaults(func=cmd_run)
+    sweep = command("sweep", help="a sweep of closed-loop episodes over a spec (docs/sweeps.md)")
+    sweep.add_argument("spec", nargs="?", type=pathlib.Path, help="the spec (YAML)")
+    sweep.add_argument("--out", type=pathlib.Path, help="the sweep's folder (rows, manifest)")
+    sweep.add_argument(
+        "--summary", type=pathlib.Path, metavar="DIR", help="summarize the sweep in DIR"
+    )
+    sweep.add_argument(
+        "--chunk", type=_positive_int, default=64, help="episodes per chunk (default 64)"
+    )
+    sweep.add_argument(
+        "--workers", type=_positive_int, help="run on a local Dask cluster of N processes"
+    )
+    sweep.add_argument("--scheduler", help="run on the Dask cluster at this address")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument("--json", action="store_true", help="--summary as JSON")
+    sweep.set_defaults(func=cmd_sweep)
     demo = command("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
     demo.add_argument(
@@ -608,7 +665,7 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         args.profiler = profiler
-        if args.command in ("dwa", "run", "demo"):  # before JAX starts its backend
+        if args.command in ("dwa", "run", "demo", "sweep"):  # before JAX starts its backend
             add_xla_flag(NO_YNN_FUSION)
         folder = None if args.no_cache else default_cache_dir()
         if folder is not None:  # before the first compile

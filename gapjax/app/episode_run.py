@@ -11,14 +11,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from gapjax.app.local_step import grid_size
 from gapjax.core.status import status_name
 from gapjax.episode import Episode, EpisodeConfig, Prepared, prepare_episode, run_in_batches
+from gapjax.episode.config import step_budget  # noqa: F401  (re-exported)
 from gapjax.local import DWAConfig, DWAWeights, RobotConfig
+from gapjax.local.samples import grid_size
 from gapjax.maps.grid import Grid
 
 TIMED_RUNS = 3
-SLACK_STEPS = 200  # steps added to the automatic budget
 
 
 class RunReport(NamedTuple):
@@ -35,14 +35,6 @@ def episode_config(robot: RobotConfig, samples: int, max_steps: int | None = Non
     num_v, num_w = grid_size(samples)
     config = EpisodeConfig(robot=robot, dwa=DWAConfig(num_v=num_v, num_w=num_w))
     return config if max_steps is None else dataclasses.replace(config, max_steps=max_steps)
-
-
-def step_budget(length_m: float, config: EpisodeConfig) -> int:
-    """Steps to drive ``length_m`` three times over at full speed, plus `SLACK_STEPS`, rounded
-    up to whole chunks (so that similar queries share a compiled program)."""
-    steps = 3 * length_m / (config.robot.v_max * config.robot.dt) + SLACK_STEPS
-    chunk = config.chunk_steps
-    return int(math.ceil(steps / chunk) * chunk)
 
 
 def _row(prepared: Prepared, episode: Episode, step_s: float, pipeline: str) -> dict:

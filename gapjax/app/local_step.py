@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import statistics
 import time
 from typing import NamedTuple
@@ -25,6 +24,7 @@ from gapjax.local import (
     score_samples,
     term_names,
 )
+from gapjax.local.samples import grid_size  # noqa: F401  (re-exported)
 from gapjax.maps.grid import Grid
 
 TIMED_CALLS = 21
@@ -38,14 +38,6 @@ class StepReport(NamedTuple):
     state: RobotState
     scored: Scored
     config: DWAConfig
-
-
-def grid_size(samples: int) -> tuple[int, int]:
-    """(num_v, num_w) of a sample grid of about ``samples`` arcs (num_w >= num_v)."""
-    if samples < 5:
-        raise ValueError(f"--samples must be at least 5, got {samples}")
-    num_v = max(2, math.isqrt(samples - 1))
-    return num_v, max(2, (samples - 1) // num_v)
 
 
 def default_weights(pipeline: str) -> DWAWeights:

@@ -76,15 +76,26 @@ def pad_world(
     )
 
 
-def _common_padding(prepared) -> tuple[tuple[int, int], int, int, CellFloor]:
+SIDE_BUCKET = 16  # with ``bucketed`` padding, map sides round up to a multiple of this
+
+
+def _common_padding(
+    prepared, bucketed: bool = False
+) -> tuple[tuple[int, int], int, int, CellFloor]:
     """(map shape, gap slots, disc slots, cell floor) that every world of ``prepared`` pads
-    to: the largest of each, and the floor of the smallest resolution."""
+    to: the largest of each, and the floor of the smallest resolution; ``bucketed``: the
+    sides rounded up to a multiple of `SIDE_BUCKET` and the slot counts to a power of two,
+    so that batches of similar worlds share one shape."""
     height = max(p.world.clearance_m.shape[0] for p in prepared)
     width = max(p.world.clearance_m.shape[1] for p in prepared)
     gaps = max(p.world.gap_valid.shape[0] for p in prepared)
     discs = max(0 if p.world.discs is None else p.world.discs.radius_m.shape[0] for p in prepared)
     if any(p.world.discs is not None for p in prepared):
         discs = max(discs, 1)
+    if bucketed:
+        height, width = (-(-side // SIDE_BUCKET) * SIDE_BUCKET for side in (height, width))
+        gaps = programs.bucket(gaps)
+        discs = programs.bucket(discs) if discs else 0
     floor = cell_floor_of(min(float(p.world.resolution) for p in prepared))
     return (height, width), gaps, discs, floor
 
@@ -117,11 +128,12 @@ class _Slots:
     """A batch of episode slots on the host: the padded worlds, references and carries that
     `advance_episodes` steps, and which episode each slot holds (None: idle)."""
 
-    def __init__(self, first, padding, config: EpisodeConfig):
+    def __init__(self, first, padding, config: EpisodeConfig, weights_of=None):
         self.padding, self.config = padding, config
+        self.weights_of = weights_of  # episode -> its weights, or None (one set for all)
         self.start_clearance: dict[int, np.ndarray] = {}  # episode -> its start clearance
         loaded = [self._inputs(k, p) for k, p in first]
-        self.worlds, self.references, self.carries = (
+        self.worlds, self.references, self.carries, self.weights = (
             jax.tree.map(lambda *leaves: np.stack([np.asarray(x) for x in leaves]), *part)
             for part in zip(*loaded, strict=True)
         )
@@ -130,7 +142,8 @@ class _Slots:
     def _inputs(self, k: int, one):
         world = pad_world(one.world, *self.padding)
         carry, self.start_clearance[k] = begin_episode(world, one.reference, self.config)
-        return world, one.reference, carry
+        weights = () if self.weights_of is None else self.weights_of(k)
+        return world, one.reference, carry, weights
 
     def replan(self, slot: int, one) -> bool:
         """Plans the episode in ``slot`` (`Prepared` ``one``) again from where its robot stands
@@ -155,7 +168,9 @@ class _Slots:
         if k is None:
             return
         for batch, leaves in zip(
-            (self.worlds, self.references, self.carries), self._inputs(k, one), strict=True
+            (self.worlds, self.references, self.carries, self.weights),
+            self._inputs(k, one),
+            strict=True,
         ):
             for target, leaf in zip(jax.tree.leaves(batch), jax.tree.leaves(leaves), strict=True):
                 target[slot] = np.asarray(leaf)
@@ -172,16 +187,27 @@ def _whole_trace(pieces, frozen, max_steps: int) -> Trace:
 
 
 def run_in_batches(
-    prepared, weights, batch_size: int = 16, chunk_steps: int | None = None
+    prepared,
+    weights,
+    batch_size: int = 16,
+    chunk_steps: int | None = None,
+    per_episode: bool = False,
+    full_batch: bool = False,
+    bucketed: bool = False,
 ) -> list[Episode]:
     """Runs ``prepared`` episodes (one `EpisodeConfig`) through a vmapped batch of
     ``batch_size`` slots and returns their `Episode`s (numpy leaves) in the order given.
+    ``weights``: one `DWAWeights` for all, or with ``per_episode`` a sequence of one per
+    episode (traced: any number of weight sets run through one compiled program).
 
     Every ``chunk_steps`` control steps (default: the config's ``chunk_steps``) each slot
     whose episode has ended is given the next episode, longest reference first (the batch
     ends with the short ones, so that the last slots to finish end close together). Every
     world is padded to the largest map, gap and disc count of ``prepared`` (one shape, one
-    compile). Fewer episodes than ``batch_size`` run in a batch of their number.
+    compile). Fewer episodes than ``batch_size`` run in a batch of their number, or with
+    ``full_batch`` in ``batch_size`` slots, the extra ones idle; ``bucketed`` pads the worlds
+    to bucketed sizes (`_common_padding`): with both, calls on similar worlds share one
+    program.
 
     With ``config.max_replans`` > 0 (and recoveries, the hard choice) an episode whose
     recovery behaviours are spent waits at rest for the chunk's end; its global half is then
@@ -195,18 +221,29 @@ def run_in_batches(
     if not prepared:
         return []
     config, chunk = _checked(prepared, batch_size, chunk_steps)
+    weights_of = None
+    if per_episode:
+        weights = list(weights)
+        if len(weights) != len(prepared):
+            raise ValueError(f"{len(weights)} weight sets for {len(prepared)} episodes")
+        weights_of = weights.__getitem__
     replanning = config.max_replans > 0 and config.max_recoveries > 0 and not config.soft
     length = [-float(np.asarray(p.reference.arc_m)[-1]) for p in prepared]
     queue = collections.deque(int(k) for k in np.argsort(length, kind="stable"))  # longest first
     size = min(batch_size, len(prepared))
     first = [queue.popleft() for _ in range(size)]
-    slots = _Slots([(k, prepared[k]) for k in first], _common_padding(prepared), config)
+    padding = _common_padding(prepared, bucketed)
+    idle = batch_size - size if full_batch else 0  # slots that hold a copy, idle
+    loaded = [(k, prepared[k]) for k in first] + [(first[0], prepared[first[0]])] * idle
+    slots = _Slots(loaded, padding, config, weights_of)
+    slots.episode[size:] = [None] * idle
     pieces: dict[int, list] = {k: [] for k in first}  # episode -> its trace rows so far
     results: list[Episode | None] = [None] * len(prepared)
     while any(k is not None for k in slots.episode):
         batch = (slots.worlds, slots.references, slots.carries)
+        batch_weights = weights if weights_of is None else slots.weights
         carries, rows, frozen = jax.device_get(
-            advance_episodes(*batch, config, weights, chunk, replanning)
+            advance_episodes(*batch, config, batch_weights, chunk, replanning, per_episode)
         )
         slots.carries = jax.tree.map(np.array, carries)  # writable: slots get reloaded
         for slot, k in enumerate(slots.episode):

@@ -132,3 +132,14 @@ class EpisodeConfig:
     def duration_s(self) -> float:
         """The episode's time budget [s]."""
         return self.max_steps * self.robot.dt
+
+
+SLACK_STEPS = 200  # steps `step_budget` adds
+
+
+def step_budget(length_m: float, config: EpisodeConfig) -> int:
+    """Steps to drive ``length_m`` three times over at full speed, plus `SLACK_STEPS`, rounded
+    up to whole chunks (so that similar queries share a compiled program)."""
+    steps = 3 * length_m / (config.robot.v_max * config.robot.dt) + SLACK_STEPS
+    chunk = config.chunk_steps
+    return int(math.ceil(steps / chunk) * chunk)

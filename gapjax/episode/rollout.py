@@ -350,22 +350,31 @@ def run_episode(
     return finish_episode(reference, start_clearance, final, trace, config)
 
 
-@programs.jit(static_argnames=("config", "steps", "replanning"))
+@programs.jit(static_argnames=("config", "steps", "replanning", "batched_weights"))
 def advance_episodes(
-    worlds, references, carries, config: EpisodeConfig, weights, steps: int, replanning=False
+    worlds,
+    references,
+    carries,
+    config: EpisodeConfig,
+    weights,
+    steps: int,
+    replanning=False,
+    batched_weights=False,
 ):
     """``steps`` more control steps of a batch of episodes (leading axis): (carries, trace
     rows (B, steps, ...), and each episode's done-masked row after them, which is what
     every later row of its trace will be once it has ended). ``replanning`` (static): a
     stall with no recovery behaviour left asks for a new plan (`replanned_carry`) instead
-    of ending STUCK, up to ``config.max_replans`` times."""
+    of ending STUCK, up to ``config.max_replans`` times. ``batched_weights`` (static): the
+    weights carry the batch axis too (one weights set per episode)."""
 
-    def one(world, reference, carry):
+    def one(world, reference, carry, weights):
         step = _stepper(world, reference, weights, config, replanning)
         carry, rows = jax.lax.scan(step, carry, None, length=steps)
         return carry, rows, step(carry, None)[1]
 
-    return jax.vmap(one)(worlds, references, carries)
+    axes = (0, 0, 0, 0 if batched_weights else None)
+    return jax.vmap(one, in_axes=axes)(worlds, references, carries, weights)
 
 
 def wants_replan(carry) -> bool:

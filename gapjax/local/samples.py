@@ -10,6 +10,7 @@ so that arcs can share per-yaw-rate tables (`gapjax.local.model.arc_table`).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import jax
@@ -53,3 +54,11 @@ def window_samples(state: RobotState, robot: RobotConfig, config: DWAConfig) -> 
     )
     w_table = jnp.concatenate([w_grid, w_now[None]])
     return Samples(v, w_table[w_index], w_index, w_table)
+
+
+def grid_size(samples: int) -> tuple[int, int]:
+    """(num_v, num_w) of a sample grid of about ``samples`` arcs (num_w >= num_v)."""
+    if samples < 5:
+        raise ValueError(f"samples must be at least 5, got {samples}")
+    num_v = max(2, math.isqrt(samples - 1))
+    return num_v, max(2, (samples - 1) // num_v)

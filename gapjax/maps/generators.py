@@ -11,6 +11,7 @@ False when a gap is too narrow for it or two walls stand too close to turn betwe
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -370,3 +371,24 @@ def narrow_gap_scenarios(
 
 
 _walls_with_gap_jit = jax.jit(_walls_with_gap, static_argnums=2)
+
+
+def generated_scenarios(generator, config, seed: int, count: int) -> list[Scenario]:
+    """``count`` scenarios of ``generator(key, config)`` (`random_field`, `rooms_with_doors`,
+    `corridor_maze`, ...) that it marks connected, eagerly, keys drawn from
+    ``numpy.random.default_rng(seed)``. Same seed, same list."""
+    rng = np.random.default_rng(seed)
+    run = _generator_jit(generator)
+    out = []
+    for _ in range(100 * count):
+        if len(out) == count:
+            break
+        scenario, ok = run(jax.random.key(int(rng.integers(1 << 30))), config)
+        if bool(ok):
+            out.append(scenario)
+    return out
+
+
+@functools.cache
+def _generator_jit(generator):
+    return jax.jit(generator, static_argnums=1)

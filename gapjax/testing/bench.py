@@ -7,9 +7,8 @@ import json
 import pathlib
 import subprocess
 
-import numpy as np
-
 from gapjax.search import AStarConfig
+from gapjax.sweep.stats import BOOTSTRAP_DRAWS, bootstrap_interval  # noqa: F401  (re-exported)
 
 # Issue 4, gap mode: <= 50% of the classical search's closed cells at <= 2% longer paths.
 GOAL_EXPANDED_RATIO = 0.5
@@ -62,15 +61,10 @@ def machine() -> dict:
 
     import jax
 
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as info:
-            names = [line.split(":", 1)[1] for line in info if line.startswith("model name")]
-        model = names[0].strip() if names else model
-    except OSError:
-        pass
+    from gapjax.sweep.provenance import cpu_model
+
     return {
-        "cpu": model,
+        "cpu": cpu_model(),
         "cores": os.cpu_count(),
         "platform": platform.platform(),
         "python": platform.python_version(),
@@ -86,18 +80,6 @@ def write_report(report: dict, folder, name: str) -> pathlib.Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(report, indent=1) + "\n")
     return path
-
-
-BOOTSTRAP_DRAWS = 2000
-
-
-def bootstrap_interval(values, rng, draws: int = BOOTSTRAP_DRAWS) -> list[float]:
-    """95% percentile bootstrap interval of the mean of ``values`` (NaNs when empty)."""
-    values = np.asarray(values, float)
-    if len(values) == 0:
-        return [float("nan"), float("nan")]
-    means = rng.choice(values, (draws, len(values))).mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
 def run_json_child(argv: list[str], label: str):

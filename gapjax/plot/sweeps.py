@@ -1,0 +1,44 @@
+"""The summary figure of a sweep (`gapjax.sweep.summary.summarize`'s groups)."""
+
+from __future__ import annotations
+
+import pathlib
+
+
+def _label(group: dict) -> str:
+    point = " ".join(
+        f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in group["point"].items()
+    )
+    return f"{group['pipeline']} {point}".strip()
+
+
+def summary_figure(summary: dict, path) -> pathlib.Path:
+    """Two panels per group: success with its 95% interval, and the median motion time of
+    the arrivals; written as PNG to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gapjax.plot.grid import save_figure
+
+    groups = summary["groups"]
+    labels = [_label(g) for g in groups]
+    y = range(len(groups))
+    rate = [g["success_rate"] for g in groups]
+    low = [g["success_rate"] - g["success_ci95"][0] for g in groups]
+    high = [g["success_ci95"][1] - g["success_rate"] for g in groups]
+    time = [g["median_motion_time_s"] or 0.0 for g in groups]
+    height = 1.5 + 0.3 * len(groups)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, height), sharey=True)
+    left.barh(y, rate, xerr=[low, high], color="tab:blue", capsize=3)
+    left.set_xlim(0, 1.05)
+    left.set_xlabel("success (95% bootstrap interval)")
+    left.set_yticks(list(y), labels, fontsize=8)
+    right.barh(y, time, color="tab:gray")
+    right.set_xlabel("median motion time of the arrivals [s]")
+    fig.suptitle(f"{summary['episodes']} episodes")
+    fig.tight_layout()
+    path = pathlib.Path(path)
+    save_figure(fig, path, dpi=120)
+    return path

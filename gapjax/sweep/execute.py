@@ -1,0 +1,139 @@
+"""One chunk of a sweep, run: the global half of each of its cases, then its episodes through
+one batch of slots with a weights set per episode, then its rows.
+
+`run_task` is what every backend calls (in this process or on a Dask worker). It keeps the
+cases it generated or loaded and the global halves it planned in this process, so the next
+chunk of the same cases reuses them.
+"""
+
+from __future__ import annotations
+
+import collections
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from gapjax.core.status import status_name
+from gapjax.episode import Metrics, pipeline_weights, prepare_episode, run_in_batches
+from gapjax.sweep.plan import Task
+from gapjax.sweep.provenance import provenance
+from gapjax.sweep.sources import source_cases
+from gapjax.sweep.spec import Spec, episode_config
+
+BATCH_SLOTS = 16  # episodes stepped side by side (`gapjax.episode.run_in_batches`)
+KEPT_PLANS = 512  # global halves kept per process
+_CASES: dict = {}  # (spec digest, source, seed) -> its cases
+_PLANS: collections.OrderedDict = collections.OrderedDict()  # (digest, case, config) -> Prepared
+
+
+def run_task(
+    spec: Spec, task: Task, own_process: bool = False, task_slots: int = BATCH_SLOTS
+) -> list[dict]:
+    """The rows of ``task``'s episodes, in its order, run in min(`BATCH_SLOTS`,
+    ``task_slots``) slots (the sweep's chunk size: one program per group, a short chunk
+    included). ``own_process``: this process runs only
+    sweep tasks (a Dask worker), so the task may switch on 64-bit floats for a float64 spec;
+    otherwise a float64 spec needs ``jax_enable_x64`` set by the caller."""
+    if spec.dtype == "float64" and not jax.config.jax_enable_x64:
+        if not own_process:
+            raise ValueError("a float64 sweep needs jax_enable_x64 (gapjax sweep sets it)")
+        jax.config.update("jax_enable_x64", True)
+    dtype = jnp.float64 if spec.dtype == "float64" else jnp.float32
+    group = task.group
+    config = episode_config(spec, dict(group.static), group.radius_m)
+    prepared, global_s = [], []
+    for ref in task.episodes:
+        one, seconds = prepared_case(spec, (ref.source, ref.seed, ref.case), group.pipeline, config)
+        prepared.append(one)
+        global_s.append(seconds)
+    base = jax.tree.map(lambda x: np.asarray(x, dtype), pipeline_weights(group.pipeline, dtype))
+    weights = [
+        base._replace(**{name: np.asarray(value, dtype) for name, value in ref.weights})
+        for ref in task.episodes
+    ]
+    t0 = time.perf_counter()
+    slots = min(BATCH_SLOTS, task_slots)
+    episodes = run_in_batches(
+        prepared, weights, slots, per_episode=True, full_batch=True, bucketed=True
+    )
+    local_s = (time.perf_counter() - t0) / len(task.episodes)
+    rows = []
+    for ref, one, episode, w, seconds in zip(
+        task.episodes, prepared, episodes, weights, global_s, strict=True
+    ):
+        case = _cases(spec, ref.source, ref.seed)[ref.case]
+        rows.append(_row(spec, task, ref, case, one, episode, w, seconds, local_s))
+    return rows
+
+
+def clear_cache() -> None:
+    """Forgets the cases and global halves this process kept."""
+    _CASES.clear()
+    _PLANS.clear()
+
+
+def _cases(spec: Spec, source: int, seed: int):
+    key = (spec.digest, source, seed)
+    if key not in _CASES:
+        _CASES[key] = source_cases(spec.sources[source], seed)
+    return _CASES[key]
+
+
+def prepared_case(spec: Spec, case_key: tuple, pipeline: str, config):
+    """(the `Prepared` episode of a case, the global-half seconds it cost now, compiles
+    excluded: 0 when this process had planned it already)."""
+    key = (spec.digest, case_key, pipeline, config)
+    if key in _PLANS:
+        _PLANS.move_to_end(key)
+        return _PLANS[key], 0.0
+    case = _cases(spec, case_key[0], case_key[1])[case_key[2]]
+    start, goal = np.asarray(case.start_ij), np.asarray(case.goal_ij)
+    one = prepare_episode(case.grid, start, goal, case.yaw, pipeline, config)
+    _PLANS[key] = one
+    if len(_PLANS) > KEPT_PLANS:
+        _PLANS.popitem(last=False)
+    return one, one.global_s
+
+
+def _metric(name: str, value):
+    if name in ("success", "collision", "disc_collision", "timeout"):
+        return bool(value)
+    if name in ("steps", "recoveries", "replans"):
+        return int(value)
+    return float(value)
+
+
+def _row(spec, task, ref, case, one, episode, weights, global_s, local_s) -> dict:
+    group = task.group
+    row = {
+        "row_id": ref.row_id,
+        "source": ref.source,
+        "source_kind": spec.sources[ref.source].kind,
+        "seed": ref.seed,
+        "case": ref.case,
+        "label": case.label,
+        "start_x": case.start_ij[1],
+        "start_y": case.start_ij[0],
+        "goal_x": case.goal_ij[1],
+        "goal_y": case.goal_ij[0],
+        "start_yaw": case.yaw,
+        "pipeline": group.pipeline,
+        "radius_m": one.config.robot.radius_m,
+    }
+    row.update(
+        {f"w_{name}": float(value) for name, value in zip(weights._fields, weights, strict=True)}
+    )
+    row.update({f"s_{name}": value for name, value in group.static})
+    row.update(
+        {name: _metric(name, v) for name, v in zip(Metrics._fields, episode.metrics, strict=True)}
+    )
+    row["status"] = status_name(episode.status)
+    row["reference_status"] = status_name(one.reference.status)
+    row["max_steps"] = one.config.max_steps
+    row["global_s"] = global_s
+    row["qp_s"] = one.qp_s if global_s > 0 else 0.0
+    row["local_s"] = local_s
+    row.update(provenance())
+    return row

@@ -1,0 +1,206 @@
+"""Running sweeps: rows that carry their identity, metrics and versions; one compile for a
+traced weight axis; the same rows whatever the chunk size, after a SIGKILL and a restart,
+and on Dask (a local cluster, a killed worker, separate scheduler and worker processes)."""
+
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import jax
+import pytest
+import yaml
+
+from gapjax.app.cli import main
+from gapjax.episode import Metrics
+from gapjax.episode.rollout import advance_episodes
+from gapjax.sweep import SweepError, load_spec, open_store, read_rows, run_sweep
+from gapjax.sweep.provenance import provenance
+
+# Two generated narrow-gap worlds, three gap weights: 6 episodes of one group.
+SPEC = {
+    "scenarios": [{"generator": "narrow_gaps", "count": 2, "seed": 5}],
+    "pipelines": ["gap"],
+    "weights": {"gap": [0.0, 0.3, 0.6]},
+    "static": {"samples": 26, "max_steps": 300},
+}
+TIMING = ("global_s", "qp_s", "local_s")
+
+
+def _write_spec(folder: pathlib.Path, body=SPEC) -> pathlib.Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "spec.yaml"
+    path.write_text(yaml.safe_dump(body))
+    return path
+
+
+def _measured(folder) -> list[dict]:
+    """The rows of a sweep without their timing columns, by row id."""
+    return [
+        {k: v for k, v in row.items() if k not in TIMING} for row in read_rows(folder).to_pylist()
+    ]
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """(spec path, folder, traces of the episode step) of one in-process sweep, chunks of 4."""
+    root = tmp_path_factory.mktemp("sweep")
+    spec_path = _write_spec(root)
+    before = advance_episodes._cache_size()
+    result = run_sweep(load_spec(spec_path), root / "out", chunk_size=4, quiet=True)
+    assert result.episodes == result.ran == 6
+    return spec_path, root / "out", advance_episodes._cache_size() - before
+
+
+def test_rows_carry_identity_metrics_and_versions(swept):
+    _, folder, _ = swept
+    rows = read_rows(folder).to_pylist()
+    assert len(rows) == 6 and len({r["row_id"] for r in rows}) == 6
+    assert sorted({r["w_gap"] for r in rows}) == [0.0, 0.3, 0.6]
+    assert {r["label"] for r in rows} == {"narrow_gaps[0]", "narrow_gaps[1]"}
+    mine = provenance()
+    for row in rows:
+        assert {k: row[k] for k in mine} == mine
+        assert row["jax_version"] == jax.__version__ and row["cpu"]
+        assert row["status"] in ("OK", "TIMEOUT", "STUCK", "COLLISION")
+        assert row["success"] == (row["status"] == "OK")
+        assert all(name in row for name in Metrics._fields)
+        assert row["s_samples"] == 26 and row["max_steps"] == 300
+    assert any(r["success"] for r in rows)
+
+
+def test_a_traced_weight_axis_compiles_once(swept):
+    *_, traces = swept
+    assert traces == 1  # three weight points, two chunks (4 + 2 episodes): one program
+
+
+def test_the_chunk_size_does_not_change_a_row(swept, tmp_path):
+    spec_path, folder, _ = swept
+    run_sweep(load_spec(spec_path), tmp_path / "fives", chunk_size=5, quiet=True)
+    assert _measured(tmp_path / "fives") == _measured(folder)
+
+
+def test_a_second_start_runs_nothing_and_another_spec_is_refused(swept, tmp_path):
+    spec_path, folder, _ = swept
+    again = run_sweep(load_spec(spec_path), folder, chunk_size=4, quiet=True)
+    assert again.ran == 0 and again.episodes == 6
+    other = _write_spec(tmp_path, {**SPEC, "weights": {"gap": [0.0, 0.9]}})
+    with pytest.raises(SweepError, match="holds the rows of another spec"):
+        open_store(folder, load_spec(other))
+
+
+def test_summary_prints_tables_and_writes_its_files(swept, capsys):
+    _, folder, _ = swept
+    assert main(["sweep", "--summary", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "w_gap=0.3" in out and "95% CI" in out
+    summary = json.loads((folder / "summary.json").read_text())
+    assert sum(g["episodes"] for g in summary["groups"]) == 6
+    for group in summary["groups"]:
+        low, high = group["success_ci95"]
+        assert low <= group["success_rate"] <= high
+    assert (folder / "summary.png").stat().st_size > 0
+
+
+def test_a_sweep_killed_by_sigkill_resumes_to_the_same_rows(swept, tmp_path):
+    spec_path, folder, _ = swept
+    out = tmp_path / "killed"
+    command = [sys.executable, "-m", "gapjax.app.cli", "sweep", str(spec_path), "--out"]
+    child = subprocess.Popen(
+        [*command, str(out), "--chunk", "1", "--quiet"], stderr=subprocess.DEVNULL
+    )
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and child.poll() is None:
+        if len(list((out / "rows").glob("part-*.parquet"))) >= 2:
+            break
+        time.sleep(0.05)
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    written = len(list((out / "rows").glob("part-*.parquet")))
+    assert 0 < written < 6, "the child was to be killed mid-sweep"
+    resumed = run_sweep(load_spec(spec_path), out, chunk_size=1, quiet=True)
+    assert resumed.ran == 6 - written
+    assert _measured(out) == _measured(folder)
+
+
+@pytest.mark.slow
+def test_a_two_worker_local_cluster_gives_the_same_rows(swept, tmp_path):
+    spec_path, folder, _ = swept
+    run_sweep(load_spec(spec_path), tmp_path / "dask", chunk_size=3, workers=2, quiet=True)
+    assert _measured(tmp_path / "dask") == _measured(folder)
+
+
+@pytest.mark.slow
+def test_a_worker_killed_mid_task_loses_nothing(swept, tmp_path):
+    from dask.distributed import Client, LocalCluster
+
+    from gapjax.sweep.run import worker_environment
+
+    spec_path, folder, _ = swept
+    out = tmp_path / "killed_worker"
+    with (
+        LocalCluster(
+            n_workers=1, threads_per_worker=1, dashboard_address=None, env=worker_environment()
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        (pid,) = client.run(os.getpid).values()
+        runner = threading.Thread(
+            target=run_sweep,
+            args=(load_spec(spec_path), out),
+            kwargs={"chunk_size": 2, "scheduler": cluster.scheduler_address, "quiet": True},
+        )
+        runner.start()
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and not list((out / "rows").glob("part-*.parquet")):
+            time.sleep(0.05)
+        os.kill(pid, signal.SIGKILL)  # while it runs the second chunk
+        runner.join(600)
+        assert not runner.is_alive()
+        assert list(client.run(os.getpid).values()) != [pid]  # killed, and replaced
+    assert _measured(out) == _measured(folder)
+
+
+@pytest.mark.slow
+def test_separate_scheduler_and_worker_processes_on_loopback(swept, tmp_path):
+    """The multi-machine recipe of docs/sweeps.md, on one machine."""
+    from gapjax.sweep.run import worker_environment
+
+    spec_path, folder, _ = swept
+    address_file = tmp_path / "scheduler.json"
+    dask = pathlib.Path(sys.executable).parent / "dask"
+    scheduler = subprocess.Popen(
+        [
+            dask,
+            "scheduler",
+            "--host",
+            "127.0.0.1",
+            "--no-dashboard",
+            "--scheduler-file",
+            address_file,
+        ],
+        stderr=subprocess.DEVNULL,
+    )
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while not address_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(address_file.read_text())["address"]
+        worker = subprocess.Popen(
+            [dask, "worker", address, "--nthreads", "1", "--no-dashboard"],
+            env={**os.environ, **worker_environment()},
+            stderr=subprocess.DEVNULL,
+        )
+        argv = ["sweep", str(spec_path), "--out", str(tmp_path / "remote"), "--chunk", "4"]
+        assert main([*argv, "--scheduler", address, "--quiet"]) == 0
+    finally:
+        for process in (worker, scheduler):
+            if process is not None:
+                process.terminate()
+                process.wait(30)
+    assert _measured(tmp_path / "remote") == _measured(folder)
