@@ -18,7 +18,8 @@ import yaml
 from gapjax.app.cli import main
 from gapjax.episode import Metrics
 from gapjax.episode.rollout import advance_episodes
-from gapjax.sweep import SweepError, load_spec, open_store, read_rows, run_sweep
+from gapjax.sweep import SweepError, chunks, episodes, load_spec, open_store, read_rows, run_sweep
+from gapjax.sweep.execute import run_task
 from gapjax.sweep.provenance import provenance
 
 # Two generated narrow-gap worlds, three gap weights: 6 episodes of one group.
@@ -47,7 +48,8 @@ def _measured(folder) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def swept(tmp_path_factory):
-    """(spec path, folder, traces of the episode step) of one in-process sweep, chunks of 4."""
+    """(spec path, folder, traces of the episode step) of one in-process sweep, rows files of
+    4 episodes."""
     root = tmp_path_factory.mktemp("sweep")
     spec_path = _write_spec(root)
     before = advance_episodes._cache_size()
@@ -75,13 +77,21 @@ def test_rows_carry_identity_metrics_and_versions(swept):
 
 def test_a_traced_weight_axis_compiles_once(swept):
     *_, traces = swept
-    assert traces == 1  # three weight points, two chunks (4 + 2 episodes): one program
+    assert traces == 1  # three weight points: one program
 
 
-def test_the_chunk_size_does_not_change_a_row(swept, tmp_path):
+def test_chunks_of_another_size_give_the_same_rows_through_one_program(swept):
+    """The Dask path: tasks of 4 episodes in 4 slots (the last one with 2 idle)."""
     spec_path, folder, _ = swept
-    run_sweep(load_spec(spec_path), tmp_path / "fives", chunk_size=5, quiet=True)
-    assert _measured(tmp_path / "fives") == _measured(folder)
+    spec = load_spec(spec_path)
+    before = advance_episodes._cache_size()
+    rows = [row for task in chunks(episodes(spec), 4) for row in run_task(spec, task, task_slots=4)]
+    assert advance_episodes._cache_size() - before == 1
+    measured = sorted(
+        ({k: v for k, v in row.items() if k not in TIMING} for row in rows),
+        key=lambda row: row["row_id"],
+    )
+    assert measured == _measured(folder)
 
 
 def test_a_second_start_runs_nothing_and_another_spec_is_refused(swept, tmp_path):

@@ -22,7 +22,7 @@ GOOD = {
 
 def _spec(tmp_path, body, name="spec.yaml"):
     path = tmp_path / name
-    path.write_text(yaml.safe_dump(body))
+    path.write_text(yaml.safe_dump(body, sort_keys=False))
     return path
 
 
@@ -179,3 +179,29 @@ def test_the_sources_give_their_cases(tmp_path, room):
     assert len(table) == 1 + 3 + 1 + 2 * 2  # the generator once per seed
     redrawn = source_cases(spec.sources[3], seed=1)
     assert not np.array_equal(redrawn[0].grid.occupied, cases[3][0].grid.occupied)
+
+
+def test_static_points_set_the_configs_and_global_settings_share_a_closed_loop(tmp_path):
+    from gapjax.episode.global_half import gap_config_for
+    from gapjax.episode.prepare import global_config
+    from gapjax.maps.scenarios import paper_scenario
+    from gapjax.sweep.spec import episode_config, static_points
+
+    body = _with(
+        static={"samples": 26, "radius_m": [0.2, 0.3], "max_gap_fraction": [0.1667, 0.3333]}
+    )
+    spec = load_spec(_spec(tmp_path, body))
+    points = static_points(spec)
+    configs = [episode_config(spec, p) for p in points]
+    assert [c.robot.radius_m for c in configs] == [0.2, 0.2, 0.3, 0.3]
+    assert (configs[0].dwa.num_v, configs[0].dwa.num_w) == (5, 5)
+    # the gap threshold is a global-half setting: equal closed-loop configs, other gap maps
+    assert configs[0] == configs[1] and hash(configs[0]) == hash(configs[1])
+    assert configs[0] != configs[2]
+    grid = paper_scenario(4).grid
+    widest = [
+        gap_config_for(grid, c.robot, global_config("gap", c).max_gap_fraction).max_gap_cells
+        for c in configs[:2]
+    ]
+    assert widest == pytest.approx([30 * 0.1667, 30 * 0.3333])
+    assert episode_config(spec, points[0], radius_m=0.4).robot.radius_m == 0.4

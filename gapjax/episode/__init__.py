@@ -1,7 +1,13 @@
 """Episodes: the global half as arrays (`plan_global`), the reference and its sub-goals, the
 closed loop (`run_episode`, a `lax.scan`), its metrics, and batches of episodes."""
 
-from gapjax.episode.batches import pad_world, run_episodes, run_in_batches, stack_episodes
+from gapjax.episode.batches import (
+    iter_batches,
+    pad_world,
+    run_episodes,
+    run_in_batches,
+    stack_episodes,
+)
 from gapjax.episode.config import GUIDANCE, EpisodeConfig
 from gapjax.episode.global_half import (
     GlobalPath,
@@ -45,6 +51,7 @@ __all__ = [
     "finish_episode",
     "fit_waypoints",
     "gap_config_for",
+    "iter_batches",
     "make_reference",
     "pad_world",
     "parts",

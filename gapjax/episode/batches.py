@@ -218,8 +218,28 @@ def run_in_batches(
     done-masked row.
     """
     prepared = list(prepared)
+    results: list[Episode | None] = [None] * len(prepared)
+    options = (batch_size, chunk_steps, per_episode, full_batch, bucketed)
+    for k, episode in iter_batches(prepared, weights, *options):
+        results[k] = episode
+    return results
+
+
+def iter_batches(
+    prepared,
+    weights,
+    batch_size: int = 16,
+    chunk_steps: int | None = None,
+    per_episode: bool = False,
+    full_batch: bool = False,
+    bucketed: bool = False,
+):
+    """`run_in_batches` as a generator: yields (index into ``prepared``, `Episode`) as each
+    episode ends, so a caller can keep the results of the finished episodes while the
+    others run."""
+    prepared = list(prepared)
     if not prepared:
-        return []
+        return
     config, chunk = _checked(prepared, batch_size, chunk_steps)
     weights_of = None
     if per_episode:
@@ -238,7 +258,6 @@ def run_in_batches(
     slots = _Slots(loaded, padding, config, weights_of)
     slots.episode[size:] = [None] * idle
     pieces: dict[int, list] = {k: [] for k in first}  # episode -> its trace rows so far
-    results: list[Episode | None] = [None] * len(prepared)
     while any(k is not None for k in slots.episode):
         batch = (slots.worlds, slots.references, slots.carries)
         batch_weights = weights if weights_of is None else slots.weights
@@ -258,14 +277,16 @@ def run_in_batches(
                 last = _ended_row(last)
             if slots.carries.status[slot] == Status.RUNNING:
                 continue
-            results[k] = _ended(
-                slots, slot, prepared[k], _whole_trace(pieces.pop(k), last, config.max_steps)
+            yield (
+                k,
+                _ended(
+                    slots, slot, prepared[k], _whole_trace(pieces.pop(k), last, config.max_steps)
+                ),
             )
             nxt = queue.popleft() if queue else None
             slots.load(slot, nxt, None if nxt is None else prepared[nxt])
             if nxt is not None:
                 pieces[nxt] = []
-    return results
 
 
 def _ended_row(row: Trace) -> Trace:

@@ -66,6 +66,12 @@ class EpisodeConfig:
       search_clearance: the global search's clearance cost weight
         (`gapjax.episode.PipelineConfig.clearance_weight`; >= 0, 0 = shortest paths).
       search_decay_m: its decay length [m] (`PipelineConfig.clearance_decay_m`).
+      max_gap_fraction, passable_factor: the gap map's thresholds
+        (`PipelineConfig.max_gap_fraction`, `passable_factor`: the paper's 1/6 of the map
+        size and 1.5 robot widths).
+
+    The last four are the global half's settings: configs that differ only in them compare
+    equal (one compiled closed loop for all of them).
     """
 
     robot: RobotConfig = RobotConfig()
@@ -94,8 +100,12 @@ class EpisodeConfig:
     backup_speed_m_s: float = 0.15
     crumb_spacing_m: float = 0.25
     max_replans: int = 2
-    search_clearance: float = 0.0
-    search_decay_m: float = 0.3
+    # the global half's settings: left out of equality and hashing, so that episodes which
+    # differ only in them share the closed loop's compiled programs (which never read them)
+    search_clearance: float = dataclasses.field(default=0.0, compare=False)
+    search_decay_m: float = dataclasses.field(default=0.3, compare=False)
+    max_gap_fraction: float = dataclasses.field(default=1.0 / 6.0, compare=False)
+    passable_factor: float = dataclasses.field(default=1.5, compare=False)
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
@@ -106,6 +116,8 @@ class EpisodeConfig:
         check.integer(self, "max_replans", low=0)
         check.number(self, "search_clearance", low=0)
         for name in ("backup_speed_m_s", "crumb_spacing_m", "search_decay_m"):
+            check.number(self, name, positive=True)
+        for name in ("max_gap_fraction", "passable_factor"):
             check.number(self, name, positive=True)
         check.integer(self, "max_subgoals", low=self.num_subgoals)
         check.integer(self, "reference_points", low=2)

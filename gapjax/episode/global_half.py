@@ -190,6 +190,10 @@ class PipelineConfig:
         proximity decaying from 1 at ``keep_m`` with ``clearance_decay_m``
         (`gapjax.maps.proximity_field`); 0 = shortest paths.
       clearance_decay_m: decay length of that proximity [m], > 0.
+      max_gap_fraction: the gap map's widest gap as a fraction of the map size max(H, W)
+        (the paper's 1/6; `gapjax.gaps.GapConfig.from_robot`).
+      passable_factor: the gap map's narrowest passable gap as a multiple of the robot
+        width (the paper's 1.5).
     """
 
     pipeline: str = "gap"
@@ -200,12 +204,15 @@ class PipelineConfig:
     margin_m: float = 0.0
     clearance_weight: float = 0.0
     clearance_decay_m: float = 0.3
+    max_gap_fraction: float = 1.0 / 6.0
+    passable_factor: float = 1.5
 
     def __post_init__(self):
         check.one_of(self, "pipeline", tuple(PIPELINES))
         check.number(self, "margin_m", low=0)
         check.number(self, "clearance_weight", low=0)
-        check.number(self, "clearance_decay_m", positive=True)
+        for name in ("clearance_decay_m", "max_gap_fraction", "passable_factor"):
+            check.number(self, name, positive=True)
 
     @property
     def keep_m(self) -> float:
@@ -269,10 +276,18 @@ class GlobalPlan(NamedTuple):
         return np.asarray(self.path.pruned.waypoints_ij)[:count]
 
 
-def gap_config_for(grid: Grid, robot: RobotConfig) -> GapConfig:
-    """The paper's gap-map settings for ``robot`` on ``grid`` (`GapConfig.from_robot`)."""
+def gap_config_for(
+    grid: Grid, robot: RobotConfig, max_gap_fraction: float = 1 / 6, passable_factor=1.5
+) -> GapConfig:
+    """The paper's gap-map settings for ``robot`` on ``grid`` (`GapConfig.from_robot`; the
+    widest gap a fraction of the map size, the narrowest a multiple of the robot width)."""
     radius_cells = robot.radius_m / float(grid.resolution)
-    return GapConfig.from_robot(grid.shape, max(1.0, 2 * radius_cells))
+    return GapConfig.from_robot(
+        grid.shape,
+        max(1.0, 2 * radius_cells),
+        max_gap_fraction=max_gap_fraction,
+        passable_factor=passable_factor,
+    )
 
 
 def fit_waypoints(grid: Grid, waypoints_ij, config: PipelineConfig) -> TrajectoryResult | None:
@@ -291,7 +306,10 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     radius_cells = config.keep_m / float(grid.resolution)
     gapmap = guide = None
     if config.uses_gaps:
-        gapmap = gap_map(grid.occupied, gap_config_for(grid, config.robot))
+        settings = gap_config_for(
+            grid, config.robot, config.max_gap_fraction, config.passable_factor
+        )
+        gapmap = gap_map(grid.occupied, settings)
         guide = GapGuide.from_gapmap(gapmap)
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
     weights = config.search_weights(grid.shape)

@@ -127,6 +127,8 @@ def global_config(pipeline: str, config: EpisodeConfig) -> PipelineConfig:
         margin_m=config.dwa.margin_m,
         clearance_weight=config.search_clearance,
         clearance_decay_m=config.search_decay_m,
+        max_gap_fraction=config.max_gap_fraction,
+        passable_factor=config.passable_factor,
     )
 
 

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import collections
 import time
+from collections.abc import Iterator
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from gapjax.core.status import status_name
-from gapjax.episode import Metrics, pipeline_weights, prepare_episode, run_in_batches
+from gapjax.episode import Metrics, iter_batches, pipeline_weights, prepare_episode
 from gapjax.sweep.plan import Task
 from gapjax.sweep.provenance import provenance
 from gapjax.sweep.sources import source_cases
@@ -32,10 +33,30 @@ def run_task(
     spec: Spec, task: Task, own_process: bool = False, task_slots: int = BATCH_SLOTS
 ) -> list[dict]:
     """The rows of ``task``'s episodes, in its order, run in min(`BATCH_SLOTS`,
-    ``task_slots``) slots (the sweep's chunk size: one program per group, a short chunk
-    included). ``own_process``: this process runs only
-    sweep tasks (a Dask worker), so the task may switch on 64-bit floats for a float64 spec;
-    otherwise a float64 spec needs ``jax_enable_x64`` set by the caller."""
+    ``task_slots``) slots, a short task's extra slots idle (a Dask task: every task of a
+    group one program). ``own_process``: `stream_task`'s."""
+    slots = min(BATCH_SLOTS, task_slots)
+    rows = []
+    for part in stream_task(spec, task, slots, True, len(task.episodes), own_process):
+        rows.extend(part)
+    order = {ref.row_id: k for k, ref in enumerate(task.episodes)}
+    return sorted(rows, key=lambda row: order[row["row_id"]])
+
+
+def stream_task(
+    spec: Spec,
+    task: Task,
+    slots: int = BATCH_SLOTS,
+    full_batch: bool = False,
+    rows_per_part: int = 64,
+    own_process: bool = False,
+) -> Iterator[list[dict]]:
+    """Runs ``task``'s episodes through ``slots`` vmapped slots (`gapjax.episode.iter_batches`,
+    a weights set per episode, worlds padded to bucketed sizes; ``full_batch``: fewer
+    episodes than slots leave the extra slots idle) and yields their rows in parts of
+    ``rows_per_part`` as the episodes end. ``own_process``: this process runs only sweep tasks
+    (a Dask worker), so it may switch on 64-bit floats for a float64 spec; otherwise a float64
+    spec needs ``jax_enable_x64`` set by the caller."""
     if spec.dtype == "float64" and not jax.config.jax_enable_x64:
         if not own_process:
             raise ValueError("a float64 sweep needs jax_enable_x64 (gapjax sweep sets it)")
@@ -53,18 +74,29 @@ def run_task(
         base._replace(**{name: np.asarray(value, dtype) for name, value in ref.weights})
         for ref in task.episodes
     ]
-    t0 = time.perf_counter()
-    slots = min(BATCH_SLOTS, task_slots)
-    episodes = run_in_batches(
-        prepared, weights, slots, per_episode=True, full_batch=True, bucketed=True
-    )
-    local_s = (time.perf_counter() - t0) / len(task.episodes)
+    options = {"per_episode": True, "full_batch": full_batch, "bucketed": True}
+    width = slots if full_batch else min(slots, len(prepared))
+    ended = iter_batches(prepared, weights, width, **options)
+    part, spent, resumed = [], 0.0, time.perf_counter()
+    for k, episode in ended:
+        part.append((k, episode))
+        if len(part) == rows_per_part:
+            spent += time.perf_counter() - resumed
+            yield _rows(spec, task, part, prepared, weights, global_s, spent / len(part))
+            part, spent, resumed = [], 0.0, time.perf_counter()
+    if part:
+        spent += time.perf_counter() - resumed
+        yield _rows(spec, task, part, prepared, weights, global_s, spent / len(part))
+
+
+def _rows(spec, task, part, prepared, weights, global_s, local_s) -> list[dict]:
     rows = []
-    for ref, one, episode, w, seconds in zip(
-        task.episodes, prepared, episodes, weights, global_s, strict=True
-    ):
+    for k, episode in part:
+        ref = task.episodes[k]
         case = _cases(spec, ref.source, ref.seed)[ref.case]
-        rows.append(_row(spec, task, ref, case, one, episode, w, seconds, local_s))
+        rows.append(
+            _row(spec, task, ref, case, prepared[k], episode, weights[k], global_s[k], local_s)
+        )
     return rows
 
 

@@ -1,6 +1,9 @@
-"""Running a sweep: its episodes planned, the rows already in its folder skipped, the other
-chunks run in this process or as tasks on a Dask cluster, each chunk's rows written as it
-ends.
+"""Running a sweep: its episodes planned, the rows already in its folder skipped, the others
+run in this process or as tasks on a Dask cluster, rows written a chunk at a time.
+
+In this process each group (one compiled program) runs as one stream of episodes through
+one batch of slots, and every ``chunk_size`` episodes that end are a rows file. On Dask a
+task is a chunk of ``chunk_size`` episodes, its rows one file.
 
 With ``workers`` a `dask.distributed.LocalCluster` of that many single-threaded worker
 processes runs the chunks (XLA's flags in their environment before they import jax); with
@@ -19,7 +22,7 @@ from typing import NamedTuple
 from tqdm import tqdm
 
 from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
-from gapjax.sweep.execute import run_task
+from gapjax.sweep.execute import run_task, stream_task
 from gapjax.sweep.plan import chunks, episodes
 from gapjax.sweep.spec import Spec
 from gapjax.sweep.store import open_store
@@ -66,7 +69,11 @@ def run_sweep(
     store = open_store(out, spec)
     groups = episodes(spec)
     total = sum(len(refs) for refs in groups.values())
-    tasks = chunks(groups, chunk_size, store.done_ids())
+    in_process = workers == 0 and scheduler is None
+    # in this process a group is one task whose rows are written as its episodes end;
+    # on Dask a task is a chunk
+    task_size = total if in_process else chunk_size
+    tasks = chunks(groups, max(task_size, 1), store.done_ids())
     pending = sum(len(task.episodes) for task in tasks)
     bar = tqdm(total=total, initial=total - pending, disable=quiet, file=sys.stderr, unit="episode")
     write_s = 0.0
@@ -79,9 +86,10 @@ def run_sweep(
         bar.update(len(rows))
 
     try:
-        if workers == 0 and scheduler is None:
+        if in_process:
             for task in tasks:
-                write(run_task(spec, task, task_slots=chunk_size))
+                for rows in stream_task(spec, task, rows_per_part=chunk_size):
+                    write(rows)
         elif tasks:
             _run_on_dask(spec, tasks, write, workers, scheduler, retries, chunk_size)
     finally:

@@ -21,13 +21,15 @@ from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.pipelines import PIPELINES
 from gapjax.local.config import DWAConfig
 from gapjax.local.robot import RobotConfig
+from gapjax.local.samples import grid_size
 from gapjax.local.weights import DWAWeights
 from gapjax.sweep.errors import SpecError
 from gapjax.sweep.sources import SOURCE_KINDS, Source, check_source
 
 TOP_KEYS = ("scenarios", "robot", "pipelines", "weights", "static", "seeds", "dtype")
 # Static settings a spec may set or sweep, and the config each belongs to. "samples" is the
-# DWA's sample count (`gapjax.local.samples.grid_size` makes the grid of it).
+# DWA's sample count (`gapjax.local.samples.grid_size` makes the grid of it), "radius_m" the
+# robot's radius (the robot's own setting, as an axis).
 EPISODE_KEYS = (
     "max_steps",
     "goal_tolerance_m",
@@ -40,9 +42,11 @@ EPISODE_KEYS = (
     "max_replans",
     "search_clearance",
     "search_decay_m",
+    "max_gap_fraction",
+    "passable_factor",
 )
 DWA_KEYS = ("horizon_s", "horizon_steps", "margin_m", "clearance_cap_m", "wall_decay_m")
-STATIC_KEYS = ("samples", *EPISODE_KEYS, *DWA_KEYS)
+STATIC_KEYS = ("samples", "radius_m", *EPISODE_KEYS, *DWA_KEYS)
 DEFAULT_SAMPLES = 4097  # as `gapjax run`
 
 
@@ -126,16 +130,17 @@ def static_points(spec: Spec) -> list[dict]:
 
 
 def episode_config(spec: Spec, static: dict, radius_m: float | None = None) -> EpisodeConfig:
-    """The `EpisodeConfig` of one static point (and robot radius, None: the spec's)."""
+    """The `EpisodeConfig` of one static point and a case's robot radius (None: the static
+    point's, else the spec robot's)."""
     robot = RobotConfig(**spec.robot)
     if radius_m is not None:
-        robot = dataclasses.replace(robot, radius_m=float(radius_m))
+        static = {**static, "radius_m": radius_m}
     return _config(robot, static)
 
 
 def _config(robot: RobotConfig, static: dict) -> EpisodeConfig:
-    from gapjax.local.samples import grid_size
-
+    if "radius_m" in static:
+        robot = dataclasses.replace(robot, radius_m=float(static["radius_m"]))
     num_v, num_w = grid_size(int(static.get("samples", DEFAULT_SAMPLES)))
     dwa = {k: v for k, v in static.items() if k in DWA_KEYS}
     episode = {k: v for k, v in static.items() if k in EPISODE_KEYS}

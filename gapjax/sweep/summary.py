@@ -97,6 +97,7 @@ def _paired(rows: list[dict], axes: list[str], pipelines: list[str], rng) -> lis
             success = [float(a["success"]) - float(b["success"]) for a, b in pairs]
             both = [(a, b) for a, b in pairs if a["success"] and b["success"]]
             time = [a["motion_time_s"] - b["motion_time_s"] for a, b in both]
+            base_time = sum(b["motion_time_s"] for _, b in both)
             out.append(
                 {
                     "pipeline": pipeline,
@@ -108,6 +109,7 @@ def _paired(rows: list[dict], axes: list[str], pipelines: list[str], rng) -> lis
                     "both_arrived": len(both),
                     "motion_time_diff_s": float(np.mean(time)) if time else None,
                     "motion_time_diff_ci95": bootstrap_interval(time, rng),
+                    "motion_time_diff_pct": 100 * sum(time) / base_time if both else None,
                 }
             )
     return out
@@ -149,10 +151,12 @@ def format_summary(summary: dict) -> str:
                 p["both_arrived"],
                 "" if p["motion_time_diff_s"] is None else f"{p['motion_time_diff_s']:+.2f}",
                 _interval(p["motion_time_diff_ci95"]),
+                "" if p["motion_time_diff_pct"] is None else f"{p['motion_time_diff_pct']:+.1f}",
             ]
             for p in summary["paired"]
         ]
         head = ["paired", "point", "pairs", "d success", "95% CI", "both", "d time s", "95% CI"]
+        head.append("d time %")
         text += "\n\n" + tabulate(paired, head, tablefmt="github")
     cpus = ", ".join(summary["provenance"]["cpu"])
     return text + f"\n\n{summary['episodes']} episodes; CPU: {cpus}"
