@@ -259,11 +259,11 @@ def main(argv=None) -> dict:
     per_min = 60 * pipeline["episodes_per_s"]
     pipeline["episodes_per_min"] = per_min
     report["pipeline_two_processes"] = pipeline
-    hybrid = ROOT / "sweeps" / "results" / "paper_hybrid.json"
+    hybrid = ROOT / "sweeps" / "results" / "paper_hybrid" / "summary.json"  # gapjax sweep's
     success = None
     if hybrid.exists():
-        summary = json.loads(hybrid.read_text())["summary"]["gap"]
-        success = {"rate": summary["success_rate"], "collisions": summary["collisions"]}
+        (gap,) = [g for g in json.loads(hybrid.read_text())["groups"] if g["pipeline"] == "gap"]
+        success = {"rate": gap["success_rate"], "collisions": gap["collisions"]}
     loop_rate = report["loop_two_processes"]["episodes_per_s"]
     report["goals"] = {
         "loop_episodes_per_s": loop_rate,

@@ -59,3 +59,15 @@ def test_groups_and_pairs_equal_sums_by_hand():
         assert pair["motion_time_diff_pct"] == pytest.approx(100 * sum(times) / base)
     text = format_summary(summary)
     assert "gap - conventional" in text and "w_gap=0.5" in text and "CPU: test" in text
+
+
+def test_more_columns_split_the_groups():
+    rows = _rows()
+    for row in rows:
+        row["source_kind"] = "paper" if row["case"] < 5 else "generator"
+    summary = summarize(pa.Table.from_pylist(rows), by=("source_kind",))
+    assert len(summary["groups"]) == 8
+    paper = [g for g in summary["groups"] if g["point"]["source_kind"] == "paper"]
+    assert sum(g["episodes"] for g in paper) == 20
+    with pytest.raises(ValueError, match="no column 'planet'"):
+        summarize(pa.Table.from_pylist(rows), by=("planet",))

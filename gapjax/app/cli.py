@@ -421,7 +421,8 @@ def cmd_sweep(args) -> None:
     if args.summary is not None:
         if args.spec is not None or args.out is not None:
             raise CliError("--summary DIR takes no SPEC and no --out")
-        _write_summary(args.summary, summarize(read_rows(args.summary)), args.json)
+        by = tuple(name for name in (args.by or "").split(",") if name)
+        _write_summary(args.summary, summarize(read_rows(args.summary), by=by), args.json)
         return
     if args.spec is None or args.out is None:
         raise CliError("give SPEC --out DIR (or --summary DIR)")
@@ -640,6 +641,9 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--scheduler", help="run on the Dask cluster at this address")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     sweep.add_argument("--json", action="store_true", help="--summary as JSON")
+    sweep.add_argument(
+        "--by", metavar="COLUMNS", help="--summary: more columns that split the groups"
+    )
     sweep.set_defaults(func=cmd_sweep)
     demo = command("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")

@@ -22,6 +22,7 @@ from gapjax.sweep.plan import Task
 from gapjax.sweep.provenance import provenance
 from gapjax.sweep.sources import source_cases
 from gapjax.sweep.spec import Spec, episode_config
+from gapjax.sweep.worker import pin_worker
 
 BATCH_SLOTS = 16  # episodes stepped side by side (`gapjax.episode.run_in_batches`)
 KEPT_PLANS = 512  # global halves kept per process
@@ -57,6 +58,8 @@ def stream_task(
     ``rows_per_part`` as the episodes end. ``own_process``: this process runs only sweep tasks
     (a Dask worker), so it may switch on 64-bit floats for a float64 spec; otherwise a float64
     spec needs ``jax_enable_x64`` set by the caller."""
+    if own_process:
+        pin_worker()
     if spec.dtype == "float64" and not jax.config.jax_enable_x64:
         if not own_process:
             raise ValueError("a float64 sweep needs jax_enable_x64 (gapjax sweep sets it)")

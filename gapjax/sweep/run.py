@@ -6,7 +6,8 @@ one batch of slots, and every ``chunk_size`` episodes that end are a rows file. 
 task is a chunk of ``chunk_size`` episodes, its rows one file.
 
 With ``workers`` a `dask.distributed.LocalCluster` of that many single-threaded worker
-processes runs the chunks (XLA's flags in their environment before they import jax); with
+processes runs the chunks (XLA's flags in their environment before they import jax, each
+pinned to a core by `gapjax.sweep.worker`); with
 ``scheduler`` the chunks go to an existing cluster at that address. Either way the chunks
 are futures collected with ``as_completed``; a chunk whose worker dies is run again by Dask
 (``retries`` more times when it fails), and only this process writes rows.
@@ -117,6 +118,7 @@ def _run_on_dask(spec, tasks, write, workers, scheduler, retries: int, chunk_siz
             processes=True,
             dashboard_address=None,
             env=worker_environment(),
+            preload=["gapjax.sweep.worker"],
         )
     client = Client(cluster if cluster is not None else scheduler)
     try:

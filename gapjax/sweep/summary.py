@@ -31,12 +31,16 @@ def axis_columns(rows: list[dict]) -> list[str]:
     return [n for n in names if any(len(v) > 1 for (_, name), v in values.items() if name == n)]
 
 
-def summarize(table: pa.Table, seed: int = 0) -> dict:
+def summarize(table: pa.Table, seed: int = 0, by: tuple[str, ...] = ()) -> dict:
     """The summary of a sweep's rows (`gapjax.sweep.read_rows`): per group and paired
-    (module docstring); intervals drawn with ``numpy.random.default_rng(seed)``."""
+    (module docstring); ``by``: more columns that split the groups (``source_kind``,
+    ``label``, ...); intervals drawn with ``numpy.random.default_rng(seed)``."""
     rng = np.random.default_rng(seed)
     rows = table.to_pylist()
-    axes = axis_columns(rows)
+    unknown = [name for name in by if name not in table.column_names]
+    if unknown:
+        raise ValueError(f'no column {unknown[0]!r} to group by (docs/sweeps.md, "The rows")')
+    axes = list(dict.fromkeys([*by, *axis_columns(rows)]))
     by_group = collections.defaultdict(list)
     for row in rows:
         by_group[(row["pipeline"], tuple(row[a] for a in axes))].append(row)
