@@ -214,3 +214,19 @@ def test_separate_scheduler_and_worker_processes_on_loopback(swept, tmp_path):
                 process.terminate()
                 process.wait(30)
     assert _measured(tmp_path / "remote") == _measured(folder)
+
+
+def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
+    import dataclasses
+
+    from gapjax.sweep.execute import prepared_case
+    from gapjax.sweep.spec import episode_config
+
+    spec = load_spec(swept[0])
+    base = episode_config(spec, {"samples": 26, "max_steps": 300})
+    wide = dataclasses.replace(base, max_gap_fraction=0.5)
+    assert wide == base  # one closed loop for both
+    first, _ = prepared_case(spec, (0, 0, 0), "gap", base)
+    other, _ = prepared_case(spec, (0, 0, 0), "gap", wide)
+    again, seconds = prepared_case(spec, (0, 0, 0), "gap", base)
+    assert other is not first and again is first and seconds == 0.0

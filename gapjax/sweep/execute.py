@@ -18,6 +18,7 @@ import numpy as np
 
 from gapjax.core.status import status_name
 from gapjax.episode import Metrics, iter_batches, pipeline_weights, prepare_episode
+from gapjax.episode.prepare import global_config
 from gapjax.sweep.plan import Task
 from gapjax.sweep.provenance import provenance
 from gapjax.sweep.sources import source_cases
@@ -119,7 +120,8 @@ def _cases(spec: Spec, source: int, seed: int):
 def prepared_case(spec: Spec, case_key: tuple, pipeline: str, config):
     """(the `Prepared` episode of a case, the global-half seconds it cost now, compiles
     excluded: 0 when this process had planned it already)."""
-    key = (spec.digest, case_key, pipeline, config)
+    # the global half's settings too: EpisodeConfig's equality leaves them out
+    key = (spec.digest, case_key, pipeline, config, global_config(pipeline, config))
     if key in _PLANS:
         _PLANS.move_to_end(key)
         return _PLANS[key], 0.0

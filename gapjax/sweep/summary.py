@@ -90,7 +90,7 @@ def _paired(rows: list[dict], axes: list[str], pipelines: list[str], rng) -> lis
     key = lambda r: tuple(r[c] for c in KEY_COLUMNS) + tuple(r[a] for a in axes)  # noqa: E731
     theirs = {key(r): r for r in rows if r["pipeline"] == base}
     out = []
-    for pipeline in pipelines:
+    for pipeline in sorted(pipelines):
         if pipeline == base:
             continue
         by_point = collections.defaultdict(list)
