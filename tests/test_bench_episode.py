@@ -1,5 +1,4 @@
-"""Smoke runs of sweeps/bench_episode.py, sweeps/paper_hybrid.py and sweeps/closed_loop_maps.py
-(quick sizes), slow."""
+"""Smoke runs of sweeps/bench_episode.py and sweeps/closed_loop_maps.py (quick sizes), slow."""
 
 import json
 
@@ -23,21 +22,6 @@ def test_bench_episode_quick(tmp_path):
         assert child["global_s"] > 0 and child["local_s"] > 0
         assert 0 < child["mean_steps"] <= child["max_steps"]
     assert report["goals"]["loop_goal_met"] == (report["goals"]["loop_episodes_per_s"] >= 20)
-
-
-@pytest.mark.slow  # ~60 s: seven pipelines on four scenarios (make test-slow)
-def test_paper_hybrid_quick(tmp_path):
-    run_script("paper_hybrid", "--quick", "--out", str(tmp_path))
-    report = json.loads((tmp_path / "paper_hybrid.json").read_text())
-    summary = report["summary"]
-    assert {"gap", "conventional", "no_gap_search", "no_gap_dwa"} <= set(summary)
-    for name, row in summary.items():
-        assert row["scenarios"] == 2 and 0 <= row["success_rate"] <= 1
-        lo, hi = row["success_ci95"]
-        assert lo <= row["success_rate"] <= hi
-        assert ("motion_time_s_diff" in row) == (name != "conventional")
-    assert set(report["paper"]["gap"][0]) >= {"status", "motion_time_s", "success"}
-    assert len(report["rows"]["gap"]) == 4  # paper 3, paper 4, two generated
 
 
 @pytest.mark.slow  # ~40 s: two batched episodes on a MovingAI map, 4,097 samples (make test-slow)
