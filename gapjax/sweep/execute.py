@@ -1,9 +1,10 @@
-"""One chunk of a sweep, run: the global half of each of its cases, then its episodes through
+"""One task of a sweep, run: the global half of each of its cases, then its episodes through
 one batch of slots with a weights set per episode, then its rows.
 
-`run_task` is what every backend calls (in this process or on a Dask worker). It keeps the
-cases it generated or loaded and the global halves it planned in this process, so the next
-chunk of the same cases reuses them.
+`stream_task` yields the rows as episodes end (the in-process backend writes them a chunk at
+a time); `run_task` returns a whole task's rows (a Dask task). Both keep the cases they
+generated or loaded and the global halves they planned in this process, so the next task of
+the same cases reuses them.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from gapjax.sweep.worker import pin_worker
 BATCH_SLOTS = 16  # episodes stepped side by side (`gapjax.episode.run_in_batches`)
 KEPT_PLANS = 512  # global halves kept per process
 _CASES: dict = {}  # (spec digest, source, seed) -> its cases
-_PLANS: collections.OrderedDict = collections.OrderedDict()  # (digest, case, config) -> Prepared
+_PLANS: collections.OrderedDict = collections.OrderedDict()  # (digest, case, ...) -> Prepared
 
 
 def run_task(
