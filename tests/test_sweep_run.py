@@ -101,6 +101,11 @@ def test_a_second_start_runs_nothing_and_another_spec_is_refused(swept, tmp_path
     other = _write_spec(tmp_path, {**SPEC, "weights": {"gap": [0.0, 0.9]}})
     with pytest.raises(SweepError, match="holds the rows of another spec"):
         open_store(folder, load_spec(other))
+    (tmp_path / "a_file").write_text("x")
+    with pytest.raises(SweepError, match="is a file"):
+        open_store(tmp_path / "a_file", load_spec(spec_path))
+    with pytest.raises(SweepError, match="not empty and holds no sweep"):
+        open_store(tmp_path, load_spec(spec_path))
 
 
 def test_summary_prints_tables_and_writes_its_files(swept, capsys):

@@ -23,6 +23,7 @@ from typing import NamedTuple
 from tqdm import tqdm
 
 from gapjax.core.xla import NO_YNN_FUSION, add_xla_flag
+from gapjax.sweep.errors import SweepError
 from gapjax.sweep.execute import run_task, stream_task
 from gapjax.sweep.plan import chunks, episodes
 from gapjax.sweep.spec import Spec
@@ -108,7 +109,12 @@ def worker_environment() -> dict[str, str]:
 
 
 def _run_on_dask(spec, tasks, write, workers, scheduler, retries: int, chunk_size: int):
-    from dask.distributed import Client, LocalCluster, as_completed
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise SweepError(
+            "--workers and --scheduler need Dask: pip install 'gapjax[distributed]'"
+        ) from None
 
     cluster = None
     if scheduler is None:

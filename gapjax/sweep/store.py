@@ -56,6 +56,8 @@ def open_store(folder, spec: Spec) -> RowStore:
     it holds another spec's rows."""
     folder = pathlib.Path(folder)
     manifest = folder / MANIFEST
+    if folder.exists() and not folder.is_dir():
+        raise SweepError(f"{folder} is a file, not a sweep folder: give a new --out")
     if manifest.exists():
         held = json.loads(manifest.read_text())
         if held.get("spec_digest") != spec.digest:
