@@ -235,3 +235,27 @@ def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
     other, _ = prepared_case(spec, (0, 0, 0), "gap", wide)
     again, seconds = prepared_case(spec, (0, 0, 0), "gap", base)
     assert other is not first and again is first and seconds == 0.0
+
+
+def test_each_row_equals_its_episode_run_alone_with_its_weights(swept):
+    """Weights go to their own episode: two rows of distinct gap weights, each run again
+    alone through `run_in_batches` with that one weights set."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    from gapjax.episode import pipeline_weights, run_in_batches
+    from gapjax.sweep.execute import prepared_case
+    from gapjax.sweep.spec import episode_config
+
+    spec_path, folder, _ = swept
+    spec = load_spec(spec_path)
+    config = episode_config(spec, {"samples": 26, "max_steps": 300})
+    rows = [r for r in read_rows(folder).to_pylist() if r["case"] == 1]
+    for row in (min(rows, key=lambda r: r["w_gap"]), max(rows, key=lambda r: r["w_gap"])):
+        one, _ = prepared_case(spec, (row["source"], row["seed"], row["case"]), "gap", config)
+        weights = pipeline_weights("gap", jnp.float64)._replace(gap=np.float64(row["w_gap"]))
+        (alone,) = run_in_batches([one], weights, 1)
+        assert int(alone.metrics.steps) == row["steps"]
+        assert float(alone.metrics.motion_time_s) == row["motion_time_s"]
+        assert float(alone.metrics.min_clearance_m) == row["min_clearance_m"]
+    assert len({r["min_clearance_m"] for r in rows}) > 1  # the weights change the episode
