@@ -247,16 +247,7 @@ def cluttered_scenarios(seed: int, count: int, **config) -> list[Scenario]:
     """``count`` connected `cluttered_field` worlds, eagerly, keys drawn from
     ``numpy.random.default_rng(seed)``; ``config``: `ClutterConfig` fields. Same seed, same
     list (a longer list starts with the shorter)."""
-    rng = np.random.default_rng(seed)
-    settings = ClutterConfig(**config)
-    out = []
-    for _ in range(100 * count):
-        if len(out) == count:
-            break
-        scenario, ok = _cluttered_jit(jax.random.key(int(rng.integers(1 << 30))), settings)
-        if bool(ok):
-            out.append(scenario)
-    return out
+    return generated_scenarios(cluttered_field, ClutterConfig(**config), seed, count)
 
 
 def largest_radius_m(scenario: Scenario, low_m: float = 0.0, high_m: float = 2.0) -> float:
@@ -277,7 +268,6 @@ def largest_radius_m(scenario: Scenario, low_m: float = 0.0, high_m: float = 2.0
     return low_m
 
 
-_cluttered_jit = jax.jit(cluttered_field, static_argnums=1)
 _connected_jit = jax.jit(_connected)
 
 

@@ -82,16 +82,16 @@ def stream_task(
     options = {"per_episode": True, "full_batch": full_batch, "bucketed": True}
     width = slots if full_batch else min(slots, len(prepared))
     ended = iter_batches(prepared, weights, width, **options)
-    part, spent, resumed = [], 0.0, time.perf_counter()
+    part, resumed = [], time.perf_counter()  # the time since resumed is this part's
     for k, episode in ended:
         part.append((k, episode))
         if len(part) == rows_per_part:
-            spent += time.perf_counter() - resumed
-            yield _rows(spec, task, part, prepared, weights, global_s, spent / len(part))
-            part, spent, resumed = [], 0.0, time.perf_counter()
+            local_s = (time.perf_counter() - resumed) / len(part)
+            yield _rows(spec, task, part, prepared, weights, global_s, local_s)
+            part, resumed = [], time.perf_counter()
     if part:
-        spent += time.perf_counter() - resumed
-        yield _rows(spec, task, part, prepared, weights, global_s, spent / len(part))
+        local_s = (time.perf_counter() - resumed) / len(part)
+        yield _rows(spec, task, part, prepared, weights, global_s, local_s)
 
 
 def _rows(spec, task, part, prepared, weights, global_s, local_s) -> list[dict]:

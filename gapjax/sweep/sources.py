@@ -147,11 +147,13 @@ def _grid(file: str, resolution: float | None) -> Grid:
     return make_grid(grid.occupied, resolution, np.asarray(grid.origin_xy))
 
 
-def _is_int(value) -> bool:
+def is_int(value) -> bool:
+    """A Python int, not a bool (a YAML integer)."""
     return isinstance(value, int) and not isinstance(value, bool)
 
 
-def _is_number(value) -> bool:
+def is_number(value) -> bool:
+    """A finite int or float, not a bool (a YAML number)."""
     return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
 
 
@@ -159,7 +161,7 @@ def _number(item: dict, name: str, path, key: str, default=None, positive=False)
     if name not in item:
         return default
     value = item[name]
-    if not _is_number(value) or (positive and value <= 0):
+    if not is_number(value) or (positive and value <= 0):
         bound = " > 0" if positive else ""
         raise SpecError(path, f"{key}.{name}", f"must be a finite number{bound}, got {value!r}")
     return float(value)
@@ -167,7 +169,7 @@ def _number(item: dict, name: str, path, key: str, default=None, positive=False)
 
 def _check_paper(item, folder, path, key) -> dict:
     numbers = item["paper"] if isinstance(item["paper"], list) else [item["paper"]]
-    if not numbers or not all(_is_int(n) and 1 <= n <= 4 for n in numbers):
+    if not numbers or not all(is_int(n) and 1 <= n <= 4 for n in numbers):
         raise SpecError(
             path, f"{key}.paper", f"must be scenario numbers 1-4, got {item['paper']!r}"
         )
@@ -180,9 +182,9 @@ def _check_generator(item, folder, path, key) -> dict:
         known = ", ".join(GENERATORS)
         raise SpecError(path, f"{key}.generator", f"unknown generator {name!r} (known: {known})")
     count, seed = item.get("count", 1), item.get("seed", 0)
-    if not _is_int(count) or count < 1:
+    if not is_int(count) or count < 1:
         raise SpecError(path, f"{key}.count", f"must be an integer >= 1, got {count!r}")
-    if not _is_int(seed) or seed < 0:
+    if not is_int(seed) or seed < 0:
         raise SpecError(path, f"{key}.seed", f"must be an integer >= 0, got {seed!r}")
     params = item.get("params", {})
     if not isinstance(params, dict):
@@ -191,7 +193,7 @@ def _check_generator(item, folder, path, key) -> dict:
     if name == "narrow_gaps":
         ranges = {k: tuple(fields.pop(k)) for k in NARROW_GAP_RANGES if k in fields}
         for k, value in ranges.items():
-            if len(value) != 2 or not all(_is_number(v) for v in value):
+            if len(value) != 2 or not all(is_number(v) for v in value):
                 raise SpecError(
                     path, f"{key}.params.{k}", f"must be [low, high], got {list(value)}"
                 )
@@ -202,7 +204,7 @@ def _check_generator(item, folder, path, key) -> dict:
                 path, f"{key}.size", "a maze's size follows from params cells_y, cells_x"
             )
         if not (
-            isinstance(size, list) and len(size) == 2 and all(_is_int(s) and s >= 4 for s in size)
+            isinstance(size, list) and len(size) == 2 and all(is_int(s) and s >= 4 for s in size)
         ):
             raise SpecError(
                 path, f"{key}.size", f"must be [height, width] cells (>= 4), got {size!r}"
@@ -252,7 +254,7 @@ def _load(file: pathlib.Path, resolution, path, key) -> Grid:
 
 def _cells(value, grid: Grid, path, key) -> tuple[tuple[int, int], tuple[int, int]]:
     """``[x0, y0, x1, y1]`` -> ((row, col) start, (row, col) goal), inside ``grid``."""
-    if not (isinstance(value, list | tuple) and len(value) == 4 and all(_is_int(v) for v in value)):
+    if not (isinstance(value, list | tuple) and len(value) == 4 and all(is_int(v) for v in value)):
         raise SpecError(path, key, f"must be [x0, y0, x1, y1] integer cells, got {value!r}")
     height, width = np.asarray(grid.occupied).shape
     for x, y in (value[:2], value[2:]):
@@ -297,7 +299,7 @@ def _check_map(item, folder, path, key) -> dict:
 def _check_scen(item, folder, path, key) -> dict:
     file = _file(item, "scen", folder, path, key)
     limit = item.get("limit")
-    if limit is not None and (not _is_int(limit) or limit < 1):
+    if limit is not None and (not is_int(limit) or limit < 1):
         raise SpecError(path, f"{key}.limit", f"must be an integer >= 1, got {limit!r}")
     yaw = _number(item, "yaw", path, key, default=0.0)
     try:

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 import pathlib
 from typing import Any
 
@@ -24,7 +23,7 @@ from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import grid_size
 from gapjax.local.weights import DWAWeights
 from gapjax.sweep.errors import SpecError
-from gapjax.sweep.sources import SOURCE_KINDS, Source, check_source
+from gapjax.sweep.sources import SOURCE_KINDS, Source, check_source, is_int, is_number
 
 TOP_KEYS = ("scenarios", "robot", "pipelines", "weights", "static", "seeds", "dtype")
 # Static settings a spec may set or sweep, and the config each belongs to. "samples" is the
@@ -47,6 +46,14 @@ EPISODE_KEYS = (
 )
 DWA_KEYS = ("horizon_s", "horizon_steps", "margin_m", "clearance_cap_m", "wall_decay_m")
 STATIC_KEYS = ("samples", "radius_m", *EPISODE_KEYS, *DWA_KEYS)
+INTEGER_KEYS = (
+    "samples",
+    "max_steps",
+    "stuck_steps",
+    "max_recoveries",
+    "max_replans",
+    "horizon_steps",
+)
 DEFAULT_SAMPLES = 4097  # as `gapjax run`
 
 
@@ -110,7 +117,7 @@ def parse_spec(raw: Any, path) -> Spec:
     static = _axes(raw.get("static", {}), path, "static", STATIC_KEYS)
     _check_static(static, robot, path)
     seeds = raw.get("seeds", 1)
-    if not _is_int(seeds) or seeds < 1:
+    if not is_int(seeds) or seeds < 1:
         raise SpecError(path, "seeds", f"must be an integer >= 1, got {seeds!r}")
     dtype = raw.get("dtype", "float64")
     if dtype not in ("float64", "float32"):
@@ -158,14 +165,6 @@ def _first_line(err) -> str:
     return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
 
 
-def _is_int(value) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def _sources(value, path) -> tuple[Source, ...]:
     if not isinstance(value, list) or not value:
         raise SpecError(path, "scenarios", "must be a non-empty list of sources")
@@ -188,7 +187,7 @@ def _robot(value, path) -> dict:
     for name, item in value.items():
         if name not in fields:
             raise SpecError(path, f"robot.{name}", f"unknown field (known: {', '.join(fields)})")
-        if not _is_number(item):
+        if not is_number(item):
             raise SpecError(path, f"robot.{name}", f"must be a finite number, got {item!r}")
     try:
         RobotConfig(**value)
@@ -221,7 +220,7 @@ def _axes(value, path, key: str, known) -> dict:
         if not values:
             raise SpecError(path, f"{key}.{name}", "an empty axis")
         for one in values:
-            if not _is_number(one):
+            if not is_number(one):
                 raise SpecError(path, f"{key}.{name}", f"must be finite numbers, got {one!r}")
         if len(set(values)) != len(values):
             raise SpecError(path, f"{key}.{name}", "an axis lists a value twice")
@@ -239,11 +238,7 @@ def _check_weights(values, path, name: str) -> None:
 def _check_static(static: dict, robot: dict, path) -> None:
     for name, values in static.items():
         for value in values:
-            if name in ("samples", "max_steps", "stuck_steps", "horizon_steps") and not _is_int(
-                value
-            ):
-                raise SpecError(path, f"static.{name}", f"must be integers, got {value!r}")
-            if name in ("max_recoveries", "max_replans") and not _is_int(value):
+            if name in INTEGER_KEYS and not is_int(value):
                 raise SpecError(path, f"static.{name}", f"must be integers, got {value!r}")
             try:
                 _config(RobotConfig(**robot), {name: value})
