@@ -46,7 +46,7 @@ plans = {}
 for number in (1, 2, 3, 4):
     scenario = gapjax.paper_scenario(number)
     for pipeline in ("conventional", "gap"):
-        config = gapjax.PipelineConfig(pipeline=pipeline, robot=ROBOT)
+        config = gapjax.PipelineConfig(pipeline=pipeline, robot=ROBOT, count_expanded=True)
         plans[number, pipeline] = gapjax.plan_global(
             scenario.grid, scenario.start_ij, scenario.goal_ij, config
         )

@@ -35,7 +35,7 @@ report its own ``closed`` (ties closed together): Eq 6's weight changes while th
 runs, so no best-first count exists for them. The coefficients of these presets were chosen
 on these queries; ``sweeps/gap_search_study.py`` reports on maps they never saw.
 
-Part 1's timings are the search alone (``count_expanded=False``; the peers count nothing).
+Part 1's timings are the search alone (``expanded`` not counted; the peers count nothing).
 ``--part gap|planners|maps --merge`` keeps the other parts of an existing results file.
 """
 
@@ -249,7 +249,7 @@ def _speed_goal_config(shape):
     from gapjax.search import default_config
 
     config = default_config("classical", shape)
-    return dataclasses.replace(config, path_capacity=4 * sum(shape), count_expanded=False)
+    return dataclasses.replace(config, path_capacity=4 * sum(shape))
 
 
 def one_xla_thread_goal(map_rel, scen_rel, n, rounds) -> dict:
@@ -355,8 +355,9 @@ def bench_map(map_rel, scen_rel, n, variants, repeats):
 def bench_planners(map_rel, scen_rel, n):
     """Both planners of `plan_queries` with their defaults (the CLI's settings) on one map.
 
-    The gap planner's time includes its gap map and its per-map route data, once per call.
-    Lengths are relative to the `.scen` optimum, cells closed to the classical planner's.
+    The gap planner's time includes its gap map and its per-map route data, once per call;
+    ``expanded`` comes from a second, counted call. Lengths are relative to the `.scen`
+    optimum, cells closed to the classical planner's.
     """
     from gapjax.app import plan_queries
     from gapjax.search import default_config
@@ -368,11 +369,13 @@ def bench_planners(map_rel, scen_rel, n):
         plan_queries(occ, starts_xy, goals_xy, planner)  # compile
         t0 = time.perf_counter()
         rows = plan_queries(occ, starts_xy, goals_xy, planner)
+        seconds = (time.perf_counter() - t0) / n
+        counted = plan_queries(occ, starts_xy, goals_xy, planner, count_expanded=True)
         row[planner] = {
             "engine": default_config(planner, occ.shape).engine,
-            "s_per_query": (time.perf_counter() - t0) / n,
+            "s_per_query": seconds,  # the default call: ``expanded`` not counted
             "length": [r["length"] for r in rows],
-            "expanded": [r["expanded"] for r in rows],
+            "expanded": [r["expanded"] for r in counted],
         }
     classical, gap = row["classical"], row["gap"]
     row["classical_max_err"] = float(np.max(np.abs(np.asarray(classical["length"]) - optimal)))
@@ -433,9 +436,9 @@ def paper_like(n_generated):
 def gap_presets(quick=False):
     from gapjax.search import AStarConfig, AStarWeights
 
-    gap_mode = AStarConfig(mode="gap", engine="best_first")
+    gap_mode = AStarConfig(mode="gap", engine="best_first", count_expanded=True)
     eq6 = AStarConfig(mode="gap")  # the full engine at band 0: ``closed``, not ``expanded``
-    landmarks = AStarConfig(mode="gap", engine="best_first", landmarks=12)
+    landmarks = AStarConfig(mode="gap", engine="best_first", landmarks=12, count_expanded=True)
     presets = {
         "landmarked": (landmarks, AStarWeights.landmarked()),  # the default up to 128 x 128
         "routed": (gap_mode, AStarWeights.routed()),  # the default above
@@ -443,7 +446,9 @@ def gap_presets(quick=False):
         "paper_normalized": (eq6, AStarWeights.paper()),
         "paper_static": (gap_mode, AStarWeights.paper_static()),
         "paper_static_pruned": (
-            AStarConfig(mode="gap", engine="best_first", direction_pruning=True),
+            AStarConfig(
+                mode="gap", engine="best_first", direction_pruning=True, count_expanded=True
+            ),
             AStarWeights.make(0, 1, 1, 1, 1, 0),
         ),
         "paper_static_k2_cap3": (gap_mode, AStarWeights.make(0, 1, 1, 2, 3, 0)),
@@ -508,7 +513,8 @@ def bench_gap(n_generated, repeats, quick=False):
             times.append(time.perf_counter() - t0)
         return out, statistics.median(times) / len(names)
 
-    base, base_s = run(AStarConfig(engine="best_first"), AStarWeights.classical())
+    counted = AStarConfig(engine="best_first", count_expanded=True)
+    base, base_s = run(counted, AStarWeights.classical())
     base_len, base_exp = np.asarray(base.length), np.asarray(base.expanded)
     result = {
         "queries": len(names),

@@ -56,9 +56,11 @@ MOVINGAI = (
     ("mapf/random-64-64-10.map", "mapf/random-64-64-10-random-1.scen"),
     ("mapf/den312d.map", "mapf/den312d-random-1.scen"),
 )
-BEST_FIRST = AStarConfig(mode="gap", engine="best_first")
-BEST_FIRST_LANDMARKS = AStarConfig(mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS)
-CLASSICAL = (AStarConfig(engine="best_first"), AStarWeights.classical())
+BEST_FIRST = AStarConfig(mode="gap", engine="best_first", count_expanded=True)
+BEST_FIRST_LANDMARKS = AStarConfig(
+    mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS, count_expanded=True
+)
+CLASSICAL = (AStarConfig(engine="best_first", count_expanded=True), AStarWeights.classical())
 
 
 def _w(h_grid, h_euclid, h_cheb, gap_ratio=0.0, gap_route=0.0, landmark=0.0):

@@ -57,7 +57,7 @@ def _json_rows(capsys):
 def test_plan_scen_rows_are_exact(data_dir, capsys):
     folder = data_dir / "movingai/mapf"
     argv = ["plan", str(folder / "den312d.map"), "--scen", str(folder / "den312d-random-1.scen")]
-    assert main([*argv, "--limit", "12", "--json"]) == 0
+    assert main([*argv, "--limit", "12", "--json", "--count-expanded"]) == 0
     rows = _json_rows(capsys)
     assert len(rows) == 12
     for row in rows:
@@ -78,6 +78,7 @@ def test_plan_gap_planner_with_trajectory(tmp_path, capsys):
     assert main([*argv, "--planner", "gap", "--trajectory", "--json"]) == 0
     (row,) = _json_rows(capsys)
     assert row["status"] == "OK" and row["length"] > 22
+    assert row["expanded"] is None  # counted only with --count-expanded
     for key in ("traj_status", "traj_duration", "traj_max_curvature", "qp_time_s"):
         assert key in row
     assert row["traj_duration"] > 0

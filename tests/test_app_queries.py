@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import numpy as np
 import pytest
@@ -14,13 +16,14 @@ from gapjax.testing.traces import count_traces
 def test_plan_queries_rows():
     occ = np.zeros((12, 12), bool)
     occ[3:9, 6] = True
-    rows = plan_queries(occ, [[0, 5], [1, 1]], [[11, 5], [1, 1]])
+    rows = plan_queries(occ, [[0, 5], [1, 1]], [[11, 5], [1, 1]], count_expanded=True)
     assert [r["status"] for r in rows] == ["OK", "OK"]
     assert rows[1]["length"] == 0.0 and rows[1]["pruned_xy"] == [[1, 1]]
     first = rows[0]
     assert first["pruned_length"] <= first["length"] + 1e-9
     assert first["pruned_xy"][0] == [0, 5] and first["pruned_xy"][-1] == [11, 5]
     assert first["time_s"] > 0 and first["expanded"] > 0
+    assert plan_queries(occ, [[0, 5]], [[11, 5]])[0]["expanded"] is None  # counted if asked
     blocked = plan_queries(np.ones((4, 4), bool), [[0, 0]], [[3, 3]])
     assert blocked[0]["status"] == "NO_PATH" and blocked[0]["length"] is None
     with pytest.raises(ValueError, match="outside"):
@@ -70,12 +73,14 @@ def test_plan_queries_gap_planner():
 
 
 def test_plan_queries_large_gap_planner_and_eq6():
-    """Large maps: the gap planner runs the best-first engine; weights with Eq 6 run the full
-    grid by default and are refused by an explicit tiled config."""
+    """Large maps: the gap planner runs the classical planner's tiled relaxation in gap mode
+    (best-first up to 64 x 64); weights with Eq 6 run the full grid by default and are
+    refused by an explicit tiled config."""
     occ = np.zeros((130, 130), bool)
     occ[:, 64] = True
     occ[60:64, 64] = False
-    assert default_config("gap", occ.shape).engine == "best_first"
+    assert default_config("gap", occ.shape) == dataclasses.replace(RELAX_TILING, mode="gap")
+    assert default_config("gap", (64, 64)).engine == "best_first"
     assert default_config("classical", occ.shape).engine == "relax_tiled"
     assert default_config("classical", (64, 64)).engine == "relax"
     assert default_config("classical", (512, 512)) == RELAX_TILING
@@ -108,7 +113,7 @@ def test_bucket_sides():
 
 
 def test_bucket_padding_pads_the_gap_guide_with_no_gaps():
-    from gapjax.app.queries import pad_search_grid
+    from gapjax.app.map_data import pad_search_grid
     from gapjax.search import GapGuide
 
     mask = np.ones((3, 5), bool)
@@ -168,3 +173,31 @@ def test_a_path_longer_than_the_default_buffer_comes_out_whole(data_dir):
     assert np.all(np.abs(np.diff(cells, axis=0)).max(axis=1) == 1)  # one king move a step
     assert not np.asarray(grid.occupied)[tuple(cells.T)].any()
     assert int(paths.pruned.status[0]) == 0 and int(paths.pruned.count[0]) >= 2
+
+
+def test_per_map_data_is_kept_between_calls_and_changes_nothing(data_dir):
+    """`gapjax.app.map_data`: a second call on the same grid content reuses the inflated grid,
+    gap map and room graph (0 s of per-map work) and returns the same paths; another grid,
+    or another radius, is computed afresh."""
+    from gapjax.app import map_data
+    from gapjax.app.queries import solve_queries
+    from gapjax.maps import load_map
+    from gapjax.search import default_config
+
+    occ = np.asarray(load_map(data_dir / "movingai/mapf/den312d.map").occupied)[20:57, 10:51]
+    config = default_config("gap", occ.shape)
+    map_data.clear_cache()
+    first, seconds = map_data.map_data(occ, 0.6, None, 1.2, config, occ.shape)
+    again, kept = map_data.map_data(occ.copy(), 0.6, None, 1.2, config, occ.shape)
+    assert seconds > 0 and kept == 0.0 and again is first
+    assert first.rooms is not None and first.guide is not None
+    assert map_data.map_data(occ, 0.7, None, 1.4, config, occ.shape)[1] > 0
+    assert map_data.map_data(~occ, 0.6, None, 1.2, config, occ.shape)[1] > 0
+    free = np.argwhere(~np.asarray(first.occupied))
+    rng = np.random.default_rng(4)
+    starts, goals = (free[rng.choice(len(free), 4)][:, ::-1] for _ in range(2))
+    kept_paths, _ = solve_queries(occ, starts, goals, "gap", inflate_cells=0.6)
+    map_data.clear_cache()
+    fresh_paths, _ = solve_queries(occ, starts, goals, "gap", inflate_cells=0.6)
+    for a, b in zip(jax.tree.leaves(kept_paths), jax.tree.leaves(fresh_paths), strict=True):
+        np.testing.assert_array_equal(a, b)

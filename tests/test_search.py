@@ -41,6 +41,7 @@ from gapjax.testing import (
 from gapjax.testing.traces import count_traces
 
 SQRT2 = math.sqrt(2.0)
+COUNTED = AStarConfig(count_expanded=True)  # the full engine, reporting ``expanded``
 
 
 def check_path(occ, result, start, goal, connectivity=8, corner_cutting=False):
@@ -79,7 +80,6 @@ def test_length_equals_dijkstra(seed, size, density, variant):
         tile=3,  # the tiled relaxation: starts and goals on tile edges, halos, re-visits
         tile_capacity=2,
         local_steps=2,
-        count_expanded=False,  # lengths only (the count: tests/test_search_best_first.py)
     )
     result = plan(occ, start, goal, config, AStarWeights.classical())
     dist = dijkstra(occ, start, connectivity, corner_cutting)[goal]
@@ -148,7 +148,7 @@ def test_closed_within_astar_bounds(data_dir):
         start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
         f, c_star = astar_f_plane(graph, occ, start, goal)
         must, may = int(np.sum(f < c_star - 1e-9)), int(np.sum(f <= c_star + 1e-9))
-        result = plan(occ, start, goal, AStarConfig(), AStarWeights.classical())
+        result = plan(occ, start, goal, COUNTED, AStarWeights.classical())
         ref_len, ref_closed = heapq_astar(occ, start, goal)
         assert abs(float(result.length) - c_star) < 1e-9 and abs(ref_len - c_star) < 1e-9
         assert must < int(result.closed) <= may
@@ -206,7 +206,8 @@ def test_movingai_all_rows_exact(data_dir, engine):
 @pytest.mark.parametrize("engine", ["full", "relax", "relax_tiled"])
 def test_start_equals_goal(engine):
     occ = np.zeros((5, 6), bool)
-    result = plan(occ, (2, 3), (2, 3), AStarConfig(engine=engine), AStarWeights.classical())
+    config = AStarConfig(engine=engine, count_expanded=True)
+    result = plan(occ, (2, 3), (2, 3), config, AStarWeights.classical())
     assert int(result.status) == Status.OK and float(result.length) == 0.0
     assert int(result.path_len) == 1 and int(result.expanded) == 1
     assert np.all(np.asarray(result.path_ij) == [2, 3])
@@ -410,7 +411,7 @@ def test_gap_mode_length_bound(seed, variant):
         occ,
         start,
         goal,
-        AStarConfig(mode="gap", eq6=eq6, band=band, path_capacity=200, count_expanded=False),
+        AStarConfig(mode="gap", eq6=eq6, band=band, path_capacity=200),
         weights,
         guide,
     )
@@ -427,9 +428,7 @@ def test_tiled_gap_mode_length_bound(seed, band):
     start, goal, c1, c2 = (tuple(free[k]) for k in rng.integers(0, len(free), 4))
     guide = _guide_for(occ, [c1, c2])
     weights = AStarWeights.make(*rng.uniform(0.0, 1.5, 5), 0.0, rng.uniform(0, 1.5))
-    config = AStarConfig(
-        mode="gap", engine="tiled", band=band, tile=4, path_capacity=300, count_expanded=False
-    )
+    config = AStarConfig(mode="gap", engine="tiled", band=band, tile=4, path_capacity=300)
     result = plan(occ, start, goal, config, weights, guide)
     _assert_within_bound(occ, result, start, goal, weights)
 
@@ -521,8 +520,8 @@ def test_routed_beats_classical_on_paper_scenarios(number):
     occ = jnp.asarray(sc.grid.occupied)
     gap_config = GapConfig.from_robot(occ.shape, 0.5 / PAPER_RESOLUTION_M)
     guide = GapGuide.from_gapmap(gap_map(occ, gap_config))
-    base = plan(occ, sc.start_ij, sc.goal_ij, AStarConfig(), AStarWeights.classical())
-    config = AStarConfig(mode="gap", engine="best_first")
+    base = plan(occ, sc.start_ij, sc.goal_ij, COUNTED, AStarWeights.classical())
+    config = AStarConfig(mode="gap", engine="best_first", count_expanded=True)
     for weights, most in ((AStarWeights.routed(), 0.6), (AStarWeights.routed(1.0), 0.5)):
         gap = plan(occ, sc.start_ij, sc.goal_ij, config, weights, guide)
         assert int(gap.status) == Status.OK

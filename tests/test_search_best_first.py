@@ -31,9 +31,9 @@ def _query(rng, density=0.3):
 @pytest.mark.parametrize(
     "config",
     [
-        AStarConfig(engine="best_first"),
-        AStarConfig(engine="best_first", connectivity=4),
-        AStarConfig(engine="best_first", corner_cutting=True),
+        AStarConfig(count_expanded=True, engine="best_first"),
+        AStarConfig(count_expanded=True, engine="best_first", connectivity=4),
+        AStarConfig(count_expanded=True, engine="best_first", corner_cutting=True),
     ],
     ids=["8", "4", "corner_cutting"],
 )
@@ -72,13 +72,14 @@ def test_closures_and_path_equal_heapq(config, heuristic):
         assert reopened > 0  # the inconsistent case did exercise re-opening
 
 
+COUNTED_TILING = dataclasses.replace(RELAX_TILING, count_expanded=True)
 ENGINES = [
-    AStarConfig(engine="best_first"),
-    AStarConfig(engine="full"),
-    AStarConfig(engine="full", band=2.0),
-    AStarConfig(engine="relax"),
-    dataclasses.replace(RELAX_TILING, band=8.0),
-    AStarConfig(engine="tiled", band=3.0),
+    AStarConfig(count_expanded=True, engine="best_first"),
+    AStarConfig(count_expanded=True, engine="full"),
+    AStarConfig(count_expanded=True, engine="full", band=2.0),
+    AStarConfig(count_expanded=True, engine="relax"),
+    dataclasses.replace(RELAX_TILING, band=8.0, count_expanded=True),
+    AStarConfig(count_expanded=True, engine="tiled", band=3.0),
 ]
 
 
@@ -110,7 +111,7 @@ def test_gap_mode_expanded_same_for_every_engine_and_paths_valid():
         guide = _paper_like_guide(occ)
         counts = []
         for engine, band in (("best_first", 0.0), ("full", 0.0), ("full", 2.0), ("tiled", 2.0)):
-            config = AStarConfig(mode="gap", engine=engine, band=band)
+            config = AStarConfig(count_expanded=True, mode="gap", engine=engine, band=band)
             result = plan(occ, start, goal, config, weights, guide)
             counts.append(int(result.expanded))
             if engine == "best_first" and int(result.status) == Status.OK:
@@ -126,7 +127,7 @@ def test_edge_cases_give_statuses(engine):
     count resumes from its costs when settled, runs afresh when not)."""
     occ = np.zeros((6, 7), bool)
     occ[:, 3] = True  # a wall: the right half is unreachable from the left
-    config = AStarConfig(engine=engine)
+    config = AStarConfig(count_expanded=True, engine=engine)
     weights = AStarWeights.classical()
     same = plan(occ, (2, 1), (2, 1), config, weights)
     assert int(same.status) == Status.OK and int(same.expanded) == 1 and float(same.length) == 0
@@ -148,7 +149,7 @@ def test_relaxation_count_equals_heapq_on_a_movingai_map(data_dir):
         start, goal = tuple(scen.start_xy[k, ::-1]), tuple(scen.goal_xy[k, ::-1])
         h = np.asarray(octile_keys(occ.shape, jnp.asarray(goal), AStarConfig()))
         _, closures, _ = best_first_astar(occ, start, goal, h)
-        for config in (AStarConfig(engine="relax"), RELAX_TILING):
+        for config in (AStarConfig(count_expanded=True, engine="relax"), COUNTED_TILING):
             assert (
                 int(plan(occ, start, goal, config, AStarWeights.classical()).expanded) == closures
             )
@@ -160,12 +161,15 @@ def test_not_counted_reports_minus_one():
         occ,
         (0, 0),
         (5, 6),
-        AStarConfig(engine="relax", count_expanded=False),
+        AStarConfig(engine="relax"),
         AStarWeights.classical(),
     )
     assert int(off.expanded) == -1 and int(off.status) == Status.OK
+    own = plan(occ, (0, 0), (5, 6), AStarConfig(engine="best_first"), AStarWeights.classical())
+    assert int(own.expanded) == -1 and int(own.closed) > 0  # not counted by default either
     guide = _paper_like_guide(occ)
-    eq6 = plan(occ, (0, 0), (5, 6), AStarConfig(mode="gap"), AStarWeights.paper(), guide)
+    counted = AStarConfig(mode="gap", count_expanded=True)
+    eq6 = plan(occ, (0, 0), (5, 6), counted, AStarWeights.paper(), guide)
     assert int(eq6.expanded) == -1 and int(eq6.closed) > 0
 
 
@@ -174,7 +178,8 @@ def test_vmap_equals_loop():
     queries = [_query(rng) for _ in range(5)]
     occ = jnp.asarray(np.stack([q[0] for q in queries]))
     starts, goals = (jnp.asarray([q[k] for q in queries]) for k in (1, 2))
-    config, weights = AStarConfig(engine="best_first"), AStarWeights.classical()
+    config = AStarConfig(count_expanded=True, engine="best_first")
+    weights = AStarWeights.classical()
     batch = jax.vmap(plan, in_axes=(0, 0, 0, None, None))(occ, starts, goals, config, weights)
     for k in range(5):
         one = plan(occ[k], starts[k], goals[k], config, weights)
@@ -189,7 +194,7 @@ def test_landmark_planes_are_exact_distances_and_the_bound_admissible():
     from gapjax.search import gap_rooms, landmarks
 
     rng = np.random.default_rng(12)
-    config = AStarConfig(mode="gap", engine="best_first", landmarks=4)
+    config = AStarConfig(count_expanded=True, mode="gap", engine="best_first", landmarks=4)
     for _ in range(3):
         occ, start, goal = _query(rng, 0.25)
         guide = _paper_like_guide(occ)
@@ -214,7 +219,8 @@ def test_landmark_planes_are_exact_distances_and_the_bound_admissible():
         reach = np.isfinite(to_goal)
         assert np.all(bound[reach] <= to_goal[reach] * (1 + 3e-6) + 1e-9)
         result = plan(occ, start, goal, config, AStarWeights.landmarked(), guide, rooms)
-        octile = plan(occ, start, goal, AStarConfig(engine="best_first"), AStarWeights.classical())
+        octile_config = AStarConfig(count_expanded=True, engine="best_first")
+        octile = plan(occ, start, goal, octile_config, AStarWeights.classical())
         assert int(result.status) == int(octile.status)
         if int(result.status) == Status.OK:
             assert abs(float(result.length) - float(octile.length)) < 1e-9

@@ -106,7 +106,7 @@ def test_clearance_cost_matches_scipy(clutter, mode, engine):
 )
 def test_zero_clearance_weight_keeps_lengths_exact(clutter, engine):
     occ, proximity, pairs = clutter
-    config = AStarConfig(engine=engine)
+    config = AStarConfig(engine=engine, count_expanded=True)
     weights = AStarWeights.classical()
     graph = grid_graph(occ)
     for start, goal in pairs:

@@ -22,6 +22,7 @@ from gapjax.testing import (
     dijkstra,
     grid_graph,
     heapq_astar,
+    path_error,
     random_grid,
 )
 from gapjax.testing.traces import count_traces
@@ -74,7 +75,8 @@ def test_relax_closed_is_what_every_astar_closes(data_dir, config):
         f, c_star = astar_f_plane(graph, occ, start, goal)
         must = f < c_star - 1e-9
         must[start] = True
-        result = plan(occ, start, goal, config, AStarWeights.classical())
+        counted = dataclasses.replace(config, count_expanded=True)
+        result = plan(occ, start, goal, counted, AStarWeights.classical())
         assert abs(float(result.length) - c_star) < 1e-9
         assert int(result.closed) == int(np.sum(must)) + 1
         _, heapq_closed = heapq_astar(occ, start, goal)
@@ -127,9 +129,9 @@ def test_relax_no_retrace_across_weights_and_general_weights(config):
 
 
 @pytest.mark.parametrize("engine", ["relax", "relax_tiled"])
-def test_relax_rejects_gap_mode(engine):
-    with pytest.raises(ValueError, match="relax"):
-        AStarConfig(engine=engine, mode="gap")
+def test_relax_rejects_direction_pruning(engine):
+    with pytest.raises(ValueError, match="direction_pruning"):
+        AStarConfig(engine=engine, mode="gap", direction_pruning=True)
 
 
 @pytest.mark.parametrize("engine", ["relax", "relax_tiled"])
@@ -160,15 +162,10 @@ def test_relax_tiled_start_on_a_tile_edge_wakes_the_neighbour_tiles(connectivity
 
 
 def _tiling(tile, capacity, steps, band):
-    """A tiled relaxation without the ``expanded`` count: these tests compare the engine's
-    own results (the count is one rule for every engine: tests/test_search_best_first.py)."""
+    """A tiled relaxation (``expanded`` not counted: these tests compare the engine's own
+    results; the count is one rule for every engine: tests/test_search_best_first.py)."""
     return AStarConfig(
-        engine="relax_tiled",
-        tile=tile,
-        tile_capacity=capacity,
-        local_steps=steps,
-        band=band,
-        count_expanded=False,
+        engine="relax_tiled", tile=tile, tile_capacity=capacity, local_steps=steps, band=band
     )
 
 
@@ -195,9 +192,35 @@ def test_relax_tiled_equals_whole_grid_relaxation(seed, density, tiling):
     free = np.argwhere(~occ)
     assume(len(free) > 0)
     start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
-    whole = plan(
-        occ, start, goal, dataclasses.replace(RELAX, count_expanded=False), AStarWeights.classical()
-    )
+    whole = plan(occ, start, goal, RELAX, AStarWeights.classical())
     tiled = plan(occ, start, goal, tiling, AStarWeights.classical())
     for field in ("status", "length", "closed", "path_len"):
         np.testing.assert_array_equal(np.asarray(getattr(tiled, field)), getattr(whole, field))
+
+
+@pytest.mark.parametrize("engine", ["relax", "relax_tiled"])
+def test_gap_mode_relaxation_keeps_the_weights_bound(engine):
+    """Gap mode on the relaxation engines (the gap planner's default engine above 64 x 64):
+    valid paths, the reference Dijkstra's reachability, lengths within the weights' bound of the
+    optimum (routed) and exact with the consistent landmark bound."""
+    from gapjax.search import GapGuide
+    from gapjax.search.defaults import default_guide
+
+    rng = np.random.default_rng(21)
+    tiles = {"tile": 4, "tile_capacity": 3, "local_steps": 3, "band": 2.0}
+    for _ in range(5):
+        occ = random_grid(rng, (22, 19), 0.25)
+        free = np.argwhere(~occ)
+        start, goal = (tuple(free[k]) for k in rng.integers(0, len(free), 2))
+        guide = GapGuide(*default_guide(occ))
+        optimum = dijkstra(occ, start)[goal]
+        for weights, landmarks in ((AStarWeights.routed(), 0), (AStarWeights.landmarked(), 4)):
+            config = AStarConfig(mode="gap", engine=engine, landmarks=landmarks, **tiles)
+            result = plan(occ, start, goal, config, weights, guide)
+            if not np.isfinite(optimum):
+                assert int(result.status) == Status.NO_PATH
+                continue
+            assert int(result.status) == Status.OK
+            assert path_error(occ, result, start, goal) is None
+            bound = 1.0 if landmarks else weights.inflation_bound()
+            assert optimum - 1e-9 <= float(result.length) <= bound * optimum + 1e-9

@@ -188,7 +188,13 @@ def cmd_plan(args) -> None:
     radius_cells = args.robot_radius / float(grid.resolution)
     bucket = len(starts) <= BUCKET_MAX_QUERIES
     paths, per_query = solve_queries(
-        grid.occupied, starts, goals, args.planner, inflate_cells=radius_cells, bucket=bucket
+        grid.occupied,
+        starts,
+        goals,
+        args.planner,
+        inflate_cells=radius_cells,
+        bucket=bucket,
+        count_expanded=args.count_expanded,
     )
     clearance = pruned_clearances(grid.occupied, paths, radius_cells, bucket)
     config = PipelineConfig(robot=_robot(args))
@@ -569,6 +575,11 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--planner", choices=("classical", "gap"), default="classical")
     plan.add_argument("--json", action="store_true", help="one JSON object per query")
     plan.add_argument("--trajectory", action="store_true", help="fit the quintic trajectory")
+    plan.add_argument(
+        "--count-expanded",
+        action="store_true",
+        help="report `expanded` (a best-first count after the search; null otherwise)",
+    )
     _robot_flags(plan, radius_default=0.0)
     plan.set_defaults(func=cmd_plan)
     dwa = command("dwa", help="one DWA control step (Sec 2.2, Eq 7-16)")

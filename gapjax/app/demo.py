@@ -8,6 +8,7 @@ pipeline's waypoints, reference, sub-goals and driven path.
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 
 from tabulate import tabulate
@@ -68,7 +69,7 @@ def run_demo(out_dir: pathlib.Path, samples: int = 4097) -> pathlib.Path:
 
     scenario = default_scenario()
     start, goal, yaw = scenario.start_ij, scenario.goal_ij, float(scenario.start_yaw)
-    config = episode_config(RobotConfig(), samples)
+    config = dataclasses.replace(episode_config(RobotConfig(), samples), count_expanded=True)
     reports = {
         name: run_report(
             scenario.grid, start, goal, yaw, name, default_weights(name), config, timed_runs=1

@@ -7,6 +7,7 @@ query (JSON-ready: non-finite numbers become None).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -15,16 +16,17 @@ from concurrent.futures import ThreadPoolExecutor
 import jax
 import numpy as np
 
+from gapjax.app.map_data import map_data
 from gapjax.app.rows import finite_or_none, path_row
 from gapjax.core.status import Status
 from gapjax.core.validate import validate_weights
 from gapjax.episode import GlobalPath, plan_paths
 from gapjax.episode.global_half import replan_overflows
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_clearance
-from gapjax.maps.grid import inflate, proximity_field
+from gapjax.maps.grid import proximity_field
 from gapjax.path import PruneConfig, with_clearance
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
-from gapjax.search.defaults import default_config, default_guide, default_weights
+from gapjax.search.defaults import default_config, default_weights
 
 CLEARANCE_DECAY_CELLS = 2.0  # `solve_queries`' decay of the clearance cost (with a weight)
 
@@ -87,27 +89,6 @@ def _bucket_side(side: int) -> int:
     octave = 2 ** (int(side - 1).bit_length() - 1)  # the largest power of 2 below side
     step = octave // BUCKET_STEPS
     return -(-side // step) * step
-
-
-def pad_search_grid(occ_inflated, guide: GapGuide | None, shape: tuple[int, int]):
-    """(grid, guide) padded to ``shape`` at the bottom and right: obstacle cells, no gap."""
-    rows = shape[0] - occ_inflated.shape[0]
-    cols = shape[1] - occ_inflated.shape[1]
-    if rows == 0 and cols == 0:
-        return occ_inflated, guide
-    padding = ((0, rows), (0, cols))  # numpy: an eager jnp.pad compiles per shape
-    occ_inflated = np.pad(np.asarray(occ_inflated), padding, constant_values=True)
-    if guide is not None:
-        guide = guide._replace(
-            gap_mask=np.pad(np.asarray(guide.gap_mask), padding, constant_values=False),
-            region_label=np.pad(np.asarray(guide.region_label), padding, constant_values=-1),
-        )
-        if guide.gap_width is not None:
-            guide = guide._replace(
-                gap_width=np.pad(np.asarray(guide.gap_width), padding),
-                gap_middle_offset=np.pad(np.asarray(guide.gap_middle_offset), (*padding, (0, 0))),
-            )
-    return jax.device_put(occ_inflated), guide
 
 
 def _proximity(occ, weights: AStarWeights, keep_cells, decay_cells, bucket: bool):
@@ -191,6 +172,7 @@ def solve_queries(
     threads: int | None = None,
     bucket: bool = False,
     clearance_decay_cells: float = CLEARANCE_DECAY_CELLS,
+    count_expanded: bool = False,
 ) -> tuple[GlobalPath, float]:
     """Plans N queries on one map with one compiled function (eager; validates its input).
 
@@ -204,11 +186,10 @@ def solve_queries(
       planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
         paper's gap-guided search, Eq 1-6 as read in `gapjax.search`, and gap-point pruning;
         computes the gap map unless ``guide`` is given).
-      config: search settings; default `default_config`. ``expanded`` is the same rule for
-        every engine (`gapjax.search.PlanResult.expanded`); ``count_expanded=False`` skips it.
+      config: search settings; default `default_config`.
       weights: default `gapjax.search.default_weights`: `AStarWeights.classical()`; for the
         gap planner `AStarWeights.landmarked()` (the octile distance raised to the landmark
-        bound) up to 128 x 128 cells and `AStarWeights.routed()` above
+        bound) up to 64 x 64 cells and `AStarWeights.routed()` above
         (``docs/decisions.md`` says why).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
@@ -225,6 +206,9 @@ def solve_queries(
       clearance_decay_cells: decay length [cells] of the clearance cost's proximity plane
         (`gapjax.maps.proximity_field`, measured from ``inflate_cells``), used when
         ``weights.clearance`` is nonzero (`gapjax.search.costs`).
+      count_expanded: report ``expanded`` (`gapjax.search.PlanResult.expanded`: the same
+        rule for every engine), at the cost of a best-first run after the relaxation
+        engines; otherwise it is -1 (unless ``config`` counts it).
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
@@ -253,20 +237,21 @@ def solve_queries(
     proximity = _proximity(occ, weights, inflate_cells, clearance_decay_cells, bucket)
     uses_eq6 = float(weights.dynamic) != 0.0
     config = config or default_config(planner, occ.shape, eq6=uses_eq6)
+    if count_expanded:
+        config = dataclasses.replace(config, count_expanded=True)
     if config.mode == "gap" and uses_eq6 and not registry.get(config.engine).eq6:
         raise ValueError(
             f"engine={config.engine!r} does not apply Eq 6: use weights with dynamic=0 or "
             "engine='full'"
         )
-    if planner == "gap" and guide is None:
-        guide = default_guide(occ, max(1.0, 2.0 * inflate_cells))
     threads = min(2, os.cpu_count() or 1) if threads is None else threads
     if not isinstance(threads, int) or threads < 1:
         raise ValueError(f"threads must be a positive int, got {threads!r}")
     threads = min(threads, len(starts))
-    occ_inflated = inflate(occ, inflate_cells) if inflate_cells > 0 else occ
-    if bucket:
-        occ_inflated, guide = pad_search_grid(occ_inflated, guide, bucket_shape(occ.shape))
+    width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
+    search_shape = bucket_shape(occ.shape) if bucket else occ.shape
+    shared, map_s = map_data(np.asarray(occ), inflate_cells, guide, width, config, search_shape)
+    occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
     obstacles = None
     if prune_config.keep_clearance is not None:
@@ -274,13 +259,12 @@ def solve_queries(
     static = (config, prune_config, planner)
     share = _interleaved_parts(len(starts), threads)[0]
     shares = (starts[share], goals[share])
-    compiled = plan_paths.precompile(
-        occ_inflated, *shares, weights, guide, *static, obstacles=obstacles, proximity=proximity
-    )
+    costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}
+    compiled = plan_paths.precompile(occ_inflated, *shares, weights, guide, *static, **costs)
 
     def run_share(index):
         ends = (starts[index], goals[index])
-        out = compiled(occ_inflated, *ends, weights, guide, obstacles, proximity)
+        out = compiled(occ_inflated, *ends, weights, guide, *costs.values())
         return jax.block_until_ready(out)
 
     paths, wall = _run_in_threads(run_share, len(starts), threads)
@@ -292,7 +276,6 @@ def solve_queries(
         weights,
         guide,
         *static,
-        obstacles=obstacles,
-        proximity=proximity,
+        **costs,
     )
-    return paths, (wall + replan_s) / len(starts)
+    return paths, (map_s + wall + replan_s) / len(starts)

@@ -69,8 +69,9 @@ class EpisodeConfig:
       max_gap_fraction, passable_factor: the gap map's thresholds
         (`PipelineConfig.max_gap_fraction`, `passable_factor`: the paper's 1/6 of the map
         size and 1.5 robot widths).
+      count_expanded: the global search reports ``expanded`` (`PipelineConfig.count_expanded`).
 
-    The last four are the global half's settings: configs that differ only in them compare
+    The last five are the global half's settings: configs that differ only in them compare
     equal (one compiled closed loop for all of them).
     """
 
@@ -106,6 +107,7 @@ class EpisodeConfig:
     search_decay_m: float = dataclasses.field(default=0.3, compare=False)
     max_gap_fraction: float = dataclasses.field(default=1.0 / 6.0, compare=False)
     passable_factor: float = dataclasses.field(default=1.5, compare=False)
+    count_expanded: bool = dataclasses.field(default=False, compare=False)
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):

@@ -79,6 +79,7 @@ def plan_paths(
     pruning: str | None = None,
     obstacles=None,
     proximity=None,
+    rooms=None,
 ) -> GlobalPath:
     """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
 
@@ -95,14 +96,16 @@ def plan_paths(
         ``prune_config.keep_clearance`` is set (`gapjax.path.with_clearance`).
       proximity: (H, W) float `gapjax.maps.proximity_field` of the clearance cost (traced,
         weighed by ``weights.clearance``; `gapjax.search.costs`), or None.
+      rooms: the gap route's `gapjax.search.RoomGraph` of (``occupied_inflated``, ``guide``,
+        ``config``) (traced), to share it between calls; None computes it here once for the
+        map (gap mode).
 
     Returns:
-      `GlobalPath` with a leading axis of N. The gap route's room graph is computed once for
-      the map and shared by the queries. Not differentiable (a discrete search).
+      `GlobalPath` with a leading axis of N. The gap route's room graph is shared by the
+      queries. Not differentiable (a discrete search).
     """
     pruning = pruning or ("gap" if planner == "gap" else "sight")
-    rooms = None
-    if planner == "gap" and config.mode == "gap":
+    if rooms is None and planner == "gap" and config.mode == "gap":
         rooms = gap_rooms(occupied_inflated, guide, config, jnp.result_type(float))
 
     def query(ends):
@@ -135,13 +138,14 @@ def replan_overflows(
     *static,
     obstacles=None,
     proximity=None,
+    rooms=None,
 ):
     """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
     `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
-    cell, as they are); ``obstacles`` and ``proximity`` as for `plan_paths`. Returns (paths,
-    seconds of the new plans, compile excluded)."""
+    cell, as they are); ``obstacles``, ``proximity`` and ``rooms`` as for `plan_paths`.
+    Returns (paths, seconds of the new plans, compile excluded)."""
     overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
     if overflow.size == 0:
         return paths, 0.0
@@ -149,9 +153,10 @@ def replan_overflows(
     whole = (whole_path_config(config, occupied_inflated), *rest)
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
     arrays = (occupied_inflated, *ends, weights, guide)
-    compiled = plan_paths.precompile(*arrays, *whole, obstacles=obstacles, proximity=proximity)
+    costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}
+    compiled = plan_paths.precompile(*arrays, *whole, **costs)
     start = time.perf_counter()
-    again = jax.block_until_ready(compiled(*arrays, obstacles, proximity))
+    again = jax.block_until_ready(compiled(*arrays, *costs.values()))
     seconds = time.perf_counter() - start
     return jax.tree.map(lambda old, new: _merged(old, new, overflow), paths, again), seconds
 
@@ -194,6 +199,8 @@ class PipelineConfig:
         (the paper's 1/6; `gapjax.gaps.GapConfig.from_robot`).
       passable_factor: the gap map's narrowest passable gap as a multiple of the robot
         width (the paper's 1.5).
+      count_expanded: the search reports ``expanded`` (`AStarConfig.count_expanded`); off
+        by default, since counting costs a best-first run after the relaxation engines.
     """
 
     pipeline: str = "gap"
@@ -206,6 +213,7 @@ class PipelineConfig:
     clearance_decay_m: float = 0.3
     max_gap_fraction: float = 1.0 / 6.0
     passable_factor: float = 1.5
+    count_expanded: bool = False
 
     def __post_init__(self):
         check.one_of(self, "pipeline", tuple(PIPELINES))
@@ -238,7 +246,9 @@ class PipelineConfig:
         return self.trajectory or TrajectoryConfig(v_max=self.robot.v_max, a_max=self.robot.a_max)
 
     def search_config(self, shape: tuple[int, int]) -> AStarConfig:
-        return self.search or default_config(self.planner, shape)
+        """``search`` or the planner's `default_config`, counting ``expanded`` if asked."""
+        config = self.search or default_config(self.planner, shape)
+        return dataclasses.replace(config, count_expanded=True) if self.count_expanded else config
 
     def search_weights(self, shape: tuple[int, int]) -> AStarWeights:
         """The planner's default weights on a grid of ``shape`` with ``clearance_weight``."""
@@ -319,6 +329,7 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     costs = {
         "obstacles": grid.occupied if prune.keep_clearance is not None else None,
         "proximity": config.proximity(grid),
+        "rooms": None,
     }
     arrays = (occupied, *ends, weights, guide)
     compiled = plan_paths.precompile(*arrays, *static, **costs)

@@ -129,6 +129,7 @@ def global_config(pipeline: str, config: EpisodeConfig) -> PipelineConfig:
         clearance_decay_m=config.search_decay_m,
         max_gap_fraction=config.max_gap_fraction,
         passable_factor=config.passable_factor,
+        count_expanded=config.count_expanded,
     )
 
 

@@ -39,11 +39,11 @@ class AStarConfig:
       engine: the registered engine that runs the search (`gapjax.search.registry`):
         "full" (`wavefront`: the whole grid every iteration, any mode), "tiled"
         (`wavefront_tiled`: active tiles only; in gap mode without Eq 6 and without
-        direction pruning), "relax" (`relax`: classical mode only, every cell relaxed per
-        iteration in exact integer costs) or "relax_tiled" (`relax_tiled`: the same
-        relaxation on active tiles) or "best_first" (`best_first`: one cell per iteration,
-        lowest f, ties to the highest g, then the lowest raster index; any mode without
-        Eq 6).
+        direction pruning), "relax" (`relax`: every cell relaxed per iteration in exact
+        integer costs; either mode, without Eq 6 and direction pruning) or "relax_tiled"
+        (`relax_tiled`: the same relaxation on active tiles) or "best_first" (`best_first`:
+        one cell per iteration, lowest f, ties to the highest g, then the lowest raster
+        index; any mode without Eq 6).
       tile: tile side [cells] of the tiled engines.
       tile_capacity: tiles visited per iteration by the tiled engines.
       local_steps: rounds per tile visit of the tiled engines (closing/relaxation rounds,
@@ -51,10 +51,10 @@ class AStarConfig:
       landmarks: gap-middle landmark slots of the gap mode's landmark bound (besides the four
         corner landmarks; `gapjax.search.landmarks`), 0 = no landmark planes (the weights'
         ``landmark`` term then does nothing). One distance plane per landmark and map.
-      count_expanded: report `PlanResult.expanded` (a best-first A* run after the engine's
-        search when the engine is not "best_first", one closure per iteration; after the
-        relaxation engines it closes only the ties f = C*); False reports -1 and costs
-        nothing.
+      count_expanded: report `PlanResult.expanded`: the "best_first" engine's own closures,
+        or a best-first A* run after any other engine's search (one closure per iteration;
+        after the relaxation engines it closes only the ties f = C*). False (the default on
+        the planning path) reports -1 and costs nothing.
       key_limit: exclusive bound of the relaxation engines' int32 cost keys: a path of about
         ``key_limit / 19601`` moves or more ends BUDGET_EXHAUSTED (2**16 .. 2**29; small
         values are for tests).
@@ -73,7 +73,7 @@ class AStarConfig:
     tile_capacity: int = 16
     local_steps: int = 8
     landmarks: int = 0
-    count_expanded: bool = True
+    count_expanded: bool = False
     key_limit: int = KEY_LIMIT
 
     def __post_init__(self):
@@ -169,10 +169,10 @@ class AStarWeights(NamedTuple):
 
     @classmethod
     def landmarked(cls, dtype=None) -> AStarWeights:
-        """The gap planner's default on maps up to `LANDMARK_MAX_CELLS`: the octile distance
-        raised to the landmark bound (gap middles and corners, `gapjax.search.landmarks`; with
-        ``AStarConfig.landmarks > 0``). Admissible and consistent: exact lengths (chosen by
-        ``sweeps/gap_search_study.py``)."""
+        """The gap planner's default up to `gapjax.search.defaults.LANDMARK_MAX_CELLS` cells:
+        the octile distance raised to the landmark bound (gap middles and corners,
+        `gapjax.search.landmarks`; with ``AStarConfig.landmarks > 0``). Admissible and
+        consistent: exact lengths (chosen by ``sweeps/gap_search_study.py``)."""
         return cls.make(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, dtype=dtype)
 
     @classmethod

@@ -1,13 +1,19 @@
 """The settings `gapjax.app.plan_queries` and ``gapjax plan`` use unless told otherwise.
 
-Chosen by measurement (``sweeps/bench_global.py``, ``sweeps/gap_search_study.py``; the figures
-are in ``docs/decisions.md``): the classical planner runs the whole-grid relaxation up to
-64 x 64 cells and the active-tile one above; the gap planner runs the best-first engine (its
-closures are ``expanded``, so nothing is searched twice), the full-grid wavefront at band 2
-when Eq 6 is on (the only engine that applies it).
+Chosen by measurement (``sweeps/bench_default_path.py``, ``sweeps/bench_global.py``,
+``sweeps/gap_search_study.py``; the figures are in ``docs/decisions.md``): the classical
+planner runs the whole-grid relaxation up to 64 x 64 cells and the active-tile one above.
+The gap planner runs the best-first engine with the landmark bound up to 64 x 64 cells (exact
+lengths, the fewest expansions; its landmark planes cost a few milliseconds per map there) and
+the classical planner's active-tile relaxation in gap mode with the routed heuristic above
+(landmark planes cost 0.04-0.5 s per map from 81 x 65 to 128 x 128 cells, more than the
+queries of a call save); the full-grid wavefront at band 2 when Eq 6 is on (the only engine
+that applies it).
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import jax.numpy as jnp
 
@@ -16,8 +22,9 @@ from gapjax.gaps import GapConfig, gap_map
 from gapjax.search.config import AStarConfig, AStarWeights, GapGuide
 
 PLANNERS = ("classical", "gap")
-# The gap planner's landmark bound up to this size (one distance plane per landmark and map):
-LANDMARK_MAX_CELLS = 128 * 128
+# The gap planner's landmark bound and best-first engine up to this size (one distance plane
+# per landmark and map); the tiled relaxation in gap mode with the routed heuristic above:
+LANDMARK_MAX_CELLS = 64 * 64
 LANDMARK_SLOTS = 12  # gap-middle landmarks (besides the four corners)
 RELAX_TILED_MIN_CELLS = 64 * 64 + 1  # the classical planner's tiled relaxation from here up
 # Up to 8 tiles of 8 x 8 cells per iteration, 8 rounds per visit, keys within 32 cells.
@@ -42,7 +49,7 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
         return AStarConfig(mode="gap", band=2.0)
     if cells <= LANDMARK_MAX_CELLS:
         return AStarConfig(mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS)
-    return AStarConfig(mode="gap", engine="best_first")
+    return dataclasses.replace(RELAX_TILING, mode="gap")
 
 
 def default_weights(planner: str, shape: tuple[int, int]) -> AStarWeights:

@@ -88,14 +88,15 @@ def plan(
 
 
 def _expanded(problem: SearchProblem, config: AStarConfig, outcome) -> jax.Array:
-    """`PlanResult.expanded`: the best-first closures (the engine's own when it is
-    "best_first", else a best-first run of the same heuristic), -1 when not counted."""
+    """`PlanResult.expanded` when ``config.count_expanded``: the best-first closures (the
+    engine's own when it is "best_first", else a best-first run of the same heuristic);
+    -1 when not counted."""
+    if not config.count_expanded:
+        return jnp.int32(-1)
     if config.engine == "best_first":
         counted = outcome.closed
-    elif config.count_expanded:
-        counted = count_expanded(problem, config, outcome.g_keys, outcome.done)
     else:
-        return jnp.int32(-1)
+        counted = count_expanded(problem, config, outcome.g_keys, outcome.done)
     if config.mode == "classical":
         return counted
     return jnp.where(problem.weights.dynamic != 0, jnp.int32(-1), counted)

@@ -8,6 +8,7 @@ direction pruning.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
@@ -17,6 +18,7 @@ import jax.numpy as jnp
 from gapjax.core.grid_ops import cell_coordinates, grid_metric, moves
 from gapjax.search.base import SearchProblem, goal_offsets, heuristic
 from gapjax.search.config import AStarConfig, GapGuide
+from gapjax.search.keys import heuristic_keys, query_heuristic_keys
 from gapjax.search.landmarks import alt_bound
 from gapjax.search.route import gap_rooms, gap_route_bound, used_slots
 
@@ -151,3 +153,16 @@ def priority(problem: SearchProblem, config: AStarConfig, dtype):
         scale = grid_metric(span[0], span[1], config.connectivity) + 1.0
     prio = Priority(h_eff, labels, guide.region_valid, scale, weights.dynamic.astype(dtype))
     return prio, (allowed_moves(field, config) if config.direction_pruning else None)
+
+
+def fixed_heuristic_keys(problem: SearchProblem, config: AStarConfig) -> jax.Array:
+    """(H, W) int32 heuristic keys of one query for the engines whose heuristic is one plane
+    for the whole search (the relaxations): classical mode, the weights' heuristic
+    (`gapjax.search.keys.query_heuristic_keys`); gap mode, Eq 1-5's h with the gap route and
+    the landmark bound (`priority`'s ``h_eff``), rounded down to keys. Eq 6 and direction
+    pruning are not applied."""
+    if config.mode == "classical":
+        shape, goal_ij = problem.occupied.shape, problem.goal_ij
+        return query_heuristic_keys(shape, goal_ij, config, problem.weights)
+    plain = dataclasses.replace(config, direction_pruning=False)
+    return heuristic_keys(priority(problem, plain, jnp.result_type(float))[0].h_eff, config)

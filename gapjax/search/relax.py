@@ -1,11 +1,13 @@
-"""Relaxation engine of the classical search (``AStarConfig(engine="relax")``).
+"""Whole-grid relaxation engine (``AStarConfig(engine="relax")``), classical or gap mode.
 
 Every iteration relaxes every cell at once (a Jacobi Bellman-Ford step: each cell takes the
 cheapest of its own cost and its valid neighbours' costs plus the move cost), with A*'s
 stopping rule: the goal is settled as soon as its cost is at most the smallest ``g + h`` over
 the cells that changed in the last iteration, because every later improvement must pass
 through one of them. With a consistent heuristic (the ``classical`` preset) the goal cost is
-then exact, and so is every cell with ``g + h`` below it. Costs are exact integer keys
+then exact, and so is every cell with ``g + h`` below it; with a heuristic at most e times
+the cost to go (the gap mode's stretched h, `AStarWeights.inflation_bound`) the goal cost is
+at most e times the optimum, as for weighted A*. Costs are exact integer keys
 (`gapjax.search.keys`).
 
 There are no open/closed sets, no parents and no priority selection in the loop: the carry
@@ -31,7 +33,8 @@ from gapjax.core.grid_ops import DIRECTIONS, shift
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
 from gapjax.search.costs import cell_cost
-from gapjax.search.keys import finish, query_heuristic_keys, step_keys
+from gapjax.search.gap_terms import fixed_heuristic_keys
+from gapjax.search.keys import finish, step_keys
 from gapjax.search.registry import Engine, register
 
 CHECK_EVERY = 4
@@ -148,14 +151,15 @@ def _kernel(config: AStarConfig, budget: int):
 def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) -> SearchOutcome:
     """Runs the relaxation search for one query (batch it with `jax.vmap`).
 
-    ``config.max_iterations`` bounds the relaxation iterations; the heuristic comes from
-    ``problem.weights`` (`query_heuristic_keys`; exact lengths when it is consistent).
+    ``config.max_iterations`` bounds the relaxation iterations; the heuristic is the
+    query's plane in ``config.mode`` (`fixed_heuristic_keys`; exact lengths when it is
+    consistent).
     ``dtype`` and ``tol`` are unused (integer keys).
     """
     occupied, start_ij, goal_ij = problem.occupied, problem.start_ij, problem.goal_ij
     shape = occupied.shape
     steps = step_keys(occupied, config, cell_cost(problem))
-    h_keys = query_heuristic_keys(shape, goal_ij, config, problem.weights)
+    h_keys = fixed_heuristic_keys(problem, config)
     ends_free = ~occupied[start_ij[0], start_ij[1]] & ~occupied[goal_ij[0], goal_ij[1]]
     g0 = jnp.full(shape, config.key_limit, jnp.int32)
     g0 = g0.at[start_ij[0], start_ij[1]].set(jnp.where(ends_free, 0, config.key_limit))
@@ -165,4 +169,4 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     return finish(g, settled, iterations, steps, h_keys, start_ij, goal_ij, config)
 
 
-register(Engine("relax", search, modes=("classical",), direction_pruning=False, eq6=False))
+register(Engine("relax", search, modes=("classical", "gap"), direction_pruning=False, eq6=False))

@@ -1,4 +1,4 @@
-"""Active-tile relaxation engine of the classical search (``AStarConfig(engine="relax_tiled")``).
+"""Active-tile relaxation engine (``AStarConfig(engine="relax_tiled")``), classical or gap mode.
 
 The relaxation of `gapjax.search.relax` (a Jacobi Bellman-Ford step in exact integer keys)
 run on T x T tiles instead of the whole grid. Every tile has a key: a lower bound on the
@@ -19,8 +19,9 @@ iteration
 The goal is settled once its cost is at most the smallest key: with a consistent heuristic
 every later improvement passes through a cell counted in some key and costs at least that
 key. This is A*'s goal test, as in the full-grid engine, so the cost is exact, and so is every
-cell with ``g + h`` below it; `gapjax.search.keys.finish` then picks the parents and counts
-``closed`` the same way for both relaxation engines.
+cell with ``g + h`` below it (in gap mode, with a heuristic at most e times the cost to go,
+the goal cost is at most e times the optimum); `gapjax.search.keys.finish` then picks the
+parents and counts ``closed`` the same way for both relaxation engines.
 
 Work is O(tile_capacity T^2 local_steps) per iteration, and only tiles near the front are
 visited. The per-query loop batches with plain `jax.vmap` (the batch runs until its slowest
@@ -40,7 +41,8 @@ from gapjax.core.grid_ops import DIRECTIONS, shift
 from gapjax.search.base import SearchOutcome, SearchProblem
 from gapjax.search.config import AStarConfig
 from gapjax.search.costs import cell_cost, surcharge_keys
-from gapjax.search.keys import CARDINAL_KEY, DIAGONAL_KEY, finish, query_heuristic_keys, step_keys
+from gapjax.search.gap_terms import fixed_heuristic_keys
+from gapjax.search.keys import CARDINAL_KEY, DIAGONAL_KEY, finish, step_keys
 from gapjax.search.registry import Engine, register
 from gapjax.search.tiles import TileLayout
 
@@ -270,7 +272,7 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     cost = cell_cost(problem)
     steps = step_keys(occupied, config, cost)
     move_keys = None if cost is None else _move_key_planes(cost, layout, config)
-    h_keys = query_heuristic_keys(shape, goal_ij, config, problem.weights)
+    h_keys = fixed_heuristic_keys(problem, config)
     h_free = jnp.where(occupied, unreached, jnp.minimum(h_keys, unreached - 1))
     h_free = layout.pad(h_free.astype(jnp.int32), unreached)  # one plane: h and obstacles
     ends_free = ~occupied[start_ij[0], start_ij[1]] & ~occupied[goal_ij[0], goal_ij[1]]
@@ -297,4 +299,6 @@ def search(problem: SearchProblem, config: AStarConfig, dtype=None, tol=None) ->
     return finish(g, final.settled, final.iterations, steps, h_keys, start_ij, goal_ij, config)
 
 
-register(Engine("relax_tiled", search, modes=("classical",), direction_pruning=False, eq6=False))
+register(
+    Engine("relax_tiled", search, modes=("classical", "gap"), direction_pruning=False, eq6=False)
+)

@@ -37,13 +37,11 @@ def parse_variants(text: str) -> list[tuple[str, float, int | None, int | None]]
 def variant_config(engine: str, band: float, tile: int | None, capacity: int | None, shape):
     """The search settings of one ``engine:band[:tile[:capacity]]`` variant on a grid of
     ``shape`` (tiles: ``tile`` rounds per visit, ``capacity`` tiles per iteration, default 8).
-    The search alone: ``count_expanded=False`` (the peers count nothing either)."""
+    The search alone: ``expanded`` not counted (the peers count nothing either)."""
     tiles = {}
     if tile is not None:
         tiles = {"tile": tile, "local_steps": tile, "tile_capacity": capacity or 8}
-    return AStarConfig(
-        engine=engine, band=band, path_capacity=4 * sum(shape), count_expanded=False, **tiles
-    )
+    return AStarConfig(engine=engine, band=band, path_capacity=4 * sum(shape), **tiles)
 
 
 def variant_key(config: AStarConfig) -> str:
