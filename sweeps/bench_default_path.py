@@ -42,6 +42,7 @@ from gapjax.app.queries import solve_queries
 from gapjax.maps import load_map, load_scen
 from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.search.defaults import default_config
+from gapjax.sweep.provenance import git_commit
 from gapjax.testing import grid_graph, scipy_distances
 from gapjax.testing.bench import machine, write_report
 
@@ -241,7 +242,8 @@ def main(argv=None) -> dict:
         "report": [scen_queries(name, args.queries) for name in report_maps]
         + generated_maps(args.queries, args.quick),
     }
-    report = {"quick": args.quick, "machine": machine(), "queries": args.queries}
+    report = {"quick": args.quick, "machine": machine(), "commit": git_commit()}
+    report["queries"] = args.queries
     report["rounds"] = args.rounds
     for label, maps in sets.items():
         rows = []
