@@ -18,7 +18,8 @@ N drawn free cells on the generated maps) go to three planners, timed in turn ov
 
 Map sets: ``choice`` holds the maps the planners' defaults (`gapjax.search.defaults`) were
 chosen on; ``report`` maps were not used for any choice: other MovingAI maps, a 511 x 511
-backtracker maze (long winding paths), and generated narrow-gap walls at 30 x 30 and 64 x 64.
+backtracker maze (long winding paths; 2 queries, one round: they take seconds), and generated
+narrow-gap walls at 30 x 30 and 64 x 64.
 
 Goals (issue 33; ratios in one run): classical <= 1x scipy on maps up to 64 x 64 and <= 2x
 on 256-512 cities and mazes; the gap planner's time per query (per-map work included) <= the
@@ -129,9 +130,15 @@ def drawn_queries(name: str, occ: np.ndarray, n: int, seed: int):
     return name, occ, np.array(starts), np.array(goals), np.array(optimal)
 
 
+MAZE_QUERIES, MAZE_ROUNDS = 2, 1  # its queries take seconds each
+
+
 def generated_maps(n: int, quick: bool):
-    """The generated report maps: a backtracker maze and narrow-gap walls."""
-    out = [drawn_queries("backtracker-511", backtracker_maze(7, 63 if quick else 255), n, 1)]
+    """The generated report maps: a backtracker maze (`MAZE_QUERIES` queries) and narrow-gap
+    walls (``n`` each)."""
+    cells = 31 if quick else 255
+    maze = backtracker_maze(7, cells)
+    out = [drawn_queries(f"backtracker-{2 * cells + 1}", maze, MAZE_QUERIES, 1)]
     sizes = (30,) if quick else (30, 64)
     for size in sizes:
         for k, sc in enumerate(narrow_gap_scenarios(5, 1 if quick else 3, height=size, width=size)):
@@ -248,7 +255,8 @@ def main(argv=None) -> dict:
     for label, maps in sets.items():
         rows = []
         for name, occ, starts, goals, optimal in maps:
-            rows.append(bench_map(name, occ, starts, goals, optimal, args.rounds))
+            rounds = MAZE_ROUNDS if name.startswith("backtracker") else args.rounds
+            rows.append(bench_map(name, occ, starts, goals, optimal, rounds))
             jax.clear_caches()  # one map's programs at a time in memory
         report[label] = {"rows": rows, "summary": summary(rows)}
         print_rows(label, rows)
