@@ -44,7 +44,7 @@ def test_plan_queries_traces_once_per_settings_and_shape():
     assert second[0]["length"] != first[0]["length"]
 
 
-@pytest.mark.parametrize("planner", ["classical", "gap"])
+@pytest.mark.parametrize("planner", ["classical", pytest.param("gap", marks=pytest.mark.slow)])
 def test_plan_queries_threads_do_not_change_rows(planner):
     """Shares of 5 queries on 1, 2 and 3 threads (padded shares): the same rows in order."""
     rng = np.random.default_rng(5)
@@ -76,22 +76,22 @@ def test_plan_queries_large_gap_planner_and_eq6():
     """Large maps: the gap planner runs the classical planner's tiled relaxation in gap mode
     (best-first up to 64 x 64); weights with Eq 6 run the full grid by default and are
     refused by an explicit tiled config."""
-    occ = np.zeros((130, 130), bool)
-    occ[:, 64] = True
-    occ[60:64, 64] = False
+    occ = np.zeros((72, 72), bool)
+    occ[:, 36] = True
+    occ[30:34, 36] = False
     assert default_config("gap", occ.shape) == dataclasses.replace(RELAX_TILING, mode="gap")
     assert default_config("gap", (64, 64)).engine == "best_first"
     assert default_config("classical", occ.shape).engine == "relax_tiled"
     assert default_config("classical", (64, 64)).engine == "relax"
     assert default_config("classical", (512, 512)) == RELAX_TILING
     assert default_config("gap", occ.shape, eq6=True).engine == "full"
-    rows = plan_queries(occ, [[5, 5]], [[120, 120]], planner="gap")
+    rows = plan_queries(occ, [[5, 5]], [[66, 66]], planner="gap")
     assert rows[0]["status"] == "OK"
-    exact = plan_queries(occ, [[5, 5]], [[120, 120]])[0]["length"]
+    exact = plan_queries(occ, [[5, 5]], [[66, 66]])[0]["length"]
     assert exact - 1e-9 <= rows[0]["length"] <= AStarWeights.routed().inflation_bound() * exact
     tiled = AStarConfig(mode="gap", engine="tiled", band=6.0)
     with pytest.raises(ValueError, match="Eq 6"):
-        plan_queries(occ, [[5, 5]], [[120, 120]], "gap", config=tiled, weights=AStarWeights.paper())
+        plan_queries(occ, [[5, 5]], [[66, 66]], "gap", config=tiled, weights=AStarWeights.paper())
 
 
 def test_plan_queries_rejects_nan_weights_by_name():
@@ -191,7 +191,7 @@ def test_per_map_data_is_kept_between_calls_and_changes_nothing(data_dir):
     again, kept = map_data.map_data(occ.copy(), 0.6, None, 1.2, config, occ.shape)
     assert seconds > 0 and kept == 0.0 and again is first
     assert first.rooms is not None and first.guide is not None
-    assert map_data.map_data(occ, 0.7, None, 1.4, config, occ.shape)[1] > 0
+    assert map_data.map_data(occ, 0.7, None, 1.2, config, occ.shape)[1] > 0  # one program
     assert map_data.map_data(~occ, 0.6, None, 1.2, config, occ.shape)[1] > 0
     free = np.argwhere(~np.asarray(first.occupied))
     rng = np.random.default_rng(4)

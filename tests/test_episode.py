@@ -129,6 +129,7 @@ def test_episodes_are_deterministic_and_chunks_equal_one_scan(corridor_episode):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(c))
 
 
+@pytest.mark.slow  # a batch over padded maps (run_in_batches' test covers batches fast)
 def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     grid, corridor, _ = corridor_episode
     prepared = [_prepared(paper_scenario(3)), corridor, _prepared(paper_scenario(4))]

@@ -132,6 +132,7 @@ def _starts(episode) -> list[int]:
     return [int(m) for m in modes[starts]]
 
 
+@pytest.mark.slow  # two closed loops (the behaviours' own tests above stay in make test)
 def test_a_lane_blocked_for_a_while_is_stuck_without_recoveries_and_arrives_with():
     """The disc blocks the lane for several stall windows: without recoveries the stall
     ends the episode; with them a rotation bridges it and the robot arrives."""

@@ -132,6 +132,7 @@ def test_labels_on_spiral_and_real_map(data_dir):
 # --------------------------------------------------------------------------- oracle parity
 
 
+@pytest.mark.slow  # the scipy peer and the door tests check the gap map in make test
 @SETTINGS
 @given(cases)
 def test_matches_loop_oracle(case):

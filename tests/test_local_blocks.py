@@ -63,6 +63,7 @@ def test_blocks_give_the_point_lookups_clearance_and_hits(res):
     assert touched > 3  # arcs that hit obstacles were compared, not only free ones
 
 
+@pytest.mark.slow  # the point-lookup comparisons above and below stay in make test
 def test_a_vmapped_batch_and_its_gradients_equal_the_point_lookups():
     rng = np.random.default_rng(5)
     worlds = [_world(rng, 1 / 3) for _ in range(3)]

@@ -55,7 +55,7 @@ FAST = [CONFIGS[k] for k in (0, 3, 5, 6)]  # each option's values twice, the def
 SLOW = [c for c in CONFIGS if c not in FAST]
 
 
-@pytest.mark.parametrize("radius", [0.0, 0.4])
+@pytest.mark.parametrize("radius", [0.0, pytest.param(0.4, marks=pytest.mark.slow)])
 def test_prune_matches_loop_reference(radius):
     _check_against_reference(radius, FAST)
 

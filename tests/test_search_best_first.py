@@ -100,6 +100,7 @@ def _paper_like_guide(occ):
     return GapGuide.from_gapmap(gap_map(jnp.asarray(occ), GapConfig.from_robot(occ.shape, 1.0)))
 
 
+@pytest.mark.slow  # the classical one-rule test stays in make test
 def test_gap_mode_expanded_same_for_every_engine_and_paths_valid():
     """Gap mode (routed weights): the full, tiled and best-first engines report the same
     ``expanded`` (a best-first run of the same heuristic keys); best-first paths are valid
