@@ -260,6 +260,7 @@ def test_run_json_fields_and_plot(tmp_path, capsys):
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow  # discs: tests/test_episode_traffic.py; `gapjax run`: the JSON test
 def test_run_with_a_disc_on_the_start_is_a_collision(tmp_path, capsys):
     """A disc parked on the start: the episode ends at step 0 with COLLISION (a status, not
     an error); the plot draws the disc."""

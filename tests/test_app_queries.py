@@ -127,6 +127,7 @@ def test_bucket_padding_pads_the_gap_guide_with_no_gaps():
     assert padded.region_middle_ij is guide.region_middle_ij
 
 
+@pytest.mark.slow  # five full-size maps in sweeps/bench_cli.py, slow too
 def test_bucket_padding_leaves_every_result_unchanged(data_dir):
     """A 37 x 41 crop of den312d searched on its 40 x 48 bucket with a robot radius: the
     same results. (Both planners on five full-size maps: sweeps/bench_cli.py, in make

@@ -152,6 +152,7 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
     np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
 
 
+@pytest.mark.slow  # the sweep tests run batches through iter_batches
 def test_run_in_batches_refills_slots_keeps_the_order_and_equals_single_runs(corridor_episode):
     """Five episodes of different lengths (one without a path, ending at step 0) through two
     slots, checked every 7 steps (not a divisor of the budget): each slot takes the next
@@ -320,6 +321,7 @@ def test_a_disc_on_the_start_is_a_collision_at_step_zero():
     assert bool(episode.metrics.disc_collision)  # with the disc, not the map
 
 
+@pytest.mark.slow  # discs: tests/test_episode_traffic.py, tests/test_local_discs.py
 def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():
     """A disc shuttles across the lower half of the corridor, reaching 0.1 m into the robot's
     lane: the robot arrives without touching it, and every trace row's clearance is the
@@ -361,6 +363,7 @@ def test_vmap_over_worlds_with_and_without_discs_equals_loop(corridor_episode):
         assert int(batch.status[k]) == int(alone.status)
 
 
+@pytest.mark.slow  # a closed loop per margin; the margin's DWA test stays
 def test_the_global_half_keeps_the_dwa_margin_beyond_the_radius():
     """`prepare_episode` plans with the DWA's margin: the plan equals that of a robot larger
     by the margin, and a door the robot fits by less than two margins is closed to it."""

@@ -144,6 +144,7 @@ def test_a_lane_blocked_for_a_while_is_stuck_without_recoveries_and_arrives_with
     assert 1 <= used <= 3 and _starts(episode) == [ROTATE, BACKUP, WAIT][:used]
 
 
+@pytest.mark.slow  # the scripted behaviour tests and the replan test stay
 def test_a_lane_blocked_for_good_is_stuck_after_every_behaviour_failed():
     episode = _episode(0.0, 3)
     assert int(episode.status) == Status.STUCK and not bool(episode.metrics.collision)

@@ -106,7 +106,7 @@ def _step_and_scores(states, goals, worlds, weights, config):
     return jax.vmap(one)(states, goals, worlds, weights)
 
 
-@pytest.mark.parametrize("scorer", ["gap", "pythonrobotics"])
+@pytest.mark.parametrize("scorer", ["gap", pytest.param("pythonrobotics", marks=pytest.mark.slow)])
 def test_hard_choice_equals_numpy_reference_on_1000_cases(scorer):
     """Random states, maps, sub-goals and weights (1,500 cases, at least 1,000 of them with
     an admissible sample): the same sample is chosen (or, on a near tie, one whose reference
@@ -237,7 +237,7 @@ def _doors_world():
     return local_world(grid, gap_map(grid.occupied, GapConfig.from_robot(SHAPE, 2.0)))
 
 
-@pytest.mark.parametrize("scorer", ["gap", "pythonrobotics"])
+@pytest.mark.parametrize("scorer", ["gap", pytest.param("pythonrobotics", marks=pytest.mark.slow)])
 def test_soft_command_gradients_match_finite_differences(scorer):
     """Every weight, central differences along its axis, float64."""
     config = dataclasses.replace(SMALL, scorer=scorer)

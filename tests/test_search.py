@@ -156,6 +156,11 @@ def test_closed_within_astar_bounds(data_dir):
         assert must < int(result.expanded) <= min(ref_closed, int(result.closed))
 
 
+DEFAULT_ON = {
+    (e, f"movingai/mapf/{m}.map")
+    for e in ("relax", "relax_tiled")
+    for m in ("maze-32-32-2", "den312d")
+}
 FAST_SCENS = [
     ("movingai/mapf/maze-32-32-2.map", "movingai/mapf/maze-32-32-2-random-1.scen"),
     ("movingai/mapf/room-32-32-4.map", "movingai/mapf/room-32-32-4-random-1.scen"),
@@ -166,8 +171,11 @@ FAST_SCENS = [
 
 @pytest.mark.parametrize(
     "map_rel,scen_rel,engine",
-    [(m, s, e) for m, s in FAST_SCENS for e in ("full", "relax", "relax_tiled")]
-    + [(m, s, "tiled") for m, s in FAST_SCENS[2:]],
+    [  # the default engines on two maps here, every engine on all four in make test-slow
+        (m, s, e) if (e, m) in DEFAULT_ON else pytest.param(m, s, e, marks=pytest.mark.slow)
+        for m, s in FAST_SCENS
+        for e in ("full", "relax", "relax_tiled", "tiled")
+    ],
 )
 def test_movingai_subset_exact(data_dir, map_rel, scen_rel, engine):
     occ, starts, goals, optimal = scen_queries(data_dir, map_rel, scen_rel, range(0, 300, 20))
@@ -268,7 +276,7 @@ def test_check_query_and_config_errors():
 # ---------------------------------------------------------------- batching and tracing
 @pytest.mark.parametrize(
     "engine",  # relax_tiled: ~17 s cold; test_search_relax checks its vmap over maps too
-    ["full", "tiled", "relax", pytest.param("relax_tiled", marks=pytest.mark.slow)],
+    [*(pytest.param(e, marks=pytest.mark.slow) for e in ("full", "tiled", "relax_tiled")), "relax"],
 )
 def test_vmap_equals_loop_and_jit_equals_eager(engine):
     rng = np.random.default_rng(3)
@@ -511,7 +519,9 @@ def test_gap_route_with_unit_weights_is_exact(seed):
         assert int(result.status) == Status.NO_PATH
 
 
-@pytest.mark.parametrize("number", [1, 2, 3, 4])
+@pytest.mark.parametrize(
+    "number", [*(pytest.param(n, marks=pytest.mark.slow) for n in (1, 2, 3)), 4]
+)
 def test_routed_beats_classical_on_paper_scenarios(number):
     """The reconstructed paper scenarios, best-first engine, one ``expanded`` rule: the default
     (scale 0.7; measured 0.30-0.57x the cells) closes <= 0.6x the classical cells at equal

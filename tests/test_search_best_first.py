@@ -140,6 +140,7 @@ def test_edge_cases_give_statuses(engine):
     assert int(budget.status) == Status.BUDGET_EXHAUSTED and int(budget.expanded) == 3
 
 
+@pytest.mark.slow  # the random-grid one-rule test stays
 def test_relaxation_count_equals_heapq_on_a_movingai_map(data_dir):
     """den312d queries: the relaxation engines' resumed count == the heapq best-first A*."""
     from gapjax.maps import load_map, load_scen

@@ -67,7 +67,12 @@ def test_proximity_field_matches_brute_force():
         np.testing.assert_allclose(got, brute_proximity(occ, keep, decay), rtol=1e-5, atol=1e-6)
 
 
-CASES = [("classical", engine) for engine in CLASSICAL_ENGINES] + [
+CASES = [
+    ("classical", e)
+    if e in ("relax", "relax_tiled")
+    else pytest.param("classical", e, marks=pytest.mark.slow)
+    for e in CLASSICAL_ENGINES
+] + [
     ("gap", "best_first"),
     pytest.param("gap", "tiled", marks=pytest.mark.slow),  # make test-slow
 ]

@@ -121,6 +121,24 @@ def test_summary_prints_tables_and_writes_its_files(swept, capsys):
     assert (folder / "summary.png").stat().st_size > 0
 
 
+def test_a_sweep_missing_some_parts_runs_only_those_again(swept, tmp_path):
+    """What a killed sweep leaves (the parts written before the kill, nothing half
+    written): started again, it runs the missing episodes only and ends with the rows of the
+    uninterrupted run."""
+    import shutil
+
+    spec_path, folder, _ = swept
+    out = tmp_path / "partial"
+    shutil.copytree(folder, out)
+    parts = sorted((out / "rows").glob("part-*.parquet"))
+    assert len(parts) == 2  # chunks of 4: 4 + 2 episodes
+    parts[0].unlink()
+    resumed = run_sweep(load_spec(spec_path), out, chunk_size=4, quiet=True)
+    assert 0 < resumed.ran < 6 and resumed.episodes == 6
+    assert _measured(out) == _measured(folder)
+
+
+@pytest.mark.slow  # a child process; the in-process resume test above stays
 def test_a_sweep_killed_by_sigkill_resumes_to_the_same_rows(swept, tmp_path):
     spec_path, folder, _ = swept
     out = tmp_path / "killed"

@@ -356,6 +356,7 @@ def test_safe_corridor_halves_a_piece_that_passes_a_corner():
     np.testing.assert_array_equal(safe.points_uv[safe.fixed], points)
 
 
+@pytest.mark.slow  # the corridor fit tests stay
 def test_corridor_trajectories_keep_the_radius_on_narrow_gap_scenarios():
     from gapjax.episode import PipelineConfig, fit_waypoints, plan_global
     from gapjax.local import RobotConfig

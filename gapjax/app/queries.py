@@ -142,11 +142,11 @@ def plan_queries(occupied, starts_xy, goals_xy, planner: str = "classical", **op
     Arguments as `solve_queries`.
 
     Returns:
-      One dict per query (`gapjax.app.rows.path_row`): status, length, expanded,
-      iterations, pruned_length, pruned_status, turning_points (of the pruned path), time_s
-      (batch time / N, compile excluded), pruned_xy (waypoints as [x, y] cells) and
-      pruned_min_clearance (`pruned_clearances`). Lengths and clearances are None without a
-      path.
+      One dict per query (`gapjax.app.rows.path_row`): status, length, expanded (None
+      unless counted), iterations, pruned_length, pruned_status, turning_points (of the
+      pruned path), time_s (`solve_queries`' seconds per query), pruned_xy (waypoints as
+      [x, y] cells) and pruned_min_clearance (`pruned_clearances`). Lengths and clearances
+      are None without a path.
     """
     paths, per_query = solve_queries(occupied, starts_xy, goals_xy, planner, **options)
     clearance = pruned_clearances(occupied, paths, options.get("inflate_cells", 0.0))
@@ -212,7 +212,9 @@ def solve_queries(
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
-      query: the batch's wall time / N, compile excluded). A query whose path is longer than
+      query: the batch's wall time plus the per-map work (`gapjax.app.map_data`: inflation,
+      gap map, room graph; 0 when kept from an earlier call on the same map) over N, compile
+      excluded). A query whose path is longer than
       the path buffer is planned again with a buffer that holds any path on the grid
       (`gapjax.episode.global_half.replan_overflows`), so it is never PATH_OVERFLOW.
 
