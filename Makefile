@@ -33,6 +33,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) sweeps/bench_gapmap.py
 	$(PY) sweeps/bench_global.py
+	$(PY) sweeps/bench_default_path.py
 	$(PY) sweeps/bench_qp.py
 	$(PY) sweeps/bench_local.py
 

@@ -126,6 +126,32 @@ def test_chunked_sight_equals_one_vmapped_loop():
             assert int(a.count) == int(b.count) and int(a.status) == int(b.status)
 
 
+def test_a_sight_window_keeps_valid_waypoints_and_a_wide_one_changes_nothing():
+    """`PruneConfig.sight_window` (the whole-path replans' pruning): each jump looks a window
+    of slots ahead; the waypoints stay an in-order subsequence with free segments, a window
+    of 4 slots jumps at most 3 nodes (checked against the path), and a window as long as
+    the buffer gives the unwindowed waypoints."""
+    rng = np.random.default_rng(6)
+    gap_mask = rng.random((20, 22)) < 0.3
+    for _ in range(3):
+        occ, result = _planned(rng)
+        n = int(result.path_len)
+        cells = [tuple(c) for c in np.asarray(result.path_ij)[:n]]
+        slots = result.path_ij.shape[0]
+        path = (result.path_ij, result.path_len)
+        for prune in (
+            lambda c, occ=occ, path=path: simplify_line_of_sight(occ, *path, c),
+            lambda c, occ=occ, path=path: prune_path(occ, *path, gap_mask, c),
+        ):
+            narrow = prune(PruneConfig(sight_window=4, smooth=False))
+            way = check_pruned(occ, narrow, result.path_ij, n)
+            steps = np.diff([cells.index(w) for w in way])
+            assert np.all((steps >= 1) & (steps <= 3))
+            wide, plain = prune(PruneConfig(sight_window=slots)), prune(PruneConfig())
+            np.testing.assert_array_equal(wide.waypoints_ij, plain.waypoints_ij)
+            assert int(wide.count) == int(plain.count)
+
+
 def test_prune_reduces_to_baseline_without_or_with_all_gap_cells():
     rng = np.random.default_rng(1)
     for _ in range(4):

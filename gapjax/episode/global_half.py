@@ -144,13 +144,18 @@ def replan_overflows(
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
     `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
-    cell, as they are); ``obstacles``, ``proximity`` and ``rooms`` as for `plan_paths`.
+    cell, as they are), and their pruning looks a default buffer's length ahead at each jump
+    (`gapjax.path.PruneConfig.sight_window`); ``obstacles``, ``proximity`` and ``rooms`` as
+    for `plan_paths`.
     Returns (paths, seconds of the new plans, compile excluded)."""
     overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
     if overflow.size == 0:
         return paths, 0.0
-    config, *rest = static
-    whole = (whole_path_config(config, occupied_inflated), *rest)
+    config, prune_config, *rest = static
+    # the walk looks one default buffer ahead: a whole path's pruning stays linear in its length
+    window = config.capacity_for(np.shape(occupied_inflated))
+    prune_config = dataclasses.replace(prune_config, sight_window=window)
+    whole = (whole_path_config(config, occupied_inflated), prune_config, *rest)
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
     arrays = (occupied_inflated, *ends, weights, guide)
     costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}

@@ -63,6 +63,12 @@ class PruneConfig:
         of the un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs
         ``obstacles``); None: the inflated grid's cells alone decide. Static (one program
         per radius).
+      sight_window: each jump looks at the next ``sight_window`` path nodes only (their
+        lines of sight, one window of the buffer), so a walk over a path of P nodes costs
+        O(P * sight_window) rays, not O(P^2); a node farther along the path, even in
+        sight, is reached by more jumps. None (the default): every node after the anchor.
+        The whole-path replans of overflowing queries set it to the default path buffer
+        (`gapjax.episode.global_half.replan_overflows`).
       sight_slack: with ``keep_clearance``, the clearance beyond it [cells] that a slanted
         segment longer than one grid step needs: the trajectory's axis-aligned corridor boxes
         around a slanted segment that keeps the radius by nothing cannot keep it
@@ -78,10 +84,12 @@ class PruneConfig:
     smooth: bool = True
     keep_clearance: float | None = None
     sight_slack: float = 0.25
+    sight_window: int | None = None
 
     def __post_init__(self):
         check.integer(self, "capacity", low=2, optional=True)
         check.integer(self, "sight_chunk", low=1)
+        check.integer(self, "sight_window", low=2, optional=True)
         check.one_of(self, "gap_points", GAP_POINTS)
         check.one_of(self, "walk", WALKS)
         if self.keep_clearance is not None:
@@ -201,7 +209,25 @@ def _next_node(sight: _Sight, path_ij, path_len, candidate, anchor, config: Prun
     """The next waypoint after ``anchor`` and whether the segment to it is free.
 
     "farthest": the farthest candidate in sight; "neighbours": the next candidate if in
-    sight. Otherwise the farthest node in sight before the next candidate."""
+    sight. Otherwise the farthest node in sight before the next candidate. With
+    ``config.sight_window`` the nodes looked at are the window of that many slots from the
+    anchor on (the buffer's last slots when it runs past them)."""
+    slots = path_ij.shape[0]
+    if config.sight_window is None or config.sight_window >= slots:
+        return _next_node_in(sight, path_ij, path_len, candidate, anchor, config)
+    start = jnp.clip(anchor, 0, slots - config.sight_window).astype(jnp.int32)
+    size = (config.sight_window,)
+    window_ij = jax.lax.dynamic_slice(path_ij, (start, jnp.int32(0)), (config.sight_window, 2))
+    window_candidate = jax.lax.dynamic_slice(candidate, (start,), size)
+    chosen, clear = _next_node_in(
+        sight, window_ij, path_len - start, window_candidate, anchor - start, config
+    )
+    return chosen + start, clear
+
+
+def _next_node_in(sight, path_ij, path_len, candidate, anchor, config: PruneConfig):
+    """`_next_node` over ``path_ij``: the whole buffer, or a window of it (``anchor`` and
+    ``path_len`` then count from the window's first slot, and so does the chosen slot)."""
     idx = jnp.arange(path_ij.shape[0])
     after = (idx > anchor) & (idx < path_len)
     seen = visible_from(sight.inflated, path_ij, anchor, after, config.sight_chunk)
