@@ -24,7 +24,8 @@ narrow-gap walls at 30 x 30 and 64 x 64.
 Goals (issue 33; ratios in one run): classical <= 1x scipy on maps up to 64 x 64 and <= 2x
 on 256-512 cities and mazes; the gap planner's time per query (per-map work included) <= the
 classical planner's. Lengths: the classical planner's equal the optimum (the ``.scen`` value
-or scipy's), the gap planner's are reported relative to it.
+or scipy's), the gap planner's are reported relative to it. ``expanded`` (one best-first rule
+for both planners) comes from one more, counted call per planner, not timed.
 """
 
 from __future__ import annotations
@@ -175,6 +176,14 @@ def bench_map(name, occ, starts, goals, optimal, rounds: int) -> dict:
             samples[planner].append(seconds)
             samples[f"{planner}_kept"].append(time_planner(occ, starts, goals, planner, True)[0])
     medians = {f"{key}_s": statistics.median(values) for key, values in samples.items()}
+    expanded = {  # a counted call, not timed: the cells beside the time
+        planner: np.asarray(
+            solve_queries(occ, starts, goals, planner, bucket=True, count_expanded=True)[
+                0
+            ].search.expanded
+        )
+        for planner in ("classical", "gap")
+    }
     classical_len = np.asarray(paths["classical"].search.length)
     gap_len = np.asarray(paths["gap"].search.length)
     row = {
@@ -190,6 +199,11 @@ def bench_map(name, occ, starts, goals, optimal, rounds: int) -> dict:
         "classical_max_error": float(np.max(np.abs(classical_len - optimal))),
         "gap_length_ratio_median": float(np.median(gap_len / np.maximum(optimal, 1e-12))),
         "gap_length_ratio_max": float(np.max(gap_len / np.maximum(optimal, 1e-12))),
+        "classical_expanded_median": float(np.median(expanded["classical"])),
+        "gap_expanded_median": float(np.median(expanded["gap"])),
+        "gap_expanded_ratio_median": float(
+            np.median(expanded["gap"] / np.maximum(expanded["classical"], 1))
+        ),
     }
     cells = occ.size
     if cells <= 64 * 64:
