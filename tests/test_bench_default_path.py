@@ -12,7 +12,7 @@ def test_bench_default_path_quick_writes_json(tmp_path):
         "bench_default_path", "--quick", "--rounds", "1", "--queries", "2", "--out", str(tmp_path)
     )
     saved = json.loads((tmp_path / "bench_default_path_quick.json").read_text())
-    assert "gap / classical" in printed or "g/c" in printed
+    assert "g/c kept" in printed  # the printed tables' header
     assert saved["machine"]["cpu"] and saved["commit"]
     for label in ("choice", "report"):
         rows = saved[label]["rows"]

@@ -228,7 +228,8 @@ def solve_queries(
         raise ValueError(f"occupancy must be a non-empty 2-D array, got shape {occ.shape}")
     if not np.isfinite(inflate_cells) or inflate_cells < 0:
         raise ValueError(f"inflate_cells must be a finite number >= 0, got {inflate_cells}")
-    occ = jax.device_put(occ != 0)  # (jnp.asarray would compile a copy program)
+    occ_host = occ != 0  # the per-map data hashes it on the host
+    occ = jax.device_put(occ_host)  # (jnp.asarray would compile a copy program)
     starts = _cells_ij("start", starts_xy, occ.shape)
     goals = _cells_ij("goal", goals_xy, occ.shape)
     if starts.shape != goals.shape:
@@ -252,7 +253,7 @@ def solve_queries(
     threads = min(threads, len(starts))
     width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
     search_shape = bucket_shape(occ.shape) if bucket else occ.shape
-    shared, map_s = map_data(np.asarray(occ), inflate_cells, guide, width, config, search_shape)
+    shared, map_s = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
     occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
     obstacles = None
