@@ -176,7 +176,7 @@ def test_dwa_json_fields_and_plot(tmp_path, capsys):
 
 
 def test_dwa_weights_file(tmp_path, capsys):
-    from gapjax.app.weights_file import load_weights, write_weights
+    from gapjax.episode.weights_file import load_weights, write_weights
     from gapjax.local import DWAWeights
 
     room = _corridor_npy(tmp_path)

@@ -30,6 +30,7 @@ from gapjax.local import (
     DWAConfig,
     DWAWeights,
     RobotConfig,
+    Temperatures,
     clearance_at,
     disc_centers,
     local_world,
@@ -272,11 +273,13 @@ def soft_gradient_check():
     jax.config.update("jax_enable_x64", True)
     config = dataclasses.replace(SMALL, max_steps=20, soft=True)
     prepared = _prepared(paper_scenario(4), "gap", config)
-    weights = DWAWeights.paper(jnp.float64)._replace(temperature=jnp.float64(0.2))
+    weights = DWAWeights.paper(jnp.float64)
+    warm = Temperatures(jnp.float64(0.2), jnp.float64(0.2))
 
     @jax.jit
     def progress(w):
-        return run_episode(prepared.world, prepared.reference, config, w).metrics.progress_m
+        episode = run_episode(prepared.world, prepared.reference, config, w, warm)
+        return episode.metrics.progress_m
 
     grads = jax.grad(progress)(weights)
     assert float(progress(weights)) > 0

@@ -20,8 +20,8 @@ STAGES = (
     "trajectory",
     "local",
     "episode",
-    "tuning",
     "sweep",
+    "tuning",
     "plot",
     "app",
 )

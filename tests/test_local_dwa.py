@@ -18,6 +18,7 @@ from gapjax.local import (
     DWAWeights,
     RobotConfig,
     RobotState,
+    Temperatures,
     arc_table,
     clearance_at,
     dwa_step,
@@ -79,7 +80,6 @@ def _random_cases(rng, count: int, n_maps: int):
     goals = jnp.asarray(rng.uniform(0.3, 5.7, (count, 2)))
     fields = len(DWAWeights._fields)
     raw = rng.uniform(0.0, 1.5, (count, fields))
-    raw[:, DWAWeights._fields.index("temperature")] = 0.05
     weights = DWAWeights(*(jnp.asarray(raw[:, k]) for k in range(fields)))
     return states, goals, maps, weights
 
@@ -219,8 +219,8 @@ def test_soft_choice_tends_to_the_hard_choice():
         top = np.sort(np.asarray(scored.score)[np.asarray(scored.admissible)])[::-1]
         if len(top) < 2 or top[0] - top[1] < 1e-3:  # skip near ties: the limit is a mean there
             continue
-        cold = w_k._replace(temperature=jnp.asarray(1e-5))
-        v, w = soft_command(state, goal, world, cold, ROBOT, SMALL)
+        cold = Temperatures(jnp.asarray(1e-5), jnp.asarray(1e-5))
+        v, w = soft_command(state, goal, world, w_k, ROBOT, SMALL, cold)
         assert float(v) == pytest.approx(float(hard.v), abs=1e-6)
         assert float(w) == pytest.approx(float(hard.w), abs=1e-6)
         checked += 1
@@ -244,10 +244,11 @@ def test_soft_command_gradients_match_finite_differences(scorer):
     world = _doors_world()
     state = RobotState.make((1.5, 2.5), 0.4, 0.4, 0.2)
     goal = jnp.asarray([5.0, 4.5])
-    weights = DWAWeights(*(jnp.asarray(x) for x in (1.0, 0.6, 0.4, 0.8, 0.5, 0.7, 0.9, 0.3)))
+    weights = DWAWeights(*(jnp.asarray(x) for x in (1.0, 0.6, 0.4, 0.8, 0.5, 0.7, 0.9)))
 
     def output(w):
-        v, yaw_rate = soft_command(state, goal, world, w, ROBOT, config)
+        warm = Temperatures(jnp.asarray(0.3), jnp.asarray(0.3))
+        v, yaw_rate = soft_command(state, goal, world, w, ROBOT, config, warm)
         return v + 0.7 * yaw_rate
 
     grad = jax.grad(output)(weights)

@@ -73,7 +73,7 @@ BAD = [
     ("weights field", {"weights": {"speed": [1.0]}}, "weights.speed: unknown"),
     ("weights nan", {"weights": {"gap": [float("nan")]}}, "weights.gap: must be finite"),
     ("weights negative", {"weights": {"gap": [-1.0]}}, "weights.gap: must be >= 0"),
-    ("temperature", {"weights": {"temperature": 0.0}}, "weights.temperature: must be > 0"),
+    ("not a weight", {"weights": {"temperature": [0.1]}}, "weights.temperature: unknown"),
     ("empty axis", {"weights": {"gap": []}}, "weights.gap: an empty axis"),
     ("twice", {"weights": {"gap": [0.1, 0.1]}}, "weights.gap: an axis lists a value twice"),
     ("static key", {"static": {"beams": 3}}, "static.beams: unknown"),

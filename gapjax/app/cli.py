@@ -260,7 +260,7 @@ def _position_m(grid, x: float, y: float, world: bool, flag: str) -> np.ndarray:
 def _weights(args):
     """The pipeline's default `DWAWeights`, or those of ``--weights`` (for that pipeline)."""
     from gapjax.app.local_step import default_weights
-    from gapjax.app.weights_file import load_weights
+    from gapjax.episode.weights_file import load_weights
 
     if args.weights is None:
         return default_weights(args.pipeline)

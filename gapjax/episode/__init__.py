@@ -26,9 +26,11 @@ from gapjax.episode.rollout import (
     Episode,
     Trace,
     advance_episodes,
+    advance_window,
     begin_episode,
     finish_episode,
     run_episode,
+    run_episode_states,
     start_state,
 )
 
@@ -46,6 +48,7 @@ __all__ = [
     "Reference",
     "Trace",
     "advance_episodes",
+    "advance_window",
     "begin_episode",
     "episode_metrics",
     "finish_episode",
@@ -61,6 +64,7 @@ __all__ = [
     "plan_paths",
     "prepare_episode",
     "run_episode",
+    "run_episode_states",
     "run_episodes",
     "run_in_batches",
     "stack_episodes",

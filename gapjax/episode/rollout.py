@@ -24,6 +24,7 @@ itself (`gapjax.episode.run_in_batches` refills the slots of ended episodes).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import NamedTuple
 
 import jax
@@ -44,7 +45,7 @@ from gapjax.episode.recovery import (
 from gapjax.episode.reference import Reference
 from gapjax.local.dwa import dwa_step, soft_command
 from gapjax.local.model import RobotState, advance
-from gapjax.local.weights import DWAWeights
+from gapjax.local.weights import DWAWeights, Temperatures
 from gapjax.local.world import LocalWorld, at_time, clearance_at, clearance_now
 from gapjax.trajectory.guidance import (
     distance_to_polyline,
@@ -94,6 +95,10 @@ class Episode(NamedTuple):
 
 
 class _Carry(NamedTuple):
+    """The loop's state between steps (`begin_episode`, `run_episode_states`): the robot, the
+    sub-goal index, the progress along the reference [m], the status, the step, the stall
+    window's anchor and the recovery state."""
+
     robot: RobotState
     subgoal: jax.Array
     progress_m: jax.Array
@@ -118,10 +123,11 @@ def _initial_status(reference: Reference, start_clearance_m):
     return jnp.where(reference.status != Status.OK, reference.status, status).astype(jnp.int32)
 
 
-def _command(state, subgoal_xy, world, weights, config: EpisodeConfig):
+def _command(state, subgoal_xy, world, weights, config: EpisodeConfig, temperatures=None):
     """(v, w, DWA status) of one step: the hard choice, or the soft twin's mean command."""
     if config.soft:
-        v, w = soft_command(state, subgoal_xy, world, weights, config.robot, config.dwa)
+        robot, dwa = config.robot, config.dwa
+        v, w = soft_command(state, subgoal_xy, world, weights, robot, dwa, temperatures)
         return v, w, jnp.int32(Status.OK)
     result = dwa_step(state, subgoal_xy, world, weights, config.robot, config.dwa)
     return result.v, result.w, result.status
@@ -164,10 +170,10 @@ def _recovers(config: EpisodeConfig) -> bool:
     return not config.soft and config.max_recoveries > 0
 
 
-def _drive(carry: _Carry, subgoal_xy, now, after, weights, config: EpisodeConfig):
+def _drive(carry: _Carry, subgoal_xy, now, after, weights, config: EpisodeConfig, temperatures):
     """(v, w, DWA status, whether a running recovery behaviour is over) of one step: the
     DWA's command, or the running behaviour's."""
-    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config)
+    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config, temperatures)
     if not _recovers(config):
         return v, w, dwa_status, jnp.asarray(False)
 
@@ -195,14 +201,23 @@ def _stall(carry: _Carry, moved_xy, dwa_status, done, config: EpisodeConfig, rep
     return recovery, stuck, window_over | restart
 
 
-def _step(carry: _Carry, world, reference, weights, config: EpisodeConfig, replanning=False):
-    """One control step (the body of the scan): the new carry and the step's trace row."""
+def _step(
+    carry: _Carry,
+    world,
+    reference,
+    weights,
+    config: EpisodeConfig,
+    replanning=False,
+    temperatures=None,
+):
+    """One control step (the body of the scan): the new carry and the step's trace row
+    (``temperatures``: the soft choice's, `gapjax.local.Temperatures`)."""
     robot = config.robot
     now = at_time(world, carry.step * robot.dt)  # the discs where they are at this step
     after = at_time(world, (carry.step + 1) * robot.dt)
     target = _target(carry, now, reference, config)
     subgoal_xy = reference.subgoals_xy[target]
-    v, w, dwa_status, done = _drive(carry, subgoal_xy, now, after, weights, config)
+    v, w, dwa_status, done = _drive(carry, subgoal_xy, now, after, weights, config, temperatures)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
     clear = clearance_now(after, moved.xy) - robot.radius_m
     progress = path_progress(
@@ -316,14 +331,22 @@ def finish_episode(reference: Reference, start_clearance, final, trace: Trace, c
     return Episode(trace, metrics, status.astype(jnp.int32))
 
 
-def _stepper(world, reference, weights, config: EpisodeConfig, replanning: bool = False):
+def _stepper(world, reference, weights, config, replanning: bool = False, temperatures=None):
     """The scan body of one episode: a checkpointed `_step`."""
-    return jax.checkpoint(lambda c, _: _step(c, world, reference, weights, config, replanning))
+
+    def step(carry, _):
+        return _step(carry, world, reference, weights, config, replanning, temperatures)
+
+    return jax.checkpoint(step)
 
 
 @programs.jit(static_argnames=("config",))
 def run_episode(
-    world: LocalWorld, reference: Reference, config: EpisodeConfig, weights: DWAWeights
+    world: LocalWorld,
+    reference: Reference,
+    config: EpisodeConfig,
+    weights: DWAWeights,
+    temperatures: Temperatures | None = None,
 ) -> Episode:
     """Runs one closed-loop episode: ``config.max_steps`` DWA steps with done-masking.
 
@@ -333,6 +356,8 @@ def run_episode(
       reference: the `Reference` from the global half (traced).
       config: static `EpisodeConfig` (one compile per shape and config).
       weights: `DWAWeights` (traced: new values do not recompile).
+      temperatures: the soft choice's `gapjax.local.Temperatures` (traced; default
+        `Temperatures.default`; the hard choice reads none).
 
     Returns:
       `Episode` (trace, metrics, final status). An episode whose reference has a failure
@@ -342,7 +367,7 @@ def run_episode(
       differentiable in the weights.
     """
     carry, start_clearance = begin_episode(world, reference, config)
-    step = _stepper(world, reference, weights, config)
+    step = _stepper(world, reference, weights, config, temperatures=temperatures)
     if config.soft:
         final, trace = jax.lax.scan(step, carry, None, length=config.max_steps)
     else:
@@ -394,3 +419,31 @@ def replanned_carry(carry: _Carry, reference: Reference) -> _Carry:
         anchor_step=carry.step,
         recovery=start_recovery(xy, carry.recovery.replans),
     )
+
+
+@programs.jit(static_argnames=("config",))
+def run_episode_states(world, reference, config: EpisodeConfig, weights: DWAWeights):
+    """`run_episode` with the hard choice, keeping the state before every step: (`Episode`,
+    carries with a leading axis of ``config.max_steps``; an ended episode's rows repeat its
+    final state). A row is where `advance_window` may start a soft window from."""
+    if config.soft:
+        raise ValueError("run_episode_states runs the hard choice (config.soft is True)")
+    carry, start_clearance = begin_episode(world, reference, config)
+    step = _stepper(world, reference, weights, config)
+
+    def with_state(before, _):
+        after, row = step(before, None)
+        return after, (row, before)
+
+    final, (trace, states) = _chunked_scan(with_state, carry, config)
+    return finish_episode(reference, start_clearance, final, trace, config), states
+
+
+@programs.jit(static_argnames=("config", "steps"))
+def advance_window(world, reference, carry, config: EpisodeConfig, weights, temperatures, steps):
+    """``steps`` control steps of one episode from ``carry`` (a row of `run_episode_states`'
+    states) with the soft choice at ``temperatures`` (`config.soft` is forced on): (the
+    carry after them, their `Trace` rows). Differentiable in the weights and temperatures."""
+    soft = dataclasses.replace(config, soft=True)
+    step = _stepper(world, reference, weights, soft, temperatures=temperatures)
+    return jax.lax.scan(step, carry, None, length=steps)

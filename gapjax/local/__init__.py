@@ -18,13 +18,14 @@ from gapjax.local.model import RobotState, Window, advance, arc_table, dynamic_w
 from gapjax.local.predict import Prediction, admissible, predict
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples, window_samples
-from gapjax.local.weights import DWAWeights
+from gapjax.local.weights import DWAWeights, Temperatures
 from gapjax.local.world import LocalWorld, at_time, clearance_at, clearance_now, local_world
 
 __all__ = [
     "DWAConfig",
     "DWAResult",
     "DWAWeights",
+    "Temperatures",
     "Discs",
     "LocalWorld",
     "Prediction",

@@ -12,8 +12,9 @@ the negated cost. Either way an inadmissible sample never wins.
 
 Execution uses the hard choice (`dwa_step`: argmax, ties to the lowest index); the soft twin
 (`soft_command`) is the softmax(score / temperature)-weighted mean of the admissible samples'
-commands, differentiable in the weights. With no admissible sample both return the recovery
-command: the slowest speed of the window, turning toward the sub-goal.
+commands (`Temperatures.choice`; the gap term's guidance angle its own softmax at
+`Temperatures.gap`), differentiable in the weights. With no admissible sample both return
+the recovery command: the slowest speed of the window, turning toward the sub-goal.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from gapjax.local.model import RobotState, bearing, dynamic_window, wrap
 from gapjax.local.predict import admissible, predict
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import Samples, window_samples
-from gapjax.local.weights import DWAWeights
+from gapjax.local.weights import DWAWeights, Temperatures, floored
 from gapjax.local.world import LocalWorld
 
 
@@ -126,9 +127,10 @@ def _score(
     weights: DWAWeights,
     robot: RobotConfig,
     config: DWAConfig,
-    soft: bool = False,
+    gap_temperature=None,
 ) -> Scored:
-    """`score_samples`, not jitted (the kernels below trace it)."""
+    """`score_samples`, not jitted (the kernels below trace it); ``gap_temperature``: the gap
+    term's soft guidance angle at that temperature (None: the hard one)."""
     samples = window_samples(state, robot, config)
     prediction = predict(state, samples, world, robot, config)
     ok = admissible(prediction, samples, robot, config)
@@ -137,7 +139,9 @@ def _score(
     context = Context(state, subgoal_xy, world, samples, prediction, weights, *unguided)
     if config.scorer == "gap":
         if "gap" in config.critics:
-            angle, seen = guidance_angle(context, config.sensor_range_m, robot.radius_m, soft)
+            angle, seen = guidance_angle(
+                context, config.sensor_range_m, robot.radius_m, gap_temperature
+            )
             context = context._replace(guidance_yaw=angle, gap_seen=seen)
         score, terms, guidance = _gap_scores(context, ok, robot, config)
     else:
@@ -186,18 +190,19 @@ def soft_choice(scored: Scored, temperature, state: RobotState, subgoal_xy, robo
     and the temperature; tends to the hard choice as the temperature goes to 0."""
     ok = scored.admissible
     any_ok = jnp.any(ok)
-    logits = jnp.where(ok, scored.score, 0.0) / temperature  # finite: no NaN in gradients
+    logits = jnp.where(ok, scored.score, 0.0) / floored(temperature)  # finite: no NaN
     share = jax.nn.softmax(jnp.where(ok | ~any_ok, logits, -jnp.inf)) * ok
     v_rec, w_rec = recovery_command(state, subgoal_xy, robot)
     v = jnp.where(any_ok, share @ scored.samples.v, v_rec)
     return v, jnp.where(any_ok, share @ scored.samples.w, w_rec)
 
 
-@functools.partial(jax.jit, static_argnames=("robot", "config", "soft"))
-def score_samples(state, subgoal_xy, world, weights, robot, config, soft: bool = False) -> Scored:
-    """Samples, their predicted arcs, admissibility and scores for one step (jitted; robot,
-    config and ``soft`` static; ``soft``: the gap term's guidance angle from its soft twin)."""
-    return _score(state, subgoal_xy, world, weights, robot, config, soft)
+@functools.partial(jax.jit, static_argnames=("robot", "config"))
+def score_samples(state, subgoal_xy, world, weights, robot, config, gap_temperature=None) -> Scored:
+    """Samples, their predicted arcs, admissibility and scores for one step (jitted; robot
+    and config static; ``gap_temperature``: the gap term's guidance angle from its soft twin
+    at that temperature, None: the hard one)."""
+    return _score(state, subgoal_xy, world, weights, robot, config, gap_temperature)
 
 
 @programs.jit(static_argnames=("robot", "config"))
@@ -219,9 +224,19 @@ def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAC
 
 
 @functools.partial(jax.jit, static_argnames=("robot", "config"))
-def soft_command(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
-    """The differentiable twin of `dwa_step`'s (v, w) (`soft_choice` with
-    ``weights.temperature``, the gap term's soft guidance angle). Differentiable in the
-    weights."""
-    scored = _score(state, subgoal_xy, world, weights, robot, config, soft=True)
-    return soft_choice(scored, weights.temperature, state, subgoal_xy, robot)
+def soft_command(
+    state,
+    subgoal_xy,
+    world,
+    weights,
+    robot: RobotConfig,
+    config: DWAConfig,
+    temperatures: Temperatures | None = None,
+):
+    """The differentiable twin of `dwa_step`'s (v, w): `soft_choice` at
+    ``temperatures.choice``, with the gap term's soft guidance angle at ``temperatures.gap``
+    (default `Temperatures.default`; traced). Differentiable in the weights."""
+    if temperatures is None:
+        temperatures = Temperatures.default(state.xy.dtype)
+    scored = _score(state, subgoal_xy, world, weights, robot, config, temperatures.gap)
+    return soft_choice(scored, temperatures.choice, state, subgoal_xy, robot)

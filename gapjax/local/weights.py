@@ -33,7 +33,8 @@ class DWAWeights(NamedTuple):
       wall: weight of the near-wall penalty (`gapjax.local.critics.wall`); 0 = none.
       gap_width: m1 of the gap utility U = m1*d_gap + m2*(pi - delta_n) (Eq 8-9).
       gap_angle: m2 of the gap utility.
-      temperature: softmax temperature of the soft (differentiable) sample selection.
+
+    The soft (differentiable) choice's temperatures are not weights: `Temperatures`.
     """
 
     heading: jax.Array
@@ -43,20 +44,19 @@ class DWAWeights(NamedTuple):
     wall: jax.Array
     gap_width: jax.Array
     gap_angle: jax.Array
-    temperature: jax.Array
 
     @classmethod
     def classical(cls, dtype=jnp.float32) -> DWAWeights:
         """Fox et al. 1997 style weights, no gap term, no near-wall penalty (the conventional
         baseline)."""
-        return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 0.0, 1.0, 1.0, 0.05)))
+        return cls(*(_leaf(v, dtype) for v in (1.0, 0.5, 0.3, 0.0, 0.0, 1.0, 1.0)))
 
     @classmethod
     def pythonrobotics(cls, dtype=jnp.float32) -> DWAWeights:
         """The gains of PythonRobotics' ``dynamic_window_approach.py`` for the conventional
         scorer (``DWAConfig(scorer="pythonrobotics")``): to-goal 0.15 (``heading``), speed 1.0
         (``velocity``), obstacle 1.0 (``clearance``); no gap term."""
-        return cls(*(_leaf(v, dtype) for v in (0.15, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.05)))
+        return cls(*(_leaf(v, dtype) for v in (0.15, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0)))
 
     @classmethod
     def paper(cls, dtype=jnp.float32) -> DWAWeights:
@@ -68,3 +68,32 @@ class DWAWeights(NamedTuple):
             gap=_leaf(0.5, dtype),
             wall=_leaf(WALL_WEIGHT, dtype),
         )
+
+
+TEMPERATURE_FLOOR = 1e-6  # the smallest temperature a soft choice divides by
+
+
+class Temperatures(NamedTuple):
+    """Softmax temperatures of the soft (differentiable) DWA step (`gapjax.local.soft_command`),
+    kept apart from the weights so that no tuner moves them by accident; traced (a schedule
+    does not recompile). Each is used as max(value, `TEMPERATURE_FLOOR`).
+
+    Attributes:
+      choice: of softmax(score / choice) over the admissible samples (scores are sums of
+        weighted terms in [0, 1]).
+      gap: of softmax(U / gap) over the seen gap regions (utilities U of Eq 8, in [0, m1 +
+        m2 pi]).
+    """
+
+    choice: jax.Array
+    gap: jax.Array
+
+    @classmethod
+    def default(cls, dtype=jnp.float32) -> Temperatures:
+        """0.05 for both."""
+        return cls(_leaf(0.05, dtype), _leaf(0.05, dtype))
+
+
+def floored(temperature) -> jax.Array:
+    """``temperature`` clamped to at least `TEMPERATURE_FLOOR` (finite softmax logits)."""
+    return jnp.maximum(temperature, TEMPERATURE_FLOOR)

@@ -74,7 +74,10 @@ def stream_task(
         one, seconds = prepared_case(spec, (ref.source, ref.seed, ref.case), group.pipeline, config)
         prepared.append(one)
         global_s.append(seconds)
-    base = jax.tree.map(lambda x: np.asarray(x, dtype), pipeline_weights(group.pipeline, dtype))
+    base = pipeline_weights(group.pipeline, dtype)._replace(
+        **dict(spec.base_weights.get(group.pipeline, ()))
+    )
+    base = jax.tree.map(lambda x: np.asarray(x, dtype), base)
     weights = [
         base._replace(**{name: np.asarray(value, dtype) for name, value in ref.weights})
         for ref in task.episodes

@@ -18,6 +18,7 @@ import yaml
 
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.pipelines import PIPELINES
+from gapjax.episode.weights_file import WeightsFileError, load_weights
 from gapjax.local.config import DWAConfig
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import grid_size
@@ -25,7 +26,16 @@ from gapjax.local.weights import DWAWeights
 from gapjax.sweep.errors import SpecError
 from gapjax.sweep.sources import SOURCE_KINDS, Source, check_source, is_int, is_number
 
-TOP_KEYS = ("scenarios", "robot", "pipelines", "weights", "static", "seeds", "dtype")
+TOP_KEYS = (
+    "scenarios",
+    "robot",
+    "pipelines",
+    "weights_file",
+    "weights",
+    "static",
+    "seeds",
+    "dtype",
+)
 # Static settings a spec may set or sweep, and the config each belongs to. "samples" is the
 # DWA's sample count (`gapjax.local.samples.grid_size` makes the grid of it), "radius_m" the
 # robot's radius (the robot's own setting, as an axis).
@@ -66,7 +76,11 @@ class Spec:
       sources: the scenario sources, in order.
       robot: `RobotConfig` fields given.
       pipelines: pipeline names (keys of `gapjax.episode.PIPELINES`).
-      weights: `DWAWeights` field -> its values (one value: fixed; more: an axis).
+      base_weights: pipeline -> its base weights as ((field, value), ...), from a weights
+        file (``weights_file``, as `gapjax tune` writes it); a pipeline not in it starts
+        from its defaults (`gapjax.episode.pipeline_weights`).
+      weights: `DWAWeights` field -> its values (one value: fixed; more: an axis), applied
+        over the base weights.
       static: static key -> its values (one value: fixed; more: an axis).
       seeds: repetitions of every generated source (seed, seed + 1, ...).
       dtype: "float64" or "float32".
@@ -78,6 +92,7 @@ class Spec:
     sources: tuple[Source, ...]
     robot: dict
     pipelines: tuple[str, ...]
+    base_weights: dict
     weights: dict
     static: dict
     seeds: int
@@ -97,9 +112,10 @@ def load_spec(path) -> Spec:
     return parse_spec(raw, path)
 
 
-def parse_spec(raw: Any, path) -> Spec:
+def parse_spec(raw: Any, path, scenarios_key: str = "scenarios") -> Spec:
     """A `Spec` from the YAML value ``raw`` of the file ``path`` (relative paths in it are
-    resolved against that file's folder); raises `SpecError`."""
+    resolved against that file's folder); raises `SpecError`. ``scenarios_key``: the name
+    the messages give the scenario list (a tune spec's ``train`` and ``validate``)."""
     path = pathlib.Path(path)
     if not isinstance(raw, dict):
         raise SpecError(path, "file", "must be a mapping of keys (scenarios, pipelines, ...)")
@@ -107,10 +123,11 @@ def parse_spec(raw: Any, path) -> Spec:
         if key not in TOP_KEYS:
             raise SpecError(path, str(key), f"unknown key (known: {', '.join(TOP_KEYS)})")
     if "scenarios" not in raw:
-        raise SpecError(path, "scenarios", "missing (a list of scenario sources)")
-    sources = _sources(raw["scenarios"], path)
+        raise SpecError(path, scenarios_key, "missing (a list of scenario sources)")
+    sources = _sources(raw["scenarios"], path, scenarios_key)
     robot = _robot(raw.get("robot", {}), path)
     pipelines = _pipelines(raw.get("pipelines", ["gap"]), path)
+    base_weights, files = _weights_file(raw.get("weights_file"), path, pipelines)
     weights = _axes(raw.get("weights", {}), path, "weights", DWAWeights._fields)
     for name, values in weights.items():
         _check_weights(values, path, name)
@@ -122,8 +139,10 @@ def parse_spec(raw: Any, path) -> Spec:
     dtype = raw.get("dtype", "float64")
     if dtype not in ("float64", "float32"):
         raise SpecError(path, "dtype", f"must be float64 or float32, got {dtype!r}")
-    digest = _digest(raw, sources)
-    return Spec(path, sources, robot, pipelines, weights, static, int(seeds), dtype, digest)
+    digest = _digest(raw, sources, files)
+    return Spec(
+        path, sources, robot, pipelines, base_weights, weights, static, int(seeds), dtype, digest
+    )
 
 
 def weight_points(spec: Spec) -> list[dict]:
@@ -165,12 +184,12 @@ def _first_line(err) -> str:
     return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
 
 
-def _sources(value, path) -> tuple[Source, ...]:
+def _sources(value, path, name: str = "scenarios") -> tuple[Source, ...]:
     if not isinstance(value, list) or not value:
-        raise SpecError(path, "scenarios", "must be a non-empty list of sources")
+        raise SpecError(path, name, "must be a non-empty list of sources")
     out = []
     for k, item in enumerate(value):
-        key = f"scenarios[{k}]"
+        key = f"{name}[{k}]"
         if not isinstance(item, dict):
             raise SpecError(path, key, f"must be a mapping with one of {', '.join(SOURCE_KINDS)}")
         kinds = [kind for kind in SOURCE_KINDS if kind in item]
@@ -230,9 +249,8 @@ def _axes(value, path, key: str, known) -> dict:
 
 def _check_weights(values, path, name: str) -> None:
     for value in values:
-        if value < 0 or (name == "temperature" and value == 0):
-            bound = "> 0" if name == "temperature" else ">= 0"
-            raise SpecError(path, f"weights.{name}", f"must be {bound}, got {value!r}")
+        if value < 0:
+            raise SpecError(path, f"weights.{name}", f"must be >= 0, got {value!r}")
 
 
 def _check_static(static: dict, robot: dict, path) -> None:
@@ -246,10 +264,29 @@ def _check_static(static: dict, robot: dict, path) -> None:
                 raise SpecError(path, f"static.{name}", str(err)) from None
 
 
-def _digest(raw: dict, sources: tuple[Source, ...]) -> str:
-    """A hash of the spec's content and of the bytes of every file its sources read."""
+def _weights_file(value, path, pipelines) -> tuple[dict, tuple]:
+    """({pipeline: ((field, value), ...)}, (the file,)) of a ``weights_file`` entry."""
+    if value is None:
+        return {}, ()
+    if not isinstance(value, str):
+        raise SpecError(path, "weights_file", f"must be a file name, got {value!r}")
+    file = (pathlib.Path(path).parent / value).resolve()
+    try:
+        pipeline, weights = load_weights(file)
+    except WeightsFileError as err:
+        raise SpecError(path, "weights_file", str(err)) from None
+    if pipeline not in pipelines:
+        raise SpecError(path, "weights_file", f"its pipeline {pipeline!r} is not in pipelines")
+    values = tuple((k, float(v)) for k, v in weights._asdict().items())
+    return {pipeline: values}, (file,)
+
+
+def _digest(raw: dict, sources: tuple[Source, ...], files=()) -> str:
+    """A hash of the spec's content and of the bytes of every file it reads."""
     h = hashlib.sha256(json.dumps(raw, sort_keys=True, default=str).encode())
     for source in sources:
         for file in source.options.get("files", ()):
             h.update(pathlib.Path(file).read_bytes())
+    for file in files:
+        h.update(pathlib.Path(file).read_bytes())
     return h.hexdigest()[:16]

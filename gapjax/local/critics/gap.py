@@ -6,7 +6,8 @@ utility ``U = m1 * width / widest + m2 * (pi - delta)`` (Eq 8), delta = |alpha -
 wrapped angle between the bearing alpha of the gap's middle point and the bearing beta of the
 sub-goal (Eq 9). The best gap's bearing is the guidance angle; a sample is rewarded for an
 arc that ends heading close to it (Eq 11). The soft twin averages the bearings' unit vectors
-with softmax(U / temperature) weights, so that the choice has gradients in m1 and m2.
+with softmax(U / temperature) weights (`gapjax.local.Temperatures.gap`), so that the choice
+has gradients in m1 and m2.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ import jax.numpy as jnp
 from gapjax.local.critics.base import Context
 from gapjax.local.critics.registry import Critic, register
 from gapjax.local.model import bearing, wrap
+from gapjax.local.weights import floored
 
 _NONE = -1e30  # utility of a gap that is not seen (a finite stand-in for -inf)
 
 
-def guidance_angle(context: Context, sensor_range_m: float, min_range_m: float, soft: bool):
-    """(guidance angle [rad], any gap seen: bool) of the step (module docstring)."""
+def guidance_angle(context: Context, sensor_range_m: float, min_range_m: float, temperature=None):
+    """(guidance angle [rad], any gap seen: bool) of the step (module docstring): the best
+    gap's bearing, or with a ``temperature`` the soft twin's mean bearing."""
     world, state, weights = context.world, context.state, context.weights
     offset = world.gap_center_xy - state.xy
     distance = jnp.linalg.norm(offset, axis=-1)
@@ -33,8 +36,8 @@ def guidance_angle(context: Context, sensor_range_m: float, min_range_m: float, 
     width = world.gap_width_m / jnp.where(widest > 0, widest, 1.0)
     utility = weights.gap_width * width + weights.gap_angle * (jnp.pi - delta)
     utility = jnp.where(seen, utility, _NONE)
-    if soft:
-        share = jax.nn.softmax(utility / weights.temperature) * seen
+    if temperature is not None:
+        share = jax.nn.softmax(utility / floored(temperature)) * seen
         angle = bearing(jnp.stack([share @ jnp.cos(alpha), share @ jnp.sin(alpha)]))
     else:
         angle = alpha[jnp.argmax(utility)]

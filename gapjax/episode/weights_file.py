@@ -10,7 +10,7 @@ import pathlib
 
 import jax.numpy as jnp
 
-from gapjax.episode import PIPELINES
+from gapjax.episode.pipelines import PIPELINES
 from gapjax.local import DWAWeights
 
 
@@ -23,7 +23,7 @@ def load_weights(path, dtype=jnp.float32) -> tuple[str, DWAWeights]:
 
     Raises:
       WeightsFileError: unreadable JSON, a missing, unknown or duplicate key, a value that is
-        not a finite number >= 0 (the temperature must be > 0), an unknown pipeline.
+        not a finite number >= 0, an unknown pipeline.
     """
     path = pathlib.Path(path)
     try:
@@ -64,9 +64,8 @@ def _value(path, values: dict, key: str) -> float:
     value = values[key]
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise WeightsFileError(f"{path}: weight {key!r} must be a finite number, got {value!r}")
-    if value < 0 or (key == "temperature" and value == 0):
-        bound = "> 0" if key == "temperature" else ">= 0"
-        raise WeightsFileError(f"{path}: weight {key!r} must be {bound}, got {value!r}")
+    if value < 0:
+        raise WeightsFileError(f"{path}: weight {key!r} must be >= 0, got {value!r}")
     return float(value)
 
 
