@@ -3,15 +3,15 @@
 1. Every tuner on the spec's training scenarios: Adam through soft windows at one fifth of
    the black-box budget, CMA-ES, TPE and random search at the whole budget; the gradient
    variants (longer windows at a higher temperature, a temperature schedule, no clipping)
-   at Adam's budget.
+   at Adam's budget, a larger step and the mixed first/zeroth-order estimate.
 2. The gradient's roughness at the default weights: its norm and its agreement with a
    central difference at h = 1e-3 (unit-box coordinates, along a random direction) for
    window lengths K and temperatures.
 3. Held-out evaluation with the hard planner of the default weights and every tuner's:
-   generated narrow-gap, clutter and rooms scenarios of seed 12 and the MovingAI maps of
-   sweeps/specs/closed_loop_maps/, success with 95% intervals and the motion time of the
-   episodes every weight set arrived in (paired), with a bootstrap interval of the mean
-   difference to the defaults.
+   generated narrow-gap scenarios (30 x 30 and 45 x 45 cells with 3-6 walls) and clutter
+   fields of seed 12, and the MovingAI maps of sweeps/specs/closed_loop_maps/: success with
+   95% intervals, and the motion time of the episodes every weight set arrived in (paired),
+   with a bootstrap interval of the mean difference to the defaults.
 
 Writes sweeps/results/tune_narrow_gaps.json, its figure (.png), each tuner's weights file
 under sweeps/results/tune_narrow_gaps/, and sweeps/results/tuned_weights.json (Adam's).
@@ -35,7 +35,13 @@ RESULTS = ROOT / "results"
 HELD_OUT = {
     "narrow_gaps": {"generator": "narrow_gaps", "count": 48, "seed": 12},
     "clutter": {"generator": "clutter", "count": 48, "seed": 12},
-    "rooms": {"generator": "rooms", "count": 32, "seed": 12},
+    "narrow_gaps_45": {
+        "generator": "narrow_gaps",
+        "count": 32,
+        "seed": 12,
+        "size": [45, 45],
+        "params": {"walls": [3, 6]},
+    },
     "movingai": {"folder": "closed_loop_maps"},
 }
 VARIANTS = {  # the gradient tuner's variants (TuneSettings changes)
@@ -46,6 +52,8 @@ VARIANTS = {  # the gradient tuner's variants (TuneSettings changes)
     },
     "adam T 0.2->0.05": {"choice_temperature": (0.2, 0.05), "gap_temperature": (0.2, 0.05)},
     "adam no clip": {"clip": 0.0},
+    "adam lr=0.02": {"learning_rate": 0.02},
+    "adam mixed first-zeroth order": {"zero_order_sigma": 0.05},
 }
 
 
@@ -58,6 +66,8 @@ def _held_out_spec(spec, name: str, smoke: bool):
     static = {k: v[0] for k, v in spec.train.static.items()}
     if name == "movingai":
         static["max_steps"] = 3000
+    if name == "narrow_gaps_45":
+        static["max_steps"] = 1000
     raw = {
         "scenarios": [source],
         "pipelines": [spec.pipeline],
@@ -208,13 +218,13 @@ def main(argv=None) -> dict:
             "curve": [p._asdict() for p in result.curve],
         }
         units[label] = result.unit
-        name = label.replace(" ", "_").replace("=", "").replace(">", "").replace(".", "")
+        name = "".join(c if c.isalnum() else "_" for c in label)
         write_weights(folder / f"{name}.json", spec.pipeline, result.weights)
         print(
             f"{label}: {result.episodes:.0f} episodes, {results[label]['wall_s']:.0f} s", flush=True
         )
     write_weights(args.out / "tuned_weights.json", spec.pipeline, space.weights(units["adam"]))
-    windows = [5, 10] if args.smoke else [5, 10, 20, 40, 80, 160]
+    windows = [5, 10] if args.smoke else [5, 10, 20, 40, 80]
     temps = [0.05, 0.2] if args.smoke else [0.05, 0.1, 0.2, 0.5]
     roughness = _roughness(
         space, train.take(np.arange(min(8, train.size))), default, windows, temps

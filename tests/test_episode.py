@@ -13,6 +13,8 @@ from gapjax.episode import (
     EpisodeConfig,
     PipelineConfig,
     Trace,
+    advance_episodes,
+    begin_episode,
     episode_metrics,
     make_reference,
     pad_world,
@@ -120,14 +122,20 @@ def test_done_masking_freezes_the_state(corridor_episode):
 
 
 def test_episodes_are_deterministic_and_chunks_equal_one_scan(corridor_episode):
+    """Two runs agree bit for bit, and the chunked loop's trace equals a plain `lax.scan`
+    over the whole budget (`advance_episodes` steps a batch of one that way)."""
     _, prepared, first = corridor_episode
     second = _run(prepared)
-    one_scan = dataclasses.replace(prepared.config, chunk_steps=prepared.config.max_steps)
-    third = _run(prepared._replace(config=one_scan))
-    leaves = (jax.tree.leaves(x) for x in (first, second, third))
-    for a, b, c in zip(*leaves, strict=True):
+    for a, b in zip(jax.tree.leaves(first), jax.tree.leaves(second), strict=True):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(c))
+    config = prepared.config
+    carry, _ = begin_episode(prepared.world, prepared.reference, config)
+    one = jax.tree.map(lambda x: jnp.asarray(x)[None], (prepared.world, prepared.reference, carry))
+    weights = pipeline_weights("gap", jnp.float64)
+    _, rows, _ = advance_episodes(*one, config, weights, config.max_steps)
+    assert config.chunk_steps < config.max_steps and int(first.metrics.steps) < config.max_steps
+    for a, b in zip(jax.tree.leaves(first.trace), jax.tree.leaves(rows), strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b)[0])
 
 
 @pytest.mark.slow  # a batch over padded maps (run_in_batches' test covers batches fast)
@@ -147,10 +155,19 @@ def test_vmap_over_padded_maps_equals_loop(corridor_episode):
         single = _run(one, weights)
         for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(batch), strict=True):
             np.testing.assert_allclose(np.asarray(a), np.asarray(b)[k], rtol=1e-9, atol=1e-9)
-    # weights per episode: the batch with one set each equals the shared-weights batch
-    stacked = jax.tree.map(lambda x: jnp.stack([x] * 3), weights)
+    # weights per episode, distinct ones: each episode of the batch equals its single run
+    own = [
+        weights._replace(velocity=jnp.float64(v), gap=jnp.float64(g))
+        for v, g in ((0.3, 0.0), (0.6, 1.0), (2.0, 1.5))
+    ]
+    stacked = jax.tree.map(lambda *x: jnp.stack(x), *own)
     per_episode = run_episodes(worlds, references, SMALL, stacked, batched_weights=True)
-    np.testing.assert_array_equal(np.asarray(per_episode.status), np.asarray(batch.status))
+    for k, one in enumerate(prepared):
+        single = _run(one, own[k])
+        for a, b in zip(jax.tree.leaves(single), jax.tree.leaves(per_episode), strict=True):
+            np.testing.assert_allclose(np.asarray(a), np.asarray(b)[k], rtol=1e-9, atol=1e-9)
+        moved = np.abs(np.asarray(per_episode.trace.xy[k]) - np.asarray(batch.trace.xy[k]))
+        assert moved.max() > 0.05, k  # each episode drove differently with its own weights
 
 
 @pytest.mark.slow  # the sweep tests run batches through iter_batches

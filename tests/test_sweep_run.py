@@ -277,3 +277,25 @@ def test_each_row_equals_its_episode_run_alone_with_its_weights(swept):
         assert float(alone.metrics.motion_time_s) == row["motion_time_s"]
         assert float(alone.metrics.min_clearance_m) == row["min_clearance_m"]
     assert len({r["min_clearance_m"] for r in rows}) > 1  # the weights change the episode
+
+
+def test_a_weights_file_sets_the_base_weights_of_its_pipeline(swept, tmp_path):
+    """A spec's ``weights_file`` (as `gapjax tune` writes it) is the base of its pipeline's
+    weights, the spec's weight axes over it; the rows record them and the episodes change."""
+    import jax.numpy as jnp
+
+    from gapjax.episode import pipeline_weights
+    from gapjax.episode.weights_file import write_weights
+
+    tuned = pipeline_weights("gap", jnp.float64)._replace(
+        velocity=jnp.float64(0.4), heading=jnp.float64(1.7)
+    )
+    write_weights(tmp_path / "w.json", "gap", tuned)
+    body = {**SPEC, "weights_file": "w.json", "weights": {"gap": [0.3]}}
+    result = run_sweep(load_spec(_write_spec(tmp_path, body)), tmp_path / "out", quiet=True)
+    assert result.ran == 2
+    rows = read_rows(tmp_path / "out").to_pylist()
+    assert all(r["w_velocity"] == 0.4 and r["w_heading"] == 1.7 for r in rows)
+    assert all(r["w_gap"] == 0.3 for r in rows)
+    defaults = {r["case"]: r for r in read_rows(swept[1]).to_pylist() if r["w_gap"] == 0.3}
+    assert any(r["motion_time_s"] != defaults[r["case"]]["motion_time_s"] for r in rows)

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from gapjax.app.cli import main
-from gapjax.sweep import SpecError, chunks, episodes, load_spec
+from gapjax.sweep import SpecError, chunks, episodes, load_spec, parse_spec
 from gapjax.sweep.plan import case_table
 from gapjax.sweep.sources import source_cases
 
@@ -205,3 +205,22 @@ def test_static_points_set_the_configs_and_global_settings_share_a_closed_loop(t
     ]
     assert widest == pytest.approx([30 * 0.1667, 30 * 0.3333])
     assert episode_config(spec, points[0], radius_m=0.4).robot.radius_m == 0.4
+
+
+def test_a_weights_file_is_checked_when_the_spec_is_read(tmp_path):
+    import jax.numpy as jnp
+
+    from gapjax.episode import pipeline_weights
+    from gapjax.episode.weights_file import write_weights
+
+    write_weights(tmp_path / "w.json", "conventional", pipeline_weights("conventional"))
+    body = {"scenarios": [{"paper": [3]}], "pipelines": ["gap"]}
+    with pytest.raises(SpecError, match="weights_file: its pipeline 'conventional' is not in"):
+        parse_spec({**body, "weights_file": "w.json"}, tmp_path / "s.yaml")
+    with pytest.raises(SpecError, match="weights_file: .*file not found"):
+        parse_spec({**body, "weights_file": "none.json"}, tmp_path / "s.yaml")
+    spec = parse_spec(
+        {**body, "pipelines": ["conventional"], "weights_file": "w.json"}, tmp_path / "s.yaml"
+    )
+    expected = pipeline_weights("conventional", jnp.float64)
+    assert dict(spec.base_weights["conventional"])["heading"] == float(expected.heading)

@@ -447,6 +447,55 @@ def cmd_sweep(args) -> None:
     print(f"{args.out}: {result.episodes} rows ({done}) in {result.wall_s:.1f} s")
 
 
+def cmd_tune(args) -> None:
+    """``gapjax tune SPEC --out W.json``: runs the spec's tuner and writes the weights file,
+    its learning curve (W.curve.json) and the curve's figure (W.png)."""
+    from gapjax.plot.tuning import learning_curves
+    from gapjax.tuning import curve_path, load_tune_spec, prepare_batches, run_tune, write_result
+
+    if args.out.suffix != ".json":
+        raise CliError(f"--out must name a .json file, got {args.out}")
+    spec = load_tune_spec(args.spec, args.method, args.budget)
+    _check_method_installed(spec.settings.method)
+    batches = prepare_batches(spec)
+    bar = _EpisodeBar(spec.settings.budget, args.quiet)
+    result = run_tune(spec, bar.update_to, batches)
+    bar.close()
+    write_result(args.out, spec, result)
+    figure = args.out.with_suffix(".png")
+    learning_curves({result.method: result.curve}, figure, f"{spec.path.name}: {result.method}")
+    best = min(result.curve, key=lambda p: (p.validate_objective, p.episodes))
+    print(
+        f"{args.out}: {result.method}, {result.episodes:.0f} episodes; validation success "
+        f"{best.validate_success:.2f}, motion time {best.validate_motion_time_s:.1f} s "
+        f"(curve: {curve_path(args.out)}, figure: {figure})"
+    )
+
+
+def _check_method_installed(method: str) -> None:
+    import importlib.util
+
+    module = {"cma": "cma", "tpe": "optuna"}.get(method)
+    if module is not None and importlib.util.find_spec(module) is None:
+        raise CliError(f"--method {method} needs {module}: pip install 'gapjax[tune]'")
+
+
+class _EpisodeBar:
+    """A tqdm bar over simulated episodes (stderr), or nothing when quiet."""
+
+    def __init__(self, total: int, quiet: bool):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, unit="ep", disable=quiet, file=sys.stderr)
+
+    def update_to(self, episodes: float) -> None:
+        self.bar.n = min(int(episodes), self.bar.total)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def _write_summary(folder: pathlib.Path, summary: dict, as_json: bool) -> None:
     from gapjax.plot.sweeps import summary_figure
     from gapjax.sweep.summary import format_summary
@@ -656,6 +705,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--by", metavar="COLUMNS", help="--summary: more columns that split the groups"
     )
     sweep.set_defaults(func=cmd_sweep)
+    tune = command("tune", help="tune the DWA weights over a tune spec (docs/tuning.md)")
+    tune.add_argument("spec", type=pathlib.Path, help="the tune spec (YAML)")
+    tune.add_argument("--out", type=pathlib.Path, required=True, help="the weights file (JSON)")
+    tune.add_argument("--method", choices=("adam", "cma", "tpe", "random"), help="the tuner")
+    tune.add_argument("--budget", type=_positive_int, help="simulated episodes to spend")
+    tune.add_argument("--quiet", action="store_true", help="no progress bar")
+    tune.set_defaults(func=cmd_tune)
     demo = command("demo", help="the embedded narrow-gap scenario end to end")
     demo.add_argument("--out", default="demo_out", help="folder for the figure (default demo_out)")
     demo.add_argument(
@@ -680,7 +736,7 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         args.profiler = profiler
-        if args.command in ("dwa", "run", "demo", "sweep"):  # before JAX starts its backend
+        if args.command in ("dwa", "run", "demo", "sweep", "tune"):  # before JAX starts its backend
             add_xla_flag(NO_YNN_FUSION)
         folder = None if args.no_cache else default_cache_dir()
         if folder is not None:  # before the first compile

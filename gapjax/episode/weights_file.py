@@ -19,7 +19,13 @@ class WeightsFileError(ValueError):
 
 
 def load_weights(path, dtype=jnp.float32) -> tuple[str, DWAWeights]:
-    """(pipeline, `DWAWeights`) from a weights file.
+    """(pipeline, `DWAWeights` of ``dtype``) from a weights file (`read_weights`)."""
+    pipeline, values = read_weights(path)
+    return pipeline, DWAWeights(*(jnp.asarray(values[k], dtype) for k in DWAWeights._fields))
+
+
+def read_weights(path) -> tuple[str, dict]:
+    """(pipeline, {`DWAWeights` field: float}) from a weights file, the numbers as written.
 
     Raises:
       WeightsFileError: unreadable JSON, a missing, unknown or duplicate key, a value that is
@@ -42,8 +48,7 @@ def load_weights(path, dtype=jnp.float32) -> tuple[str, DWAWeights]:
     for key in values:
         if key not in DWAWeights._fields:
             raise WeightsFileError(f"{path}: unknown weight {key!r}")
-    leaves = [_value(path, values, key) for key in DWAWeights._fields]
-    return pipeline, DWAWeights(*(jnp.asarray(x, dtype) for x in leaves))
+    return pipeline, {key: _value(path, values, key) for key in DWAWeights._fields}
 
 
 def write_weights(path, pipeline: str, weights: DWAWeights) -> None:

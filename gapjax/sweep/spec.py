@@ -18,7 +18,7 @@ import yaml
 
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.pipelines import PIPELINES
-from gapjax.episode.weights_file import WeightsFileError, load_weights
+from gapjax.episode.weights_file import WeightsFileError, read_weights
 from gapjax.local.config import DWAConfig
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import grid_size
@@ -272,13 +272,12 @@ def _weights_file(value, path, pipelines) -> tuple[dict, tuple]:
         raise SpecError(path, "weights_file", f"must be a file name, got {value!r}")
     file = (pathlib.Path(path).parent / value).resolve()
     try:
-        pipeline, weights = load_weights(file)
+        pipeline, weights = read_weights(file)
     except WeightsFileError as err:
         raise SpecError(path, "weights_file", str(err)) from None
     if pipeline not in pipelines:
         raise SpecError(path, "weights_file", f"its pipeline {pipeline!r} is not in pipelines")
-    values = tuple((k, float(v)) for k, v in weights._asdict().items())
-    return {pipeline: values}, (file,)
+    return {pipeline: tuple(weights.items())}, (file,)
 
 
 def _digest(raw: dict, sources: tuple[Source, ...], files=()) -> str:

@@ -10,6 +10,7 @@ from gapjax.tuning.batch import (
     hard_objective,
     hard_starts,
     make_batch,
+    mixed_window_loss,
     window_gradient,
     window_loss,
 )
@@ -45,6 +46,7 @@ __all__ = [
     "hard_starts",
     "load_tune_spec",
     "make_batch",
+    "mixed_window_loss",
     "parameter_space",
     "parse_tune_spec",
     "prepare_batches",

@@ -4,15 +4,13 @@
 scenarios with the hard (deployed) planner: P x B episodes in one compiled call (a vmap
 over the population of `gapjax.episode.run_episodes`). `window_gradient` is the gradient
 tuner's estimate: it runs the batch's hard episodes at the current point, starts ``windows``
-soft windows of ``window_steps`` steps from states of each hard rollout (evenly spread over
-the steps it ran), and differentiates the mean window loss (`gapjax.tuning.loss`) with
-respect to the point. With ``window_steps`` = the episode's budget and one window it is the
-plain gradient of whole soft episodes from the start.
+soft windows of ``window_steps`` steps from states of each hard rollout (spread over the
+steps it ran, the last ending where it ended), and differentiates the mean window loss
+(`gapjax.tuning.loss`) with respect to the point.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from typing import NamedTuple
 
@@ -75,15 +73,13 @@ class WindowSettings(NamedTuple):
 
     Attributes:
       window_steps: K, steps of each soft window.
-      windows: J, windows per episode, started at steps floor((j + 1/2) n / J) of the n
-        steps its hard rollout ran (j = 0..J-1); with ``from_start`` one window from step 0.
-      from_start: start one window at the episode's start (the plain whole-episode gradient
-        when K is the step budget).
+      windows: J, windows per episode, started at steps floor(j max(n - K, 0) / J)
+        (j = 1..J) of the n steps its hard rollout ran: the last ends where the rollout
+        ended (an arrival, a collision, a stall), so that its outcome is in a window.
     """
 
     window_steps: int
     windows: int = 1
-    from_start: bool = False
 
 
 def hard_objective(metrics: Metrics, config: EpisodeConfig) -> jax.Array:
@@ -108,12 +104,11 @@ def _evaluate(space, units, worlds, references, config) -> Metrics:
 
 
 def _starts(steps, settings: WindowSettings):
-    """(J,) start steps of the windows of an episode whose hard rollout ran ``steps``."""
-    if settings.from_start:
-        return jnp.zeros((1,), jnp.int32)
-    j = jnp.arange(settings.windows)
-    ran = jnp.maximum(steps, 1)
-    return jnp.floor((j + 0.5) * ran / settings.windows).astype(jnp.int32)
+    """(J,) start steps of the windows of an episode whose hard rollout ran ``steps``: spread
+    evenly, the last ending where the rollout ended (its arrival, collision or stall)."""
+    j = jnp.arange(1, settings.windows + 1)
+    room = jnp.maximum(steps - settings.window_steps, 0)
+    return jnp.floor(j * room / settings.windows).astype(jnp.int32)
 
 
 class Estimate(NamedTuple):
@@ -129,13 +124,8 @@ class Estimate(NamedTuple):
 def hard_starts(space: ParameterSpace, unit, batch: TuningBatch, settings: WindowSettings):
     """(the hard rollouts' `Metrics` (B,), the carries (B, J) the windows start from) at the
     point ``unit`` (n,): the batch's episodes run with the deployed (hard) planner."""
-    return _hard_starts(
-        space, jnp.asarray(unit), batch.worlds, batch.references, *_static(batch, settings)
-    )
-
-
-def _static(batch: TuningBatch, settings: WindowSettings):
-    return batch.config, settings
+    args = (batch.worlds, batch.references, batch.config, settings)
+    return _hard_starts(space, jnp.asarray(unit), *args)
 
 
 @functools.partial(jax.jit, static_argnames=("space", "config", "settings"))
@@ -161,7 +151,7 @@ def window_loss(
     soft windows started from ``carries`` (B, J) (`hard_starts`). ``temperatures`` and
     ``loss_weights`` are traced (a schedule does not recompile)."""
     args = (batch.worlds, batch.references, carries, temperatures, loss_weights)
-    return _window_loss(space, jnp.asarray(unit), *args, *_static(batch, settings))
+    return _window_loss(space, jnp.asarray(unit), *args, batch.config, settings)
 
 
 @functools.partial(jax.jit, static_argnames=("space", "config", "settings"))
@@ -188,6 +178,78 @@ def _window_loss(
     return loss, gradient, ran
 
 
+def mixed_window_loss(
+    space: ParameterSpace,
+    unit,
+    batch: TuningBatch,
+    carries,
+    settings: WindowSettings,
+    temperatures: Temperatures,
+    loss_weights: LossWeights,
+    sigma,
+    key,
+):
+    """`window_loss` with the gradient a mix of first- and zeroth-order estimates (Suh et
+    al. 2022): per window, the first-order gradient (forward mode, n tangents) and an
+    antithetic Gaussian-smoothing estimate (L(u + sigma e) - L(u - sigma e)) e / (2 sigma)
+    with e ~ N(0, I) drawn from ``key``; the two means are mixed as alpha g1 + (1 - alpha)
+    g0 with alpha = s0 / (s0 + s1), s the estimates' sample variances (the noisier one weighs
+    less). Returns (loss, gradient, soft steps that ran, alpha)."""
+    args = (batch.worlds, batch.references, carries, temperatures, loss_weights)
+    extra = (jnp.asarray(sigma), key)
+    return _mixed_window_loss(space, jnp.asarray(unit), *args, *extra, batch.config, settings)
+
+
+@functools.partial(jax.jit, static_argnames=("space", "config", "settings"))
+def _mixed_window_loss(
+    space,
+    unit,
+    worlds,
+    references,
+    carries,
+    temperatures,
+    loss_weights,
+    sigma,
+    key,
+    config,
+    settings,
+):
+    dtype = references.path_xy.dtype
+    steps = settings.window_steps
+
+    def window(point, world, reference, carry):
+        weights = space.weights(point, dtype)
+        _, trace = advance_window(world, reference, carry, config, weights, temperatures, steps)
+        terms = window_terms(trace, carry.robot.xy, carry.progress_m, reference, config)
+        return weighted_loss(terms, loss_weights), jnp.sum(trace.active)
+
+    def each(fn):  # over the windows (J) of each episode (B)
+        per_episode = jax.vmap(fn, in_axes=(0, None, None, 0))
+        return jax.vmap(per_episode, in_axes=(0, 0, 0, 0))
+
+    shape = carries.step.shape  # (B, J)
+    points = jnp.broadcast_to(unit, (*shape, unit.shape[0]))
+    losses, ran = each(window)(points, worlds, references, carries)
+    first = each(jax.jacfwd(lambda u, w, r, c: window(u, w, r, c)[0]))(
+        points, worlds, references, carries
+    )
+    noise = jax.random.normal(key, points.shape, dtype)
+    up, _ = each(window)(points + sigma * noise, worlds, references, carries)
+    down, _ = each(window)(points - sigma * noise, worlds, references, carries)
+    zeroth = ((up - down) / (2 * sigma))[..., None] * noise
+    first, zeroth = first.reshape(-1, unit.shape[0]), zeroth.reshape(-1, unit.shape[0])
+
+    def spread(samples):
+        return jnp.sum(jnp.var(samples, axis=0))
+
+    s1, s0 = spread(first), spread(zeroth)
+    alpha = jnp.where(s0 + s1 > 0, s0 / jnp.where(s0 + s1 > 0, s0 + s1, 1.0), 1.0)
+    alpha = jnp.where(jnp.isfinite(s1), alpha, 0.0)  # an exploding first order: none of it
+    first_mean = jnp.nan_to_num(first.mean(0), posinf=0.0, neginf=0.0)
+    gradient = alpha * first_mean + (1 - alpha) * zeroth.mean(0)
+    return losses.mean(), gradient, jnp.sum(ran), alpha
+
+
 def window_gradient(
     space: ParameterSpace,
     unit,
@@ -205,19 +267,9 @@ def window_gradient(
     return Estimate(loss, gradient, metrics, ran)
 
 
-def soft_settings(config: EpisodeConfig) -> WindowSettings:
-    """`WindowSettings` of the plain gradient: one whole soft episode from the start."""
-    return WindowSettings(config.max_steps, 1, True)
-
-
 def episode_equivalents(estimate: Estimate) -> float:
     """Episodes an `Estimate` simulated, in the unit every tuner is charged in: its B hard
     episodes plus its soft steps over the hard episodes' mean length."""
     steps = np.asarray(estimate.metrics.steps)
     mean_steps = max(float(steps.mean()), 1.0)
     return float(steps.shape[0]) + float(estimate.soft_steps) / mean_steps
-
-
-def with_config(batch: TuningBatch, **changes) -> TuningBatch:
-    """``batch`` under its config with ``changes`` (static fields of `EpisodeConfig`)."""
-    return batch._replace(config=dataclasses.replace(batch.config, **changes))

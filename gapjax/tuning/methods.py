@@ -17,17 +17,21 @@ import time
 from collections.abc import Callable
 from typing import NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
 
 from gapjax.local.weights import DWAWeights, Temperatures
 from gapjax.tuning.batch import (
+    Estimate,
     TuningBatch,
     WindowSettings,
     episode_equivalents,
     evaluate,
     hard_objective,
+    hard_starts,
+    mixed_window_loss,
     window_gradient,
 )
 from gapjax.tuning.loss import LossWeights
@@ -51,7 +55,10 @@ class TuneSettings:
       clip: the gradient's global-norm clip (optax.clip_by_global_norm; 0 = none).
       choice_temperature, gap_temperature: (start, end) of the soft choice's temperatures,
         geometric over the budget (equal ends: fixed).
-      seed: of minibatches and of the black-box samplers.
+      zero_order_sigma: > 0 mixes the gradient with a zeroth-order (Gaussian smoothing)
+        estimate of this width in unit-box coordinates (`mixed_window_loss`); 0: first
+        order only.
+      seed: of minibatches, of the zeroth-order noise and of the black-box samplers.
     """
 
     method: str = "adam"
@@ -64,6 +71,7 @@ class TuneSettings:
     clip: float = 1.0
     choice_temperature: tuple[float, float] = (0.2, 0.2)
     gap_temperature: tuple[float, float] = (0.2, 0.2)
+    zero_order_sigma: float = 0.0
     seed: int = 0
 
     def __post_init__(self):
@@ -73,8 +81,8 @@ class TuneSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-        if not self.learning_rate > 0 or not self.clip >= 0:
-            raise ValueError("learning_rate must be > 0 and clip >= 0")
+        if not self.learning_rate > 0 or not self.clip >= 0 or not self.zero_order_sigma >= 0:
+            raise ValueError("learning_rate must be > 0, clip and zero_order_sigma >= 0")
         for name in ("choice_temperature", "gap_temperature"):
             ends = getattr(self, name)
             if len(ends) != 2 or not all(np.isfinite(ends)) or min(ends) <= 0:
@@ -187,7 +195,7 @@ def _gradient(space, train, settings: TuneSettings, recorder, start, loss_weight
             jnp.asarray(_schedule(settings.gap_temperature, fraction)),
         )
         batch = train.take(_minibatch(rng, train.size, settings.batch))
-        estimate = window_gradient(space, unit, batch, windows, temperatures, loss_weights)
+        estimate = _estimate(space, unit, batch, windows, temperatures, loss_weights, settings, rng)
         objective = float(hard_objective(estimate.metrics, batch.config))
         if first:  # the start point's validation
             recorder.record(episodes, unit, objective, force=True)
@@ -203,6 +211,18 @@ def _gradient(space, train, settings: TuneSettings, recorder, start, loss_weight
 
 # The black-box tuners: ask() -> (P, n) points of the unit box; tell(points, objectives).
 # Each starts from the base weights (the first point asked, or the search's mean).
+
+
+def _estimate(space, unit, batch, windows, temperatures, loss_weights, settings, rng):
+    """One gradient `Estimate`: first order, or mixed with zeroth order (whose two extra
+    windows per window are charged as simulated steps too)."""
+    if settings.zero_order_sigma <= 0:
+        return window_gradient(space, unit, batch, windows, temperatures, loss_weights)
+    metrics, carries = hard_starts(space, unit, batch, windows)
+    key = jax.random.key(int(rng.integers(2**31)))
+    args = (temperatures, loss_weights, settings.zero_order_sigma, key)
+    loss, gradient, ran, _ = mixed_window_loss(space, unit, batch, carries, windows, *args)
+    return Estimate(loss, gradient, metrics, 3 * ran)
 
 
 class _Random:

@@ -13,6 +13,7 @@ lists in place of ``scenarios``, one pipeline, single values for ``weights`` and
       learning_rate: 0.05
       clip: 1.0
       temperatures: {choice: [0.2, 0.2], gap: [0.2, 0.2]}   # (start, end), or one number
+      zero_order_sigma: 0.0         # > 0: mix in a zeroth-order estimate (gradient)
       seed: 0
 
 Every problem is a `gapjax.sweep.SpecError` naming the file and the key.
@@ -44,6 +45,7 @@ TUNE_KEYS = (
     "learning_rate",
     "clip",
     "temperatures",
+    "zero_order_sigma",
     "seed",
 )
 
@@ -115,7 +117,7 @@ def parse_tune_spec(raw: Any, path, method=None, budget=None) -> TuneSpec:
     for key, value in options.items():
         if key in INTEGER_KEYS and not is_int(value):
             raise SpecError(path, f"tune.{key}", f"must be an integer, got {value!r}")
-        if key in ("learning_rate", "clip") and not is_number(value):
+        if key in ("learning_rate", "clip", "zero_order_sigma") and not is_number(value):
             raise SpecError(path, f"tune.{key}", f"must be a finite number, got {value!r}")
     options.update(_temperatures(block.get("temperatures", {}), path))
     try:

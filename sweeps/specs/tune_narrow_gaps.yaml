@@ -2,8 +2,9 @@
 # continuous-narrow-gap scenarios and BARN-style clutter fields (seed 10), validated on
 # seed 11; the held-out report sets (seed 12, other families, MovingAI maps) are in
 # sweeps/tune_study.py. The weights are tuned between 0.02 and 5 on a log scale, from the
-# pipeline's defaults; the soft windows are 10 steps long, 3 per episode, at temperature
-# 0.05 (docs/decisions.md, "Tuning by gradients").
+# pipeline's defaults; the soft windows are 10 steps long, 3 per episode (the last ending
+# where the hard rollout ended), at temperature 0.05, small Adam steps (docs/decisions.md,
+# "Tuning by gradients").
 train:
   - generator: narrow_gaps
     count: 12
@@ -36,7 +37,7 @@ tune:
   batch: 8
   window_steps: 10
   windows: 3
-  learning_rate: 0.02
+  learning_rate: 0.005
   clip: 1.0
   temperatures: {choice: 0.05, gap: 0.05}
   seed: 0

@@ -1,0 +1,261 @@
+"""Tuning: the parameter space, the window loss and its gradients, the batched evaluation,
+the tuners at smoke size, the tune spec and `gapjax tune`."""
+
+from __future__ import annotations
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import yaml
+
+from gapjax.app.cli import main
+from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_episode
+from gapjax.episode.weights_file import load_weights
+from gapjax.local import DWAConfig, DWAWeights, Temperatures, make_discs
+from gapjax.maps.grid import cell_to_world, make_grid
+from gapjax.maps.scenarios import paper_scenario
+from gapjax.sweep import SpecError
+from gapjax.tuning import (
+    LossWeights,
+    ParameterSpace,
+    TuneSettings,
+    WindowSettings,
+    evaluate,
+    hard_starts,
+    make_batch,
+    parse_tune_spec,
+    tune,
+    window_gradient,
+    window_loss,
+)
+from gapjax.tuning import batch as batch_module
+
+CONFIG = EpisodeConfig(
+    dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=10), max_steps=60, chunk_steps=20
+)
+BOUNDS = {"heading": (0.05, 5.0), "velocity": (0.05, 5.0), "gap": (0.05, 5.0)}
+WARM = Temperatures(jnp.float64(0.3), jnp.float64(0.3))
+
+
+def _corridor_grid():
+    occupied = np.zeros((9, 30), bool)
+    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    return make_grid(occupied, 0.2)
+
+
+@pytest.fixture(scope="module")
+def batch():
+    scenario = paper_scenario(4)
+    start, goal = np.asarray(scenario.start_ij), np.asarray(scenario.goal_ij)
+    paper = prepare_episode(scenario.grid, start, goal, float(scenario.start_yaw), "gap", CONFIG)
+    corridor = prepare_episode(_corridor_grid(), (4, 3), (4, 26), 0.3, "gap", CONFIG)
+    return make_batch([paper, corridor])
+
+
+@pytest.fixture(scope="module")
+def space():
+    return ParameterSpace.make(BOUNDS, pipeline_weights("gap", jnp.float64))
+
+
+def _start(space):
+    return space.unit(DWAWeights(**dict(space.base)))
+
+
+def test_the_unit_box_maps_to_the_bounds_and_back(space):
+    base = DWAWeights(**dict(space.base))
+    np.testing.assert_allclose(float(space.weights(space.unit(base)).velocity), 1.0, rtol=1e-12)
+    corners = space.population(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]))
+    np.testing.assert_allclose(np.asarray(corners.heading), [0.05, 5.0], rtol=1e-12)
+    assert float(space.weights([0.3, 0.3, 0.3]).clearance) == float(base.clearance)  # untuned
+    u = np.random.default_rng(0).uniform(size=3)
+    np.testing.assert_allclose(space.unit(space.weights(u)), u, rtol=1e-10)
+    with pytest.raises(ValueError, match="0 < low < high"):
+        ParameterSpace.make({"gap": (0.0, 1.0)}, base)
+
+
+def test_population_evaluation_equals_single_episodes_with_distinct_weights(batch, space):
+    units = np.array([[0.2, 0.5, 0.1], [0.7, 0.8, 0.9]])
+    metrics = evaluate(space, units, batch)
+    assert metrics.steps.shape == (2, 2)
+    for p in range(2):
+        weights = space.weights(units[p])
+        for b in range(2):
+            world, reference = jax.tree.map(lambda x, b=b: x[b], (batch.worlds, batch.references))
+            one = run_episode(world, reference, batch.config, weights).metrics
+            assert int(one.steps) == int(metrics.steps[p, b])
+            np.testing.assert_allclose(float(one.path_length_m), float(metrics.path_length_m[p, b]))
+    assert not np.allclose(np.asarray(metrics.path_length_m[0]), metrics.path_length_m[1])
+
+
+def test_window_loss_gradient_matches_central_differences(batch, space):
+    """Float64, 6-step windows from the hard rollout's states, three random directions."""
+    settings = WindowSettings(6, 2)
+    unit = _start(space)
+    _, carries = hard_starts(space, unit, batch, settings)
+    args = (batch, carries, settings, WARM, LossWeights.default())
+    loss, gradient, ran = window_loss(space, unit, *args)
+    assert int(ran) > 0 and np.all(np.isfinite(np.asarray(gradient)))
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        direction = rng.normal(size=space.size)
+        h = 1e-6
+        up = float(window_loss(space, unit + h * direction, *args)[0])
+        down = float(window_loss(space, unit - h * direction, *args)[0])
+        fd = (up - down) / (2 * h)
+        assert float(np.asarray(gradient) @ direction) == pytest.approx(fd, rel=1e-4, abs=1e-9)
+    assert np.abs(np.asarray(gradient)).max() > 1e-4  # the weights move the loss
+
+
+def test_a_soft_episode_gives_finite_gradients_at_the_temperature_floor(batch):
+    """A whole soft episode (60 steps) runs; its progress has finite gradients at a zero
+    temperature (floored) and at rest at the start."""
+    world, reference = jax.tree.map(lambda x: x[0], (batch.worlds, batch.references))
+    soft = batch.config.__class__(**{**vars(batch.config), "soft": True})
+    cold = Temperatures(jnp.float64(0.0), jnp.float64(0.0))
+
+    def progress(weights, temperatures):
+        episode = run_episode(world, reference, soft, weights, temperatures)
+        return episode.metrics.progress_m
+
+    weights = pipeline_weights("gap", jnp.float64)
+    for temperatures in (WARM, cold):
+        value, grads = jax.value_and_grad(progress)(weights, temperatures)
+        assert float(value) > 0
+        assert all(np.isfinite(float(g)) for g in grads)
+
+
+def test_loss_is_finite_at_the_goal_and_after_a_collision_at_step_zero(space):
+    """A start on the goal (the episode arrives at once: every window row done-masked) and a
+    start in collision (ends at step 0): the loss is 0 with a zero, finite gradient."""
+    grid = _corridor_grid()
+    at_goal = prepare_episode(grid, (4, 26), (4, 26), 0.0, "gap", CONFIG)
+    start_xy = cell_to_world(grid, np.array([4.0, 3.0]))
+    discs = make_discs([(*start_xy, *start_xy, 0.0, 0.3)])  # a disc parked on the start
+    crashed = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", CONFIG, discs=discs)
+    corridor = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", CONFIG)
+    degenerate = make_batch([at_goal, crashed, corridor])
+    estimate = window_gradient(
+        space, _start(space), degenerate, WindowSettings(5, 2), WARM, LossWeights.default()
+    )
+    assert np.all(np.isfinite(np.asarray(estimate.gradient)))
+    assert np.isfinite(float(estimate.loss))
+    assert int(estimate.metrics.steps[0]) <= 1 and bool(estimate.metrics.success[0])
+    assert int(estimate.metrics.steps[1]) == 0 and bool(estimate.metrics.collision[1])
+
+
+def test_adam_steps_lower_the_window_loss_without_retracing(batch, space):
+    import optax
+
+    settings = WindowSettings(6, 2)
+    unit = jnp.asarray(_start(space))
+    _, carries = hard_starts(space, unit, batch, settings)
+    args = (batch, carries, settings, WARM, LossWeights.default())
+    optimizer = optax.adam(0.05)
+    state = optimizer.init(unit)
+    first, _, _ = window_loss(space, unit, *args)
+    sizes = []
+    for _ in range(6):
+        loss, gradient, _ = window_loss(space, unit, *args)
+        updates, state = optimizer.update(gradient, state, unit)
+        unit = jnp.clip(optax.apply_updates(unit, updates), 0.0, 1.0)
+        sizes.append(batch_module._window_loss._cache_size())
+    assert float(window_loss(space, unit, *args)[0]) < float(first)
+    assert sizes[0] == sizes[-1]  # the optax steps do not retrace
+
+
+@pytest.mark.parametrize("method", ["adam", "cma", "tpe", "random"])
+def test_every_tuner_runs_at_smoke_size_within_its_budget(batch, space, method):
+    settings = TuneSettings(method=method, budget=8, population=2, batch=2, window_steps=5)
+    result = tune(space, batch, batch, settings)
+    assert result.episodes >= 8 and result.method == method
+    assert len(result.curve) >= 2 and result.curve[0].episodes == 0
+    chosen = min(result.curve, key=lambda p: (p.validate_objective, p.episodes))
+    np.testing.assert_allclose(result.unit, chosen.unit)
+    for name, (low, high) in BOUNDS.items():
+        assert low * (1 - 1e-9) <= float(getattr(result.weights, name)) <= high * (1 + 1e-9)
+
+
+def _spec(tmp_path, **changes):
+    raw = {
+        "train": [{"paper": [4]}],
+        "validate": [{"paper": [3]}],
+        "pipelines": ["gap"],
+        "static": {"samples": 135, "max_steps": 40, "horizon_steps": 10},
+        "tune": {
+            "parameters": {"velocity": [0.1, 3.0]},
+            "budget": 3,
+            "batch": 1,
+            "window_steps": 4,
+            "population": 2,
+        },
+    }
+    raw.update(changes)
+    path = tmp_path / "tune.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path, raw
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"tune": {"parameters": {"speed": [0.1, 1.0]}}}, "tune.parameters.speed: unknown"),
+        ({"tune": {"parameters": {"gap": [1.0, 0.5]}}}, "tune.parameters.gap: needs 0 < low"),
+        ({"tune": {"parameters": {"gap": [0.1, 1]}, "bogus": 1}}, "tune.bogus: unknown"),
+        ({"tune": {"parameters": {"gap": [0.1, 1]}, "budget": 2.5}}, "tune.budget: must be"),
+        ({"tune": {"parameters": {"gap": [0.1, 1]}, "method": "sgd"}}, "tune: method must"),
+        ({"static": {"samples": [135, 465]}}, "static.samples: a tune spec takes one value"),
+        ({"pipelines": ["gap", "conventional"]}, "pipelines: a tune spec tunes one"),
+        ({"scenarios": [{"paper": [3]}]}, "scenarios: unknown key"),
+        ({"validate": []}, "validate: must be a non-empty list"),
+    ],
+)
+def test_a_malformed_tune_spec_names_the_key(tmp_path, change, message):
+    path, raw = _spec(tmp_path, **change)
+    with pytest.raises(SpecError, match=message):
+        parse_tune_spec(raw, path)
+
+
+def test_gapjax_tune_writes_weights_that_run_and_sweep_read(tmp_path, capsys):
+    path, _ = _spec(tmp_path)
+    out = tmp_path / "w.json"
+    assert main(["tune", str(path), "--out", str(out), "--method", "random", "--quiet"]) == 0
+    pipeline, weights = load_weights(out)
+    assert pipeline == "gap" and 0.1 <= float(weights.velocity) <= 3.0
+    curve = json.loads((tmp_path / "w.curve.json").read_text())
+    assert curve["method"] == "random" and curve["curve"][0]["episodes"] == 0
+    assert (tmp_path / "w.png").stat().st_size > 0
+    sweep = {"scenarios": [{"paper": [4]}], "weights_file": "w.json", "pipelines": ["gap"]}
+    from gapjax.sweep import parse_spec
+
+    spec = parse_spec(sweep, tmp_path / "sweep.yaml")
+    assert dict(spec.base_weights["gap"])["velocity"] == pytest.approx(float(weights.velocity))
+    bad, _ = _spec(tmp_path, tune={"parameters": {"velocity": [0.1, 3.0]}, "windows": 0})
+    assert main(["tune", str(bad), "--out", str(tmp_path / "x.json")]) == 2
+    assert "tune: windows must be" in capsys.readouterr().err
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_the_mixed_estimate_averages_to_the_first_order_gradient(batch, space):
+    """Mixed first/zeroth order (Suh et al.): alpha in [0, 1], the same loss, and over many
+    noise draws the mean estimate points where the first-order gradient does (the smoothing
+    estimate is unbiased for a smooth loss at a small sigma)."""
+    from gapjax.tuning import mixed_window_loss
+
+    settings = WindowSettings(6, 2)
+    unit = _start(space)
+    _, carries = hard_starts(space, unit, batch, settings)
+    args = (batch, carries, settings, WARM, LossWeights.default())
+    loss, first, _ = window_loss(space, unit, *args)
+    draws = []
+    for seed in range(24):
+        mixed, gradient, _, alpha = mixed_window_loss(
+            space, unit, *args, 1e-3, jax.random.key(seed)
+        )
+        assert float(mixed) == pytest.approx(float(loss), rel=1e-12)
+        assert 0.0 <= float(alpha) <= 1.0
+        draws.append(np.asarray(gradient))
+    mean, first = np.mean(draws, axis=0), np.asarray(first)
+    assert mean @ first / (np.linalg.norm(mean) * np.linalg.norm(first)) > 0.9
