@@ -94,7 +94,9 @@ class CurvePoint(NamedTuple):
 
     episodes: float  # simulated training episodes so far
     wall_s: float  # wall time so far [s] (compiles included)
-    train_objective: float  # the incumbent's hard objective on the training scenarios seen
+    # the hard objective on training scenarios: a black-box tuner's incumbent's; the gradient
+    # tuner's minibatch at the start point of its last step
+    train_objective: float
     validate_objective: float
     validate_success: float  # success rate on the validation scenarios
     validate_motion_time_s: float  # mean motion time of the validation arrivals [s]
@@ -209,10 +211,6 @@ def _gradient(space, train, settings: TuneSettings, recorder, start, loss_weight
     return episodes
 
 
-# The black-box tuners: ask() -> (P, n) points of the unit box; tell(points, objectives).
-# Each starts from the base weights (the first point asked, or the search's mean).
-
-
 def _estimate(space, unit, batch, windows, temperatures, loss_weights, settings, rng):
     """One gradient `Estimate`: first order, or mixed with zeroth order (whose two extra
     windows per window are charged as simulated steps too)."""
@@ -223,6 +221,10 @@ def _estimate(space, unit, batch, windows, temperatures, loss_weights, settings,
     args = (temperatures, loss_weights, settings.zero_order_sigma, key)
     loss, gradient, ran, _ = mixed_window_loss(space, unit, batch, carries, windows, *args)
     return Estimate(loss, gradient, metrics, 3 * ran)
+
+
+# The black-box tuners: ask() -> (P, n) points of the unit box; tell(points, objectives).
+# Each starts from the base weights (the first point asked, or the search's mean).
 
 
 class _Random:
