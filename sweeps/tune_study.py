@@ -178,7 +178,6 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     from gapjax.episode.weights_file import write_weights
-    from gapjax.local.weights import DWAWeights
     from gapjax.sweep.provenance import provenance
     from gapjax.tuning import (
         load_tune_spec,
@@ -198,7 +197,7 @@ def main(argv=None) -> dict:
     if args.smoke:
         train, validate = train.take(np.arange(4)), validate.take(np.arange(2))
     space = parameter_space(spec)
-    default = space.unit(DWAWeights(**dict(space.base)))
+    default = space.base_unit()
     runs = {"adam": settings}
     for method in ("cma", "tpe", "random"):
         runs[method] = dataclasses.replace(settings, method=method, budget=budget)

@@ -61,7 +61,7 @@ def space():
 
 
 def _start(space):
-    return space.unit(DWAWeights(**dict(space.base)))
+    return space.base_unit()
 
 
 def test_the_unit_box_maps_to_the_bounds_and_back(space):

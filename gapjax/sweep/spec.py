@@ -102,14 +102,19 @@ class Spec:
 
 def load_spec(path) -> Spec:
     """Reads and checks the spec at ``path``; raises `SpecError`."""
+    return parse_spec(read_yaml(path), path)
+
+
+def read_yaml(path) -> Any:
+    """The YAML value of the spec file ``path``; raises `SpecError` when it cannot be read
+    or is not YAML."""
     path = pathlib.Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except OSError as err:
         raise SpecError(path, "file", f"cannot read it ({err.strerror})") from None
     except yaml.YAMLError as err:
         raise SpecError(path, "file", f"not YAML ({_first_line(err)})") from None
-    return parse_spec(raw, path)
 
 
 def parse_spec(raw: Any, path, scenarios_key: str = "scenarios") -> Spec:

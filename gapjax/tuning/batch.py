@@ -138,6 +138,20 @@ def _hard_starts(space, unit, worlds, references, config, settings):
     return episodes.metrics, carries
 
 
+def _window(space, temperatures, loss_weights, config, settings: WindowSettings):
+    """``window(point, world, reference, carry) -> (loss, steps that ran)``: one soft window
+    of ``settings.window_steps`` steps from ``carry`` at the weights of ``point``."""
+    steps = settings.window_steps
+
+    def window(point, world, reference, carry):
+        weights = space.weights(point, reference.path_xy.dtype)
+        _, trace = advance_window(world, reference, carry, config, weights, temperatures, steps)
+        terms = window_terms(trace, carry.robot.xy, carry.progress_m, reference, config)
+        return weighted_loss(terms, loss_weights), jnp.sum(trace.active)
+
+    return window
+
+
 def window_loss(
     space: ParameterSpace,
     unit,
@@ -158,19 +172,12 @@ def window_loss(
 def _window_loss(
     space, unit, worlds, references, carries, temperatures, loss_weights, config, settings
 ):
-    dtype = references.path_xy.dtype
-    steps = settings.window_steps
-
-    def window(weights, world, reference, carry):
-        _, trace = advance_window(world, reference, carry, config, weights, temperatures, steps)
-        terms = window_terms(trace, carry.robot.xy, carry.progress_m, reference, config)
-        return weighted_loss(terms, loss_weights), jnp.sum(trace.active)
+    window = _window(space, temperatures, loss_weights, config, settings)
 
     def mean_loss(point):
-        weights = space.weights(point, dtype)
         per_episode = jax.vmap(window, in_axes=(None, None, None, 0))
         losses, ran = jax.vmap(per_episode, in_axes=(None, 0, 0, 0))(
-            weights, worlds, references, carries
+            point, worlds, references, carries
         )
         return jnp.mean(losses), jnp.sum(ran)
 
@@ -214,14 +221,7 @@ def _mixed_window_loss(
     config,
     settings,
 ):
-    dtype = references.path_xy.dtype
-    steps = settings.window_steps
-
-    def window(point, world, reference, carry):
-        weights = space.weights(point, dtype)
-        _, trace = advance_window(world, reference, carry, config, weights, temperatures, steps)
-        terms = window_terms(trace, carry.robot.xy, carry.progress_m, reference, config)
-        return weighted_loss(terms, loss_weights), jnp.sum(trace.active)
+    window = _window(space, temperatures, loss_weights, config, settings)
 
     def each(fn):  # over the windows (J) of each episode (B)
         per_episode = jax.vmap(fn, in_axes=(0, None, None, 0))
@@ -233,7 +233,7 @@ def _mixed_window_loss(
     first = each(jax.jacfwd(lambda u, w, r, c: window(u, w, r, c)[0]))(
         points, worlds, references, carries
     )
-    noise = jax.random.normal(key, points.shape, dtype)
+    noise = jax.random.normal(key, points.shape, references.path_xy.dtype)
     up, _ = each(window)(points + sigma * noise, worlds, references, carries)
     down, _ = each(window)(points - sigma * noise, worlds, references, carries)
     zeroth = ((up - down) / (2 * sigma))[..., None] * noise

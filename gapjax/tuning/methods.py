@@ -169,7 +169,7 @@ def tune(
     episodes are spent (module docstring). ``progress(episodes)`` is called after every
     round."""
     recorder = _Recorder(space, validate, settings.budget, progress)
-    start = space.unit(DWAWeights(**dict(space.base)))
+    start = space.base_unit()
     runner = _gradient if settings.method == "adam" else _black_box
     episodes = runner(space, train, settings, recorder, start, loss_weights)
     return recorder.result(settings.method, episodes)

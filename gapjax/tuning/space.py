@@ -61,6 +61,10 @@ class ParameterSpace:
         """The number of tuned fields."""
         return len(self.names)
 
+    def base_unit(self) -> np.ndarray:
+        """The point of the unit box of the base weights (where every tuner starts)."""
+        return self.unit(DWAWeights(**dict(self.base)))
+
     def weights(self, unit, dtype=jnp.float64) -> DWAWeights:
         """The `DWAWeights` of a point ``unit`` (n,) of the unit box (traced; differentiable;
         clipped to the box)."""

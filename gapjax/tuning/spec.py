@@ -25,12 +25,10 @@ import dataclasses
 import pathlib
 from typing import Any
 
-import yaml
-
 from gapjax.local.weights import DWAWeights
 from gapjax.sweep.errors import SpecError
 from gapjax.sweep.sources import is_int, is_number
-from gapjax.sweep.spec import TOP_KEYS, Spec, parse_spec
+from gapjax.sweep.spec import TOP_KEYS, Spec, parse_spec, read_yaml
 from gapjax.tuning.methods import TuneSettings
 
 TUNE_TOP_KEYS = ("train", "validate", "tune", *(k for k in TOP_KEYS if k != "scenarios"))
@@ -72,14 +70,7 @@ class TuneSpec:
 def load_tune_spec(path, method: str | None = None, budget: int | None = None) -> TuneSpec:
     """Reads and checks the tune spec at ``path``; ``method`` and ``budget`` override the
     spec's. Raises `SpecError`."""
-    path = pathlib.Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as err:
-        raise SpecError(path, "file", f"cannot read it ({err.strerror})") from None
-    except yaml.YAMLError as err:
-        raise SpecError(path, "file", f"not YAML ({str(err).splitlines()[0]})") from None
-    return parse_tune_spec(raw, path, method, budget)
+    return parse_tune_spec(read_yaml(path), path, method, budget)
 
 
 def parse_tune_spec(raw: Any, path, method=None, budget=None) -> TuneSpec:
