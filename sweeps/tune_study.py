@@ -9,7 +9,8 @@
    window lengths K and temperatures.
 3. Held-out evaluation with the hard planner of the default weights and every tuner's:
    generated narrow-gap scenarios (30 x 30 and 45 x 45 cells with 3-6 walls) and clutter
-   fields of seed 12, and the MovingAI maps of sweeps/specs/closed_loop_maps/: success with
+   fields of seed 12, and the real-map queries of sweeps/specs/closed_loop_maps/ (MovingAI,
+   ROS depot): success with
    95% intervals, and the motion time of the episodes every weight set arrived in (paired),
    with a bootstrap interval of the mean difference to the defaults.
 
