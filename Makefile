@@ -15,11 +15,12 @@ $(STAMP): pyproject.toml | $(VENV)/bin/python
 demo: $(STAMP)
 	$(VENV)/bin/gapjax demo --out demo_out
 
-# Three test processes (pytest-xdist; measured faster than two on this 2-core machine), the
-# slowest 15 tests listed, the wall time printed.
+# Three test processes (pytest-xdist; measured faster than two on this 2-core machine), each
+# running whole files (tests of one file share compiled programs), the slowest 15 tests
+# listed, the wall time printed.
 test: $(STAMP) lint
 	@start=$$(date +%s); \
-	$(PY) -m pytest -q -n 3 --durations=15; status=$$?; \
+	$(PY) -m pytest -q -n 3 --dist loadfile --durations=15; status=$$?; \
 	echo "make test: pytest took $$(( $$(date +%s) - start )) s of wall time"; exit $$status
 
 # The long checks, with XLA's default optimisation level (XLA_FLAGS set, empty).

@@ -5,15 +5,16 @@
   overrides the folder, an empty value turns it off), so that the test processes of one run
   and later runs load the programs another one compiled (the command line, called in these
   processes, uses the same folder: ``GAPJAX_JAX_CACHE``);
-* XLA's CPU backend at optimisation level 0 unless ``XLA_FLAGS`` is set (``make test-slow``
-  sets it empty): the same programs, compiled by LLVM without its optimisation passes, in
-  about 0.75x the time (compiling is most of the suite's time; see docs/decisions.md).
+* XLA's CPU backend at optimisation level 0 and with its older (non-MLIR) fusion emitters
+  unless ``XLA_FLAGS`` is set (``make test-slow`` sets it empty): the same programs, compiled
+  in about 0.5x the CPU time (compiling is most of the suite's time; see docs/decisions.md).
 """
 
 import os
 import pathlib
 
-os.environ.setdefault("XLA_FLAGS", "--xla_backend_optimization_level=0")  # before any backend
+FAST_COMPILE = "--xla_backend_optimization_level=0 --xla_cpu_use_fusion_emitters=false"
+os.environ.setdefault("XLA_FLAGS", FAST_COMPILE)  # before any backend
 
 import jax  # noqa: E402
 import pytest  # noqa: E402

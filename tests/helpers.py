@@ -50,6 +50,12 @@ TESTS = pathlib.Path(__file__).resolve().parent
 SWEEPS = TESTS.parent / "sweeps"
 
 
+# XLA's flags for a child process that checks gradients against finite differences: level 0
+# with XLA's default (MLIR) fusion emitters, not the suite's older ones (conftest.py)
+DEFAULT_EMITTERS = "--xla_backend_optimization_level=0"
+X64 = "import jax; jax.config.update('jax_enable_x64', True); "  # before a test module's import
+
+
 def _child_env(xla_flags: str | None = None) -> dict:
     env = dict(os.environ)
     if os.environ.get("GAPJAX_TEST_JAX_CACHE"):  # the test session's compilation cache

@@ -319,7 +319,10 @@ def test_vmap_equals_loop_and_weights_do_not_retrace():
             single = dwa_step(*case, ROBOT, SMALL)
             for field in single._fields:
                 expected = np.asarray(getattr(single, field))
-                np.testing.assert_array_equal(np.asarray(getattr(batched, field))[k], expected)
+                # the batched and single programs may round differently (1e-15 apart with
+                # the suite's fusion emitters, conftest.py)
+                actual = np.asarray(getattr(batched, field))[k]
+                np.testing.assert_allclose(actual, expected, rtol=1e-12, atol=1e-14)
     assert traces.count <= 1  # the first call may trace; new weights and states do not
 
 
