@@ -1,5 +1,5 @@
 """Tuning: the parameter space, the window loss and its gradients, the batched evaluation,
-the tuners at smoke size, the tune spec and `gapjax tune`.
+the tuners at smoke size (the tune spec and `gapjax tune`: tests/test_tuning_spec.py).
 
 The tests share one episode config, one window setting and batches of one shape (two
 scenarios, one disc slot), so that they share their compiled programs (one test process runs
@@ -8,22 +8,18 @@ a whole file: ``--dist loadfile`` in the Makefile).
 
 from __future__ import annotations
 
-import json
+import pickle
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-import yaml
 from helpers import DEFAULT_EMITTERS, X64, run_python
 
-from gapjax.app.cli import main
 from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_episode
-from gapjax.episode.weights_file import load_weights
 from gapjax.local import DWAConfig, DWAWeights, Temperatures, make_discs
 from gapjax.maps.grid import cell_to_world, make_grid
 from gapjax.maps.scenarios import paper_scenario
-from gapjax.sweep import SpecError
 from gapjax.tuning import (
     LossWeights,
     ParameterSpace,
@@ -32,7 +28,6 @@ from gapjax.tuning import (
     evaluate,
     hard_starts,
     make_batch,
-    parse_tune_spec,
     tune,
     window_gradient,
     window_loss,
@@ -110,11 +105,13 @@ def test_population_evaluation_equals_single_episodes_with_distinct_weights(batc
     assert not np.allclose(np.asarray(metrics.path_length_m[0]), metrics.path_length_m[1])
 
 
-def window_gradient_check():
-    """Float64, two 6-step windows from the hard rollout's states, three random directions."""
-    batch, space = _batch(), _space()
+def window_gradient_check(path):
+    """Float64, two 6-step windows from the hard rollout's states (pickled at ``path`` with
+    the batch), three random directions."""
+    with open(path, "rb") as file:
+        batch, carries = pickle.load(file)
+    space = _space()
     unit = _start(space)
-    _, carries = hard_starts(space, unit, batch, WINDOWS)
     args = (batch, carries, WINDOWS, WARM, LossWeights.default())
     loss, gradient, ran = window_loss(space, unit, *args)
     assert int(ran) > 0 and np.all(np.isfinite(np.asarray(gradient)))
@@ -129,11 +126,15 @@ def window_gradient_check():
     assert np.abs(np.asarray(gradient)).max() > 1e-4  # the weights move the loss
 
 
-def test_window_loss_gradient_matches_central_differences():
+def test_window_loss_gradient_matches_central_differences(batch, space, tmp_path):
     # In a child process with XLA's default fusion emitters: the suite's older emitters
     # (conftest.py) compile this gradient 0.1-0.2% off the central differences, which the
-    # default emitters (and the production flags) match to 1e-8.
-    code = "import test_tuning; test_tuning.window_gradient_check()"
+    # default emitters (and the production flags) match to 1e-8. This process runs the hard
+    # rollouts; the child compiles only the window loss.
+    _, carries = hard_starts(space, _start(space), batch, WINDOWS)
+    path = tmp_path / "windows.pickle"
+    path.write_bytes(pickle.dumps(jax.device_get((batch, carries))))
+    code = f"import test_tuning; test_tuning.window_gradient_check({str(path)!r})"
     run_python(X64 + code, xla_flags=DEFAULT_EMITTERS)
 
 
@@ -205,66 +206,6 @@ def test_every_tuner_runs_at_smoke_size_within_its_budget(batch, space, method):
     np.testing.assert_allclose(result.unit, chosen.unit)
     for name, (low, high) in BOUNDS.items():
         assert low * (1 - 1e-9) <= float(getattr(result.weights, name)) <= high * (1 + 1e-9)
-
-
-def _spec(tmp_path, **changes):
-    raw = {
-        "train": [{"paper": [4]}],
-        "validate": [{"paper": [3]}],
-        "pipelines": ["gap"],
-        "static": {"samples": 135, "max_steps": 40, "horizon_steps": 10},
-        "tune": {
-            "parameters": {"velocity": [0.1, 3.0]},
-            "budget": 3,
-            "batch": 1,
-            "window_steps": 4,
-            "population": 2,
-        },
-    }
-    raw.update(changes)
-    path = tmp_path / "tune.yaml"
-    path.write_text(yaml.safe_dump(raw))
-    return path, raw
-
-
-@pytest.mark.parametrize(
-    ("change", "message"),
-    [
-        ({"tune": {"parameters": {"speed": [0.1, 1.0]}}}, "tune.parameters.speed: unknown"),
-        ({"tune": {"parameters": {"gap": [1.0, 0.5]}}}, "tune.parameters.gap: needs 0 < low"),
-        ({"tune": {"parameters": {"gap": [0.1, 1]}, "bogus": 1}}, "tune.bogus: unknown"),
-        ({"tune": {"parameters": {"gap": [0.1, 1]}, "budget": 2.5}}, "tune.budget: must be"),
-        ({"tune": {"parameters": {"gap": [0.1, 1]}, "method": "sgd"}}, "tune: method must"),
-        ({"static": {"samples": [135, 465]}}, "static.samples: a tune spec takes one value"),
-        ({"pipelines": ["gap", "conventional"]}, "pipelines: a tune spec tunes one"),
-        ({"scenarios": [{"paper": [3]}]}, "scenarios: unknown key"),
-        ({"validate": []}, "validate: must be a non-empty list"),
-    ],
-)
-def test_a_malformed_tune_spec_names_the_key(tmp_path, change, message):
-    path, raw = _spec(tmp_path, **change)
-    with pytest.raises(SpecError, match=message):
-        parse_tune_spec(raw, path)
-
-
-def test_gapjax_tune_writes_weights_that_run_and_sweep_read(tmp_path, capsys):
-    path, _ = _spec(tmp_path)
-    out = tmp_path / "w.json"
-    assert main(["tune", str(path), "--out", str(out), "--method", "random", "--quiet"]) == 0
-    pipeline, weights = load_weights(out)
-    assert pipeline == "gap" and 0.1 <= float(weights.velocity) <= 3.0
-    curve = json.loads((tmp_path / "w.curve.json").read_text())
-    assert curve["method"] == "random" and curve["curve"][0]["episodes"] == 0
-    assert (tmp_path / "w.png").stat().st_size > 0
-    sweep = {"scenarios": [{"paper": [4]}], "weights_file": "w.json", "pipelines": ["gap"]}
-    from gapjax.sweep import parse_spec
-
-    spec = parse_spec(sweep, tmp_path / "sweep.yaml")
-    assert dict(spec.base_weights["gap"])["velocity"] == pytest.approx(float(weights.velocity))
-    bad, _ = _spec(tmp_path, tune={"parameters": {"velocity": [0.1, 3.0]}, "windows": 0})
-    assert main(["tune", str(bad), "--out", str(tmp_path / "x.json")]) == 2
-    assert "tune: windows must be" in capsys.readouterr().err
-    assert not (tmp_path / "x.json").exists()
 
 
 def test_the_mixed_estimate_averages_to_the_first_order_gradient(batch, space):
