@@ -43,8 +43,10 @@ WINDOWS = WindowSettings(6, 2)
 
 
 def _corridor_grid():
-    occupied = np.zeros((9, 30), bool)
-    occupied[[0, -1], :] = occupied[:, [0, -1]] = True
+    """A 9 x 30 corridor (walls included) in the top rows of a blocked 30 x 30 map: the paper
+    scenarios' shape, so that both share the global half's compiled programs."""
+    occupied = np.ones((30, 30), bool)
+    occupied[1:8, 1:-1] = False
     return make_grid(occupied, 0.2)
 
 

@@ -24,7 +24,7 @@ def _spec(tmp_path, **changes):
             "budget": 3,
             "batch": 1,
             "window_steps": 4,
-            "population": 2,
+            "population": 1,  # one evaluation program: P = 1, as the validation
         },
     }
     raw.update(changes)
