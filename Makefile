@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow lint bench clean
+.PHONY: demo test test-slow lint bench docs clean
 
 $(VENV)/bin/python:
 	python3 -m venv $(VENV)
@@ -38,5 +38,10 @@ bench: $(STAMP)
 	$(PY) sweeps/bench_qp.py
 	$(PY) sweeps/bench_local.py
 
+# The user's guide and the API reference (mkdocs.yml) into site/, warnings as errors; the test
+# suite builds it too (tests/test_docs.py).
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
+
 clean:
-	rm -rf $(VENV) demo_out
+	rm -rf $(VENV) demo_out site

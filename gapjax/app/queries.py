@@ -182,7 +182,8 @@ def solve_queries(
 
     Args:
       occupied: (H, W) bool-like grid, nonzero = obstacle.
-      starts_xy, goals_xy: (N, 2) int cells x = column, y = row.
+      starts_xy: (N, 2) int cells x = column, y = row.
+      goals_xy: (N, 2) int cells x = column, y = row.
       planner: "classical" (exact octile A*, plain line-of-sight pruning) or "gap" (the
         paper's gap-guided search, Eq 1-6 as read in `gapjax.search`, and gap-point pruning;
         computes the gap map unless ``guide`` is given).

@@ -85,7 +85,8 @@ def plan_paths(
 
     Args:
       occupied_inflated: (H, W) bool robot-inflated grid (search and pruning run on it).
-      starts_ij, goals_ij: (N, 2) int32 cells (row, col), inside the grid (traced).
+      starts_ij: (N, 2) int32 cells (row, col), inside the grid (traced).
+      goals_ij: (N, 2) int32 cells (row, col), inside the grid (traced).
       weights: `AStarWeights` (traced).
       guide: `GapGuide` for the gap planner (traced), or None.
       config: `AStarConfig` (static); prune_config: `PruneConfig` (static).

@@ -33,7 +33,8 @@ def line_of_sight(occupied, a_ij, b_ij) -> jax.Array:
 
     Args:
       occupied: (H, W) bool, True = obstacle.
-      a_ij, b_ij: (2,) int (row, col) cells inside the grid.
+      a_ij: (2,) int (row, col) cell inside the grid.
+      b_ij: (2,) int (row, col) cell inside the grid.
 
     Returns:
       bool scalar.

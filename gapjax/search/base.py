@@ -2,7 +2,7 @@
 the path walk.
 
 An engine (`gapjax.search.registry`) turns a `SearchProblem` into a `SearchOutcome`: the
-parent move of every reached cell plus counters. `gapjax.search.plan.plan` then walks the
+parent move of every reached cell plus counters. `gapjax.search.plan` then walks the
 parents back from the goal (`extract_path`) into a `PlanResult`.
 """
 

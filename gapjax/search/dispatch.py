@@ -42,8 +42,9 @@ def plan(
 
     Args:
       occupied: (H, W) bool, True = obstacle (traced).
-      start_ij, goal_ij: (2,) int (row, col) cells (traced). A start or goal on an obstacle
-        gives NO_PATH; check bounds eagerly with `check_query`.
+      start_ij: (2,) int (row, col) cell (traced). A start or goal on an obstacle gives
+        NO_PATH; check bounds eagerly with `check_query`.
+      goal_ij: (2,) int (row, col) cell (traced).
       config: `AStarConfig` (static).
       weights: `AStarWeights` (traced; a new value does not recompile).
       guide: `GapGuide` for ``mode="gap"`` (traced); None = no gaps (gap terms vanish).

@@ -97,9 +97,10 @@ def block_thomas(diag, lower, upper, rhs):
     """Solves a block-tridiagonal system with 2x2 blocks in O(N) (two `lax.scan` passes).
 
     Args:
-      diag, lower, upper: (J, 2, 2) blocks; row j reads
-        ``lower[j] x[j-1] + diag[j] x[j] + upper[j] x[j+1] = rhs[j]`` (lower[0], upper[-1]
-        unused).
+      diag: (J, 2, 2) blocks on the diagonal; row j reads
+        ``lower[j] x[j-1] + diag[j] x[j] + upper[j] x[j+1] = rhs[j]``.
+      lower: (J, 2, 2) blocks left of the diagonal (lower[0] unused).
+      upper: (J, 2, 2) blocks right of the diagonal (upper[-1] unused).
       rhs: (J, 2, m) right-hand sides (m columns solved together).
 
     Returns:

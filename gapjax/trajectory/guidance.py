@@ -110,7 +110,8 @@ def clear_subgoals(path_xy, arc_m, clearance_m, spacing_m, required_m, capacity:
     Args:
       path_xy: (S, 2) reference points [m]; arc_m: (S,) their arc lengths (increasing).
       clearance_m: (S,) clearance of each reference point [m].
-      spacing_m, required_m: scalars [m] (traced).
+      spacing_m: scalar [m] (traced).
+      required_m: scalar [m] (traced).
       capacity: static number of sub-goal slots C.
 
     Returns:
@@ -208,8 +209,10 @@ def visible_subgoal(
         index: int scalar, the current sub-goal (traced).
       robot_xy: (2,) robot position [m] (traced).
       clearance_of: function of (..., 2) points [m] -> (...,) their clearance [m].
-      lookahead_m, required_m: scalars [m].
-      slots, points: static ints.
+      lookahead_m: scalar [m].
+      required_m: scalar [m].
+      slots: static int.
+      points: static int.
 
     Returns:
       int32 scalar, between ``index`` and ``count - 1``. Jit-able.

@@ -168,7 +168,8 @@ def corridor_control_points(waypoints_world, durations, box_lo_world, box_hi_wor
     Args:
       waypoints_world: (N+1, 2) float [m] (traced).
       durations: (N,) [s] (traced, not differentiated).
-      box_lo_world, box_hi_world: (N, 2) [m] per-segment boxes (traced).
+      box_lo_world: (N, 2) [m] per-segment boxes' lower corners (traced).
+      box_hi_world: (N, 2) [m] their upper corners (traced).
       config: static `TrajectoryConfig` (continuity, tolerances).
 
     Returns:
