@@ -13,6 +13,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DOTTED = re.compile(r"`(gapjax(?:\.\w+)+)")  # a code span that starts with a dotted name
+IN_CODE = re.compile(r"\b(gapjax(?:\.\w+)+)")  # a dotted name in a fenced code block
 
 
 def resolves(dotted: str) -> bool:
@@ -54,8 +55,11 @@ def _named():
             for name in DOTTED.findall(doc):
                 yield path.relative_to(ROOT), line, name
     for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        fenced = False
         for line, text in enumerate(page.read_text().splitlines(), 1):
-            for name in DOTTED.findall(text):
+            if text.startswith("```"):
+                fenced = not fenced
+            for name in (IN_CODE if fenced else DOTTED).findall(text):
                 yield page.relative_to(ROOT), line, name
 
 
