@@ -2,7 +2,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow lint bench docs clean
+.PHONY: demo test test-slow lint bench docs notebooks clean
 
 $(VENV)/bin/python:
 	python3 -m venv $(VENV)
@@ -37,6 +37,14 @@ bench: $(STAMP)
 	$(PY) sweeps/bench_default_path.py
 	$(PY) sweeps/bench_qp.py
 	$(PY) sweeps/bench_local.py
+	$(PY) sweeps/bench_episode.py
+	$(PY) sweeps/bench_sweep.py
+	$(PY) sweeps/bench_cli.py
+
+# The notebook studies at full size (minutes to hours), their figures into notebooks/out/;
+# the test suite runs each at its smoke size (tests/test_notebooks.py).
+notebooks: $(STAMP)
+	for notebook in notebooks/*.py; do $(PY) $$notebook || exit 1; done
 
 # The user's guide and the API reference (mkdocs.yml) into site/, warnings as errors; the test
 # suite builds it too (tests/test_docs.py).

@@ -1,10 +1,12 @@
-"""Smoke test of sweeps/bench_gapmap.py at its --quick size."""
+"""Smoke test of sweeps/bench_gapmap.py at its --quick size (make test-slow)."""
 
 import json
 
+import pytest
 from helpers import run_script
 
 
+@pytest.mark.slow  # a child process compiling the gap map and its peers (make test-slow)
 def test_bench_gapmap_quick_writes_json(tmp_path):
     printed = run_script("bench_gapmap", "--quick", "--out", str(tmp_path))
     saved = json.loads((tmp_path / "bench_gapmap.json").read_text())

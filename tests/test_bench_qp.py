@@ -1,4 +1,4 @@
-"""Smoke test of sweeps/bench_qp.py at its --quick size."""
+"""Smoke test of sweeps/bench_qp.py at its --quick size (make test-slow)."""
 
 import json
 
@@ -7,6 +7,7 @@ import pytest
 from helpers import run_script
 
 
+@pytest.mark.slow  # a child process fitting corridors with every solver (make test-slow)
 def test_bench_qp_quick(tmp_path):
     for peer in ("osqp", "clarabel", "piqp"):  # the [bench] extras
         pytest.importorskip(peer)

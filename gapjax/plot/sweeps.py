@@ -42,3 +42,24 @@ def summary_figure(summary: dict, path) -> pathlib.Path:
     path = pathlib.Path(path)
     save_figure(fig, path, dpi=120)
     return path
+
+
+def plot_heatmap(ax, values, row_labels, column_labels, title: str = "", fmt: str = "{:.2f}"):
+    """``values`` (R, C) as a coloured table on ``ax``, each cell written with ``fmt`` (NaN:
+    blank); rows and columns named by ``row_labels`` and ``column_labels``. Returns the
+    image (for a colour bar)."""
+    import numpy as np
+
+    values = np.asarray(values, float)
+    image = ax.imshow(np.ma.masked_invalid(values), cmap="viridis", aspect="auto")
+    low, high = image.get_clim()
+    bright = low + 0.6 * (high - low)  # viridis turns yellow above this: dark text there
+    ax.set_xticks(range(len(column_labels)), column_labels)
+    ax.set_yticks(range(len(row_labels)), row_labels)
+    for (r, c), value in np.ndenumerate(values):
+        if np.isfinite(value):
+            color = "k" if value > bright else "w"
+            ax.text(c, r, fmt.format(value), ha="center", va="center", color=color, fontsize=8)
+    if title:
+        ax.set_title(title)
+    return image
