@@ -8,6 +8,7 @@ nav:
   - Command line: command_line.md
   - Sweeps: sweeps.md
   - Tuning: tuning.md
+  - Notebook studies: notebooks.md
   - Readings of the paper: readings.md
   - Results: results.md
   - Known limits: limits.md
