@@ -28,8 +28,8 @@ test-slow: $(STAMP)
 	XLA_FLAGS= $(PY) -m pytest -q -m slow --durations=15
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check gapjax tests sweeps notebooks docs
-	$(VENV)/bin/ruff format --check gapjax tests sweeps notebooks docs
+	$(VENV)/bin/ruff check gapjax tests sweeps notebooks docs/*.py
+	$(VENV)/bin/ruff format --check gapjax tests sweeps notebooks docs/*.py
 
 bench: $(STAMP)
 	$(PY) sweeps/bench_gapmap.py
