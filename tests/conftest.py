@@ -7,7 +7,7 @@
   processes, uses the same folder: ``GAPJAX_JAX_CACHE``);
 * XLA's CPU backend at optimisation level 0 and with its older (non-MLIR) fusion emitters
   unless ``XLA_FLAGS`` is set (``make test-slow`` sets it empty): the same programs, compiled
-  in about 0.5x the CPU time (compiling is most of the suite's time; see docs/decisions.md).
+  in about 0.65x the CPU time (compiling is most of the suite's time; see docs/decisions.md).
 """
 
 import os
