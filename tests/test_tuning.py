@@ -96,7 +96,7 @@ def test_the_unit_box_maps_to_the_bounds_and_back(space):
         ParameterSpace.make({"gap": (0.0, 1.0)}, base)
 
 
-def test_population_evaluation_equals_single_episodes_with_distinct_weights(batch, space):
+def test_population_evaluation_equals_each_point_alone_with_distinct_weights(batch, space):
     units = np.array([[0.2, 0.5, 0.1], [0.7, 0.8, 0.9]])
     metrics = evaluate(space, units, batch)
     assert metrics.steps.shape == (2, 2)
