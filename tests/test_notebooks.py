@@ -1,7 +1,15 @@
 """Notebook studies run end to end (jupytext py:percent scripts executed as Python)."""
 
+import json
 import pathlib
 import runpy
+
+import pytest
+import yaml
+
+from gapjax.app.cli import main
+from gapjax.episode.weights_file import load_weights
+from gapjax.tuning import parse_tune_spec
 
 NOTEBOOKS = pathlib.Path(__file__).parent.parent / "notebooks"
 
@@ -40,13 +48,29 @@ def test_sweep_study_runs_at_smoke_size(tmp_path, monkeypatch):
     assert (tmp_path / "sweep_study.yaml").exists()  # the spec, for `gapjax sweep`
 
 
-def test_tuning_study_runs_at_smoke_size(tmp_path, monkeypatch):
-    namespace = _run_smoke("tuning_study.py", tmp_path, monkeypatch)
-    results = namespace["results"]
-    assert set(results) == {"adam", "random"}
-    for result in results.values():
-        assert result.episodes >= namespace["budget"] and result.curve[0].episodes == 0
-    names = [row[0] for row in namespace["rows"]]
-    assert names == ["default", "adam", "random"]
+def test_tuning_study_runs_at_smoke_size_and_gapjax_tune_runs_its_spec(tmp_path, monkeypatch):
+    """The tuning study at smoke size (it writes its smoke spec), then `gapjax tune` on that
+    spec: both compile the same programs, once (the sweep study before them in this file
+    compiles the scenario generator and the global half for these maps)."""
+    study = _run_smoke("tuning_study.py", tmp_path, monkeypatch)
+    assert set(study["results"]) == {"adam", "random"}
+    for result in study["results"].values():
+        assert result.episodes >= study["budget"] and result.curve[0].episodes == 0
+    assert [row[0] for row in study["rows"]] == ["default", "adam", "random"]
     for name in ("tuning_study.png", "tuning_study_committed.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+    spec, out = tmp_path / "tuning_study_smoke.yaml", tmp_path / "w.json"
+    argv = ["tune", str(spec), "--out", str(out), "--method", "random", "--budget", "2"]
+    assert main([*argv, "--quiet", "--no-cache"]) == 0  # plain jit: the study's programs
+    pipeline, weights = load_weights(out)
+    low, high = parse_tune_spec(yaml.safe_load(spec.read_text()), spec).bounds["velocity"]
+    assert pipeline == "gap" and low <= float(weights.velocity) <= high
+    curve = json.loads((tmp_path / "w.curve.json").read_text())
+    assert curve["method"] == "random" and curve["curve"][0]["episodes"] == 0
+    assert (tmp_path / "w.png").stat().st_size > 0
+    sweep = {"scenarios": [{"paper": [4]}], "weights_file": "w.json", "pipelines": ["gap"]}
+    from gapjax.sweep import parse_spec
+
+    spec = parse_spec(sweep, tmp_path / "sweep.yaml")
+    assert dict(spec.base_weights["gap"])["velocity"] == pytest.approx(float(weights.velocity))

@@ -1,14 +1,12 @@
-"""Tune specs (`gapjax.tuning.spec`) and `gapjax tune`."""
+"""Tune specs (`gapjax.tuning.spec`) and `gapjax tune`'s refusals (a tuning run of `gapjax
+tune`: tests/test_notebooks.py, on the tuning study's smoke spec)."""
 
 from __future__ import annotations
-
-import json
 
 import pytest
 import yaml
 
 from gapjax.app.cli import main
-from gapjax.episode.weights_file import load_weights
 from gapjax.sweep import SpecError
 from gapjax.tuning import parse_tune_spec
 
@@ -24,7 +22,7 @@ def _spec(tmp_path, **changes):
             "budget": 3,
             "batch": 1,
             "window_steps": 4,
-            "population": 1,  # one evaluation program: P = 1, as the validation
+            "population": 1,
         },
     }
     raw.update(changes)
@@ -53,20 +51,7 @@ def test_a_malformed_tune_spec_names_the_key(tmp_path, change, message):
         parse_tune_spec(raw, path)
 
 
-def test_gapjax_tune_writes_weights_that_run_and_sweep_read(tmp_path, capsys):
-    path, _ = _spec(tmp_path)
-    out = tmp_path / "w.json"
-    assert main(["tune", str(path), "--out", str(out), "--method", "random", "--quiet"]) == 0
-    pipeline, weights = load_weights(out)
-    assert pipeline == "gap" and 0.1 <= float(weights.velocity) <= 3.0
-    curve = json.loads((tmp_path / "w.curve.json").read_text())
-    assert curve["method"] == "random" and curve["curve"][0]["episodes"] == 0
-    assert (tmp_path / "w.png").stat().st_size > 0
-    sweep = {"scenarios": [{"paper": [4]}], "weights_file": "w.json", "pipelines": ["gap"]}
-    from gapjax.sweep import parse_spec
-
-    spec = parse_spec(sweep, tmp_path / "sweep.yaml")
-    assert dict(spec.base_weights["gap"])["velocity"] == pytest.approx(float(weights.velocity))
+def test_gapjax_tune_refuses_a_malformed_spec_and_writes_nothing(tmp_path, capsys):
     bad, _ = _spec(tmp_path, tune={"parameters": {"velocity": [0.1, 3.0]}, "windows": 0})
     assert main(["tune", str(bad), "--out", str(tmp_path / "x.json")]) == 2
     assert "tune: windows must be" in capsys.readouterr().err
