@@ -9,6 +9,7 @@ import yaml
 
 from gapjax.app.cli import main
 from gapjax.episode.weights_file import load_weights
+from gapjax.sweep import parse_spec
 from gapjax.tuning import parse_tune_spec
 
 NOTEBOOKS = pathlib.Path(__file__).parent.parent / "notebooks"
@@ -70,7 +71,5 @@ def test_tuning_study_runs_at_smoke_size_and_gapjax_tune_runs_its_spec(tmp_path,
     assert curve["method"] == "random" and curve["curve"][0]["episodes"] == 0
     assert (tmp_path / "w.png").stat().st_size > 0
     sweep = {"scenarios": [{"paper": [4]}], "weights_file": "w.json", "pipelines": ["gap"]}
-    from gapjax.sweep import parse_spec
-
     spec = parse_spec(sweep, tmp_path / "sweep.yaml")
     assert dict(spec.base_weights["gap"])["velocity"] == pytest.approx(float(weights.velocity))
