@@ -23,8 +23,8 @@ import pathlib
 import sys
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
+
+from gapjax.sweep import read_rows
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "sweeps" / "results"
@@ -47,10 +47,8 @@ def _json(name: str) -> dict:
 
 @functools.cache
 def _rows(folder: str) -> list[dict]:
-    """The rows of the sweep in ``sweeps/results/<folder>/`` (as `gapjax.sweep.read_rows`)."""
-    parts = sorted((RESULTS / folder / "rows").glob("part-*.parquet"))
-    table = pa.concat_tables([pq.read_table(p) for p in parts], promote_options="default")
-    return table.sort_by("row_id").to_pylist()
+    """The rows of the sweep in ``sweeps/results/<folder>/`` (`gapjax.sweep.read_rows`)."""
+    return read_rows(RESULTS / folder).to_pylist()
 
 
 def _group(summary: dict, pipeline: str) -> dict:

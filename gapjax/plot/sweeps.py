@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pathlib
 
+import numpy as np
+
 
 def _label(group: dict) -> str:
     point = " ".join(
@@ -48,8 +50,6 @@ def plot_heatmap(ax, values, row_labels, column_labels, title: str = "", fmt: st
     """``values`` (R, C) as a coloured table on ``ax``, each cell written with ``fmt`` (NaN:
     blank); rows and columns named by ``row_labels`` and ``column_labels``. Returns the
     image (for a colour bar)."""
-    import numpy as np
-
     values = np.asarray(values, float)
     image = ax.imshow(np.ma.masked_invalid(values), cmap="viridis", aspect="auto")
     low, high = image.get_clim()
