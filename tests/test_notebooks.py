@@ -4,6 +4,7 @@ import json
 import pathlib
 import runpy
 
+import numpy as np
 import pytest
 import yaml
 
@@ -35,6 +36,65 @@ def _run_smoke(name, tmp_path, monkeypatch):
     monkeypatch.setenv("GAPJAX_NOTEBOOK_SMOKE", "1")
     monkeypatch.setenv("GAPJAX_ROOT", str(NOTEBOOKS.parent))
     return runpy.run_path(str(NOTEBOOKS / name))
+
+
+def test_gap_maps_study_runs_at_smoke_size(tmp_path, monkeypatch):
+    namespace = _run_smoke("gap_maps_study.py", tmp_path, monkeypatch)
+    rows = {(row["map"], row["reading"]): row for row in namespace["rows"]}
+    assert set(rows) == {(m, r) for m in namespace["SMOKE_MAPS"] for r in ("literal", "passage")}
+    for (name, reading), row in rows.items():
+        gapmap, grid = namespace["gapmaps"][name, reading], namespace["grids"][name]
+        mask = np.asarray(gapmap.gap_mask)
+        assert row["gap cells"] == mask.sum() and not (mask & np.asarray(grid.occupied)).any()
+        assert row["min width [m]"] <= row["median width [m]"] <= row["widest allowed [m]"]
+    for name in ("alternating_gaps[0]", "shifting_gaps[0]"):  # one door in one wall
+        occupied = np.asarray(namespace["grids"][name].occupied)
+        wall_columns = np.flatnonzero(occupied.any(axis=0))
+        for reading in ("literal", "passage"):
+            gapmap = namespace["gapmaps"][name, reading]
+            assert int(gapmap.region_count) == 1
+            columns = np.flatnonzero(np.asarray(gapmap.gap_mask).any(axis=0))
+            assert set(columns) <= set(wall_columns)  # the door lies in the wall
+    # scattered obstacles: the literal reading floods rooms, the passage one keeps to doors
+    room = ("room-32-32-4", "literal"), ("room-32-32-4", "passage")
+    assert rows[room[0]]["gap cells"] > rows[room[1]]["gap cells"]
+    assert rows[room[0]]["regions"] < rows[room[1]]["regions"]
+    assert (tmp_path / "gap_maps_study.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_trajectory_qp_study_runs_at_smoke_size(tmp_path, monkeypatch):
+    namespace = _run_smoke("trajectory_qp_study.py", tmp_path, monkeypatch)
+    rows, names = namespace["rows"], list(namespace["waypoints"])
+    assert len(names) == 2
+    for name in names:
+        default = rows[name, "corridor (hermite, proxsuite)"]
+        assert default["status"] == "OK" and default["min clearance [cells]"] > 0
+        for variant in namespace["VARIANTS"]:
+            assert rows[name, variant]["jerk [m^2/s^5]"] >= 0
+            assert rows[name, variant]["duration [s]"] == pytest.approx(default["duration [s]"])
+    assert namespace["agreement"] < 1e-3  # the two forms and the two interfaces: one minimiser
+    assert (tmp_path / "trajectory_qp_study.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_hybrid_study_runs_at_smoke_size(tmp_path, monkeypatch):
+    namespace = _run_smoke("hybrid_study.py", tmp_path, monkeypatch)
+    rows = namespace["rows"]
+    pipelines = {row["pipeline"] for row in rows}
+    assert [line[0] for line in namespace["lines"]] == sorted(pipelines)
+    for line, group in zip(namespace["lines"], namespace["summary"]["groups"], strict=True):
+        assert line[1] == sum(row["pipeline"] == line[0] for row in rows)
+        low, high = group["success_ci95"]
+        assert low <= group["success_rate"] <= high
+    assert set(namespace["runs"]) == {
+        (f"paper {n}", p) for n in (3, 4) for p in ("gap", "conventional")
+    }
+    for pipeline, row, _scenario, prepared, episode in namespace["shown"]:
+        assert not row["success"] and pipeline in namespace["SHOWN_PIPELINES"]
+        assert int(episode.metrics.steps) <= namespace["STATIC"]["max_steps"]
+        cells = np.asarray(prepared.plan.waypoints_ij())
+        assert tuple(cells[0]) == (row["start_y"], row["start_x"])  # the committed case drawn again
+        assert tuple(cells[-1]) == (row["goal_y"], row["goal_x"])
+    assert (tmp_path / "hybrid_study_trajectories.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_sweep_study_runs_at_smoke_size(tmp_path, monkeypatch):

@@ -72,6 +72,20 @@ def test_jerk_cost_of_trajectory_matches_quadrature():
     assert np.isclose(float(tj.jerk_cost(traj)), total, rtol=1e-10)
 
 
+def test_jerk_cost_in_float32_far_from_the_origin_matches_float64():
+    """Waypoints 20 m from the origin, short and long pieces: the float32 cost is >= 0 and
+    equals the float64 quadratic form c' Q c / T^5 (that form, evaluated in float32, is
+    0.3% off here and negative on the notebooks' corridor fits)."""
+    durations = jnp.array([0.1, 0.7, 3.0, 0.2])
+    traj = tj.min_jerk_banded(random_waypoints(3, 4) + 20.0, durations)
+    c64, t64 = np.asarray(traj.control_points), np.asarray(traj.durations)
+    reference = np.einsum("nid,ij,njd->n", c64, tj.jerk_cost_matrix(), c64) / t64**5
+    single = tj.Trajectory(jnp.asarray(c64, jnp.float32), jnp.asarray(t64, jnp.float32))
+    value = tj.jerk_cost(single)
+    assert value.dtype == jnp.float32 and float(value) >= 0
+    assert np.isclose(float(value), reference.sum(), rtol=1e-4)
+
+
 def test_evaluate_matches_bpoly():
     traj = tj.min_jerk_banded(random_waypoints(3, 5), jnp.array([1.0, 0.5, 1.5, 0.8, 1.1]))
     ref = bpoly(traj)

@@ -105,9 +105,27 @@ def hermite_to_bernstein(duration) -> jax.Array:
     return jnp.stack([jnp.stack(r) for r in rows])
 
 
+@functools.cache
+def jerk_gram_matrix() -> np.ndarray:
+    """(3, 3) PSD Gram matrix of the degree-2 Bernstein basis, the basis of the jerk:
+    ``d^3 p / ds^3 = 60 sum_i (third difference of c)_i b_{i,2}(s)``."""
+    i = np.arange(3)
+    comb = np.array([math.comb(2, k) for k in i], dtype=float)
+    pair = np.array([[math.comb(4, a + b) for b in i] for a in i], dtype=float)
+    return frozen(np.outer(comb, comb) / (5 * pair))
+
+
 @jax.jit
 def jerk_cost(traj: Trajectory) -> jax.Array:
-    """Exact integral of squared jerk over the whole trajectory, both axes (Eq 19)."""
-    q = jnp.asarray(jerk_cost_matrix(), dtype=traj.control_points.dtype)
-    per_segment = jnp.einsum("nid,ij,njd->n", traj.control_points, q, traj.control_points)
-    return jnp.sum(per_segment / traj.durations**5)
+    """Exact integral of squared jerk over the whole trajectory, both axes (Eq 19).
+
+    Computed from the control points' third differences (the jerk's own Bernstein
+    coefficients, ``3600 T^-5 d' G2 d`` per segment and axis): the same value as
+    ``c' Q c / T^5`` (`jerk_cost_matrix`), but free of the cancellation that quadratic form
+    suffers in float32 at world coordinates of metres, so it stays >= 0 in any precision.
+    """
+    c = traj.control_points
+    third = c[:, 3:] - 3 * c[:, 2:-1] + 3 * c[:, 1:-2] - c[:, :-3]  # (N, 3, 2)
+    gram = jnp.asarray(jerk_gram_matrix(), dtype=c.dtype)
+    per_segment = jnp.einsum("nid,ij,njd->n", third, gram, third)
+    return jnp.sum(3600.0 * per_segment / traj.durations**5)
