@@ -17,9 +17,12 @@ demo: $(STAMP)
 
 # Three test processes (pytest-xdist; measured faster than two on this 2-core machine), each
 # running whole files (tests of one file share compiled programs), the slowest 15 tests
-# listed, the wall time printed.
+# listed, the wall time printed. Bytecode is written (under .venv/pycache, not beside the
+# sources) whatever PYTHONDONTWRITEBYTECODE says: the first process compiles a module, the
+# other test processes and their children read it.
 test: $(STAMP) lint
 	@start=$$(date +%s); \
+	env -u PYTHONDONTWRITEBYTECODE PYTHONPYCACHEPREFIX=$(CURDIR)/$(VENV)/pycache \
 	$(PY) -m pytest -q -n 3 --dist loadfile --durations=15; status=$$?; \
 	echo "make test: pytest took $$(( $$(date +%s) - start )) s of wall time"; exit $$status
 

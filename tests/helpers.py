@@ -50,9 +50,11 @@ TESTS = pathlib.Path(__file__).resolve().parent
 SWEEPS = TESTS.parent / "sweeps"
 
 
-# XLA's flags for a child process that checks gradients against finite differences: level 0
-# with XLA's default (MLIR) fusion emitters, not the suite's older ones (conftest.py)
-DEFAULT_EMITTERS = "--xla_backend_optimization_level=0"
+# Compiler options (``jax.jit(f).lower(...).compile(DEFAULT_EMITTERS)``) for a program whose
+# gradient is checked against finite differences: XLA's default (MLIR) fusion emitters, not
+# the suite's older ones (conftest.py), which compile the tuning window's gradient 0.05-0.5%
+# off its central differences
+DEFAULT_EMITTERS = {"xla_cpu_use_fusion_emitters": True}
 X64 = "import jax; jax.config.update('jax_enable_x64', True); "  # before a test module's import
 
 

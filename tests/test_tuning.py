@@ -8,13 +8,11 @@ a whole file: ``--dist loadfile`` in the Makefile).
 
 from __future__ import annotations
 
-import pickle
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import DEFAULT_EMITTERS, X64, run_python
+from helpers import DEFAULT_EMITTERS
 
 from gapjax.episode import EpisodeConfig, pipeline_weights, prepare_episode, run_episode
 from gapjax.local import DWAConfig, DWAWeights, Temperatures, make_discs
@@ -107,37 +105,31 @@ def test_population_evaluation_equals_each_point_alone_with_distinct_weights(bat
     assert not np.allclose(np.asarray(metrics.path_length_m[0]), metrics.path_length_m[1])
 
 
-def window_gradient_check(path):
-    """Float64, two 6-step windows from the hard rollout's states (pickled at ``path`` with
-    the batch), three random directions."""
-    with open(path, "rb") as file:
-        batch, carries = pickle.load(file)
-    space = _space()
+def test_window_loss_gradient_matches_central_differences(batch, space):
+    """Float64, two 6-step windows from the hard rollout's states, three random directions.
+    The window loss is compiled with XLA's default fusion emitters (`DEFAULT_EMITTERS`):
+    the suite's older ones compile this gradient 0.05-0.5% off the central differences,
+    which the default emitters (and the production flags) match to 1e-8."""
     unit = _start(space)
-    args = (batch, carries, WINDOWS, WARM, LossWeights.default())
-    loss, gradient, ran = window_loss(space, unit, *args)
+    _, carries = hard_starts(space, unit, batch, WINDOWS)
+    args = (batch.worlds, batch.references, carries, WARM, LossWeights.default())
+    static = (batch.config, WINDOWS)
+    lowered = batch_module._window_loss.lower(space, jnp.asarray(unit), *args, *static)
+    compiled = lowered.compile(DEFAULT_EMITTERS)
+    loss, gradient, ran = compiled(jnp.asarray(unit), *args)
+    assert float(loss) == pytest.approx(
+        float(window_loss(space, unit, batch, carries, WINDOWS, *args[3:])[0])
+    )
     assert int(ran) > 0 and np.all(np.isfinite(np.asarray(gradient)))
     rng = np.random.default_rng(1)
     for _ in range(3):
         direction = rng.normal(size=space.size)
         h = 1e-6
-        up = float(window_loss(space, unit + h * direction, *args)[0])
-        down = float(window_loss(space, unit - h * direction, *args)[0])
+        up = float(compiled(jnp.asarray(unit + h * direction), *args)[0])
+        down = float(compiled(jnp.asarray(unit - h * direction), *args)[0])
         fd = (up - down) / (2 * h)
         assert float(np.asarray(gradient) @ direction) == pytest.approx(fd, rel=1e-4, abs=1e-9)
     assert np.abs(np.asarray(gradient)).max() > 1e-4  # the weights move the loss
-
-
-def test_window_loss_gradient_matches_central_differences(batch, space, tmp_path):
-    # In a child process with XLA's default fusion emitters: the suite's older emitters
-    # (conftest.py) compile this gradient 0.1-0.2% off the central differences, which the
-    # default emitters (and the production flags) match to 1e-8. This process runs the hard
-    # rollouts; the child compiles only the window loss.
-    _, carries = hard_starts(space, _start(space), batch, WINDOWS)
-    path = tmp_path / "windows.pickle"
-    path.write_bytes(pickle.dumps(jax.device_get((batch, carries))))
-    code = f"import test_tuning; test_tuning.window_gradient_check({str(path)!r})"
-    run_python(X64 + code, xla_flags=DEFAULT_EMITTERS)
 
 
 def test_a_soft_episode_gives_finite_gradients_at_the_temperature_floor(batch):
