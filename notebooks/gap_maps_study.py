@@ -173,7 +173,7 @@ fig, axes = plt.subplots(len(names), 2, figsize=(9, 4.5 * len(names)), squeeze=F
 for row, name in enumerate(names):
     for column, reading in enumerate(READINGS):
         ax = axes[row, column]
-        plot_gap_map(ax, grids[name].occupied, gapmaps[name, reading], annotate=False)
+        plot_gap_map(ax, grids[name], gapmaps[name, reading], annotate=False)
         count = int(gapmaps[name, reading].region_count)
         ax.set_title(f"{name}: {reading} ({count} regions)", fontsize=9)
         ax.set_xticks([])

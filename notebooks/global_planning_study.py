@@ -32,7 +32,7 @@ from tabulate import tabulate  # noqa: E402
 import gapjax  # noqa: E402
 from gapjax.app import global_plan_row  # noqa: E402
 from gapjax.plot.gaps import plot_gap_map  # noqa: E402
-from gapjax.plot.grid import plot_grid  # noqa: E402
+from gapjax.plot.grid import cells_xy  # noqa: E402
 
 OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))
 OUT.mkdir(parents=True, exist_ok=True)
@@ -95,13 +95,18 @@ for number in (1, 2, 3, 4):
 fig, axes = plt.subplots(2, 2, figsize=(10, 10))
 for ax, number in zip(axes.ravel(), (1, 2, 3, 4), strict=True):
     scenario = gapjax.paper_scenario(number)
-    occupied = scenario.grid.occupied
-    plot_grid(ax, occupied, scenario.start_ij, scenario.goal_ij, title=f"scenario {number}")
-    plot_gap_map(ax, occupied, plans[number, "gap"].gapmap, annotate=False, arrows=False)
+    grid = scenario.grid
+    plot_gap_map(ax, grid, plans[number, "gap"].gapmap, annotate=False, arrows=False)
+    for cell, marker, color in (
+        (scenario.start_ij, "o", "tab:green"),
+        (scenario.goal_ij, "*", "tab:red"),
+    ):
+        ax.plot(*cells_xy(grid, cell), marker, color=color, ms=9)
+    ax.set_title(f"scenario {number}")
     for pipeline, color in (("conventional", "tab:blue"), ("gap", "tab:orange")):
-        waypoints = plans[number, pipeline].waypoints_ij()
-        ax.plot(waypoints[:, 1], waypoints[:, 0], "o-", color=color, ms=3, label=pipeline)
-    ax.legend(loc="lower left", fontsize=7)
+        waypoints = cells_xy(grid, plans[number, pipeline].waypoints_ij())
+        ax.plot(waypoints[:, 0], waypoints[:, 1], "o-", color=color, ms=3, label=pipeline)
+    ax.legend(loc="best", fontsize=7)
 fig.tight_layout()
 figure = OUT / "global_planning_study.png"
 fig.savefig(figure, dpi=100)

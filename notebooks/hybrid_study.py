@@ -45,6 +45,7 @@ from gapjax import sweep  # noqa: E402
 from gapjax.episode import pipeline_weights  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
 from gapjax.plot.episode import plot_episode  # noqa: E402
+from gapjax.plot.sweeps import plot_intervals  # noqa: E402
 from gapjax.sweep.spec import episode_config  # noqa: E402
 from gapjax.sweep.summary import summarize  # noqa: E402
 
@@ -108,6 +109,17 @@ for group in summary["groups"]:
 headers = ["pipeline", "episodes", "success [95%]", "statuses", "motion s", "path m"]
 headers += ["mean curvature 1/m", "min clearance m"]
 print(tabulate(lines, headers=headers, floatfmt=".3g"))
+fig, ax = plt.subplots(figsize=(7, 0.5 + 0.35 * len(summary["groups"])))
+plot_intervals(
+    ax,
+    [g["pipeline"] for g in summary["groups"]],
+    [g["success_rate"] for g in summary["groups"]],
+    [g["success_ci95"] for g in summary["groups"]],
+    "success (95% bootstrap interval)",
+)
+fig.tight_layout()
+fig.savefig(OUT / "hybrid_study_success.png", dpi=90)
+plt.close(fig)
 print(f"rows written by gapjax {summary['provenance']['gapjax_version']} on")
 print(f"{summary['provenance']['cpu']} at commit {summary['provenance']['git_commit']}")
 

@@ -51,7 +51,6 @@ from tabulate import tabulate  # noqa: E402
 
 import gapjax  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
-from gapjax.plot.grid import plot_grid  # noqa: E402
 from gapjax.plot.trajectory import plot_trajectory  # noqa: E402
 from gapjax.trajectory import jerk_cost, sample_times  # noqa: E402
 
@@ -204,7 +203,6 @@ name = "paper 4" if "paper 4" in waypoints else next(iter(waypoints))
 grid = scenarios[name].grid
 cut_mps = DEFAULT.curvature_min_speed * DEFAULT.v_max
 fig, (left, right) = plt.subplots(1, 2, figsize=(12, 5))
-plot_grid(left, grid.occupied, scenarios[name].start_ij, scenarios[name].goal_ij)
 plot_trajectory(left, results[name, "corridor (hermite, proxsuite)"], grid, waypoints[name])
 left.set_title(f"{name}: default fit and its corridor")
 for variant in ("corridor (hermite, proxsuite)", "no corridor (banded)"):

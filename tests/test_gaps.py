@@ -15,6 +15,7 @@ from scipy import ndimage
 
 from gapjax.core import Status, label_components, label_disjoint
 from gapjax.gaps import BORDER_LABEL, GapConfig, gap_map, obstacle_labels, regions_to_records
+from gapjax.maps.grid import cell_to_world, make_grid
 from gapjax.maps.loaders import load_map
 from gapjax.testing import oracle_gap_map, scipy_gap_map
 from gapjax.testing.data import MPD_FILES, mpd_crops
@@ -489,7 +490,10 @@ def test_plot_gap_map_draws_regions():
     occ = _two_blocks(3)
     g = gap_map(occ, _cfg())
     fig, ax = plt.subplots()
-    plot_gap_map(ax, occ, g)
+    grid = make_grid(occ, 0.25)
+    plot_gap_map(ax, grid, g)
     assert len(ax.images) == 1 and len(ax.texts) == 1
-    np.testing.assert_allclose(ax.lines[0].get_xydata(), [[7.0, 5.0]])  # the middle point
+    middle = np.asarray(cell_to_world(grid, np.array([5.0, 7.0])))  # the middle point, metres
+    np.testing.assert_allclose(ax.lines[0].get_xydata(), [middle])
+    assert ax.get_xlim() == (0.0, occ.shape[1] * 0.25)
     plt.close(fig)

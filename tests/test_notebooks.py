@@ -94,7 +94,8 @@ def test_hybrid_study_runs_at_smoke_size(tmp_path, monkeypatch):
         cells = np.asarray(prepared.plan.waypoints_ij())
         assert tuple(cells[0]) == (row["start_y"], row["start_x"])  # the committed case drawn again
         assert tuple(cells[-1]) == (row["goal_y"], row["goal_x"])
-    assert (tmp_path / "hybrid_study_trajectories.png").read_bytes()[:4] == b"\x89PNG"
+    for name in ("trajectories", "success"):
+        assert (tmp_path / f"hybrid_study_{name}.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_sweep_study_runs_at_smoke_size(tmp_path, monkeypatch):

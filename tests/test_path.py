@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gapjax.core import Status
-from gapjax.maps import inflate
+from gapjax.maps import inflate, make_grid
 from gapjax.path import (
     PruneConfig,
     gap_points,
@@ -269,7 +269,7 @@ def test_plot_global_plan(tmp_path):
     result = plan(occ, (5, 1), (5, 9), AStarConfig(), AStarWeights.classical())
     pruned = simplify_line_of_sight(occ, result.path_ij, result.path_len)
     ax = plot_global_plan(
-        occ,
+        make_grid(occ, 0.5),
         result.path_ij,
         result.path_len,
         pruned.waypoints_ij,
@@ -280,3 +280,5 @@ def test_plot_global_plan(tmp_path):
     ax.figure.savefig(tmp_path / "plan.png")
     assert (tmp_path / "plan.png").stat().st_size > 0
     assert len(ax.lines) == 2
+    start = ax.lines[0].get_xydata()[0]  # metres: column 1, row 5 of ten at 0.5 m
+    np.testing.assert_allclose(start, [(1 + 0.5) * 0.5, (10 - 1 - 5 + 0.5) * 0.5])

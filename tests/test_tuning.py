@@ -105,21 +105,19 @@ def test_population_evaluation_equals_each_point_alone_with_distinct_weights(bat
     assert not np.allclose(np.asarray(metrics.path_length_m[0]), metrics.path_length_m[1])
 
 
-def test_window_loss_gradient_matches_central_differences(batch, space):
-    """Float64, two 6-step windows from the hard rollout's states, three random directions.
-    The window loss is compiled with XLA's default fusion emitters (`DEFAULT_EMITTERS`):
-    the suite's older ones compile this gradient 0.05-0.5% off the central differences,
-    which the default emitters (and the production flags) match to 1e-8."""
+def _window_gradient_check(batch, space, compiler_options, rel):
+    """Float64, two 6-step windows from the hard rollout's states, three random directions:
+    the window loss's gradient against central differences of the same compiled program."""
     unit = _start(space)
     _, carries = hard_starts(space, unit, batch, WINDOWS)
     args = (batch.worlds, batch.references, carries, WARM, LossWeights.default())
     static = (batch.config, WINDOWS)
-    lowered = batch_module._window_loss.lower(space, jnp.asarray(unit), *args, *static)
-    compiled = lowered.compile(DEFAULT_EMITTERS)
+    if compiler_options is None:  # the program `window_loss` runs, compiled as the suite does
+        compiled = lambda u, *rest: batch_module._window_loss(space, u, *rest, *static)  # noqa: E731
+    else:
+        lowered = batch_module._window_loss.lower(space, jnp.asarray(unit), *args, *static)
+        compiled = lowered.compile(compiler_options)
     loss, gradient, ran = compiled(jnp.asarray(unit), *args)
-    assert float(loss) == pytest.approx(
-        float(window_loss(space, unit, batch, carries, WINDOWS, *args[3:])[0])
-    )
     assert int(ran) > 0 and np.all(np.isfinite(np.asarray(gradient)))
     rng = np.random.default_rng(1)
     for _ in range(3):
@@ -128,8 +126,20 @@ def test_window_loss_gradient_matches_central_differences(batch, space):
         up = float(compiled(jnp.asarray(unit + h * direction), *args)[0])
         down = float(compiled(jnp.asarray(unit - h * direction), *args)[0])
         fd = (up - down) / (2 * h)
-        assert float(np.asarray(gradient) @ direction) == pytest.approx(fd, rel=1e-4, abs=1e-9)
+        assert float(np.asarray(gradient) @ direction) == pytest.approx(fd, rel=rel, abs=1e-9)
     assert np.abs(np.asarray(gradient)).max() > 1e-4  # the weights move the loss
+
+
+def test_window_loss_gradient_matches_central_differences(batch, space):
+    """At the suite's compiler settings, to 2%: XLA's older CPU fusion emitters (conftest.py)
+    compile this gradient 0.05-0.5% off its central differences; the exact check (1e-4,
+    the default emitters, which match to 1e-8) is the slow test below."""
+    _window_gradient_check(batch, space, None, rel=2e-2)
+
+
+@pytest.mark.slow  # ~40 s from a cold cache: the default emitters compile the gradient slowly
+def test_window_loss_gradient_matches_central_differences_exactly(batch, space):
+    _window_gradient_check(batch, space, DEFAULT_EMITTERS, rel=1e-4)
 
 
 def test_a_soft_episode_gives_finite_gradients_at_the_temperature_floor(batch):

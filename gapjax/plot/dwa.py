@@ -1,4 +1,5 @@
-"""Figure of one DWA step: the sample fan coloured by score, the chosen arc, the sub-goal."""
+"""Figure of one DWA step: the sample fan coloured by score, the chosen arc, the sub-goal, in
+world metres (`gapjax.plot.grid`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ MAX_ARCS = 600  # arcs drawn at most (an even subset of the samples)
 
 
 def plot_dwa_step(ax, grid, report, subgoal_xy, chosen: int | None, title: str | None = None):
-    """Draws the map (cells, x = column, y = row) and the step's arcs on ``ax``.
+    """Draws the map and the step's arcs (metres, x right, y up) on ``ax``.
 
     Args:
       ax: a matplotlib Axes.
@@ -24,10 +25,9 @@ def plot_dwa_step(ax, grid, report, subgoal_xy, chosen: int | None, title: str |
     from matplotlib.collections import LineCollection
 
     from gapjax.local import arc_table
-    from gapjax.maps.grid import world_to_cell_float
-    from gapjax.plot.grid import plot_grid
+    from gapjax.plot.grid import map_extent, plot_grid
 
-    plot_grid(ax, np.asarray(grid.occupied), title=title)
+    plot_grid(ax, grid, title=title)
     state, scored, config = report.state, report.scored, report.config
     steps = (config.step_s, config.horizon_steps, config.arc)
     table = arc_table(state.yaw, scored.samples.w_table, *steps)
@@ -37,26 +37,26 @@ def plot_dwa_step(ax, grid, report, subgoal_xy, chosen: int | None, title: str |
     points = np.concatenate(
         [np.broadcast_to(start, (len(v), 1, 2)), start + v[:, None, None] * unit], 1
     )
-    cells = world_to_cell_float(grid, points)[..., ::-1]  # (K, T + 1, 2) as (x = col, y = row)
+    arcs = np.asarray(points, float)  # (K, T + 1, 2) world x, y [m]
     ok = np.asarray(scored.admissible)
     score = np.asarray(scored.score, float)
     keep = np.unique(np.linspace(0, len(v) - 1, min(len(v), MAX_ARCS)).round().astype(int))
     shown = keep[ok[keep]]
     if len(shown):
-        lines = LineCollection(cells[shown], array=score[shown], cmap="viridis", lw=0.8)
+        lines = LineCollection(arcs[shown], array=score[shown], cmap="viridis", lw=0.8)
         ax.add_collection(lines)
         ax.figure.colorbar(lines, ax=ax, label="score")
     blocked = keep[~ok[keep]]
     if len(blocked):
-        ax.add_collection(LineCollection(cells[blocked], colors="0.7", lw=0.4))
+        ax.add_collection(LineCollection(arcs[blocked], colors="0.7", lw=0.4))
     if chosen is not None:
-        ax.plot(*cells[chosen].T, "-", color="tab:red", lw=2.5, label="chosen")
-    goal = world_to_cell_float(grid, np.asarray(subgoal_xy, float))
-    ax.plot(goal[1], goal[0], "*", color="tab:red", ms=12, label="sub-goal")
-    margin = max(8.0, 2.0 / float(grid.resolution))  # zoom on the fan: 8 cells or 2 m around
-    low, high = cells.reshape(-1, 2).min(0) - margin, cells.reshape(-1, 2).max(0) + margin
-    height, width = np.asarray(grid.occupied).shape
-    ax.set_xlim(max(low[0], -0.5), min(high[0], width - 0.5))
-    ax.set_ylim(min(high[1], height - 0.5), max(low[1], -0.5))
+        ax.plot(*arcs[chosen].T, "-", color="tab:red", lw=2.5, label="chosen")
+    goal = np.asarray(subgoal_xy, float)
+    ax.plot(goal[0], goal[1], "*", color="tab:red", ms=12, label="sub-goal")
+    margin = max(8.0 * float(grid.resolution), 2.0)  # zoom on the fan: 8 cells or 2 m around
+    low, high = arcs.reshape(-1, 2).min(0) - margin, arcs.reshape(-1, 2).max(0) + margin
+    left, right, bottom, top = map_extent(grid)
+    ax.set_xlim(max(low[0], left), min(high[0], right))
+    ax.set_ylim(max(low[1], bottom), min(high[1], top))
     ax.legend(loc="lower left", fontsize=7)
     return ax

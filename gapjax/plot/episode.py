@@ -1,28 +1,28 @@
 """Figures of closed-loop episodes: map, gaps, global path, reference, sub-goals, driven path,
-moving discs; and an animation of one episode. Cell coordinates (x = column, y = row, row 0
-at the top)."""
+moving discs; and an animation of one episode. World metres (x right, y up,
+`gapjax.plot.grid`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from gapjax.maps.grid import world_to_cell_float
 from gapjax.plot.gaps import plot_gap_map
-from gapjax.plot.grid import plot_grid
+from gapjax.plot.grid import cells_xy, plot_grid
 
 
-def _cells(grid, world_xy) -> np.ndarray:
-    """(N, 2) (row, col) float cell coordinates of world points [m]."""
-    return np.asarray(world_to_cell_float(grid, np.asarray(world_xy, float)))
+def _xy(points) -> np.ndarray:
+    return np.asarray(points, dtype=float)
 
 
 def plot_map(ax, grid, reference, gapmap=None):
     """The map with the reference's start and goal, and the gap regions of ``gapmap``."""
-    start = _cells(grid, np.asarray(reference.start_xy)[None])[0]
-    goal = _cells(grid, np.asarray(reference.goal_xy)[None])[0]
-    plot_grid(ax, grid.occupied, start, goal)
     if gapmap is not None:
-        plot_gap_map(ax, grid.occupied, gapmap, annotate=False, arrows=False)
+        plot_gap_map(ax, grid, gapmap, annotate=False, arrows=False)
+    else:
+        plot_grid(ax, grid)
+    start, goal = _xy(reference.start_xy), _xy(reference.goal_xy)
+    ax.plot(*start, "o", color="tab:green", ms=8, label="start")
+    ax.plot(*goal, "*", color="tab:red", ms=12, label="goal")
 
 
 def plot_episode(ax, grid, prepared, episode, label: str, color: str, draw_map: bool = True):
@@ -33,32 +33,30 @@ def plot_episode(ax, grid, prepared, episode, label: str, color: str, draw_map: 
         plot_map(ax, grid, reference, prepared.plan.gapmap)
     waypoints = prepared.plan.waypoints_ij()
     if len(waypoints):
-        ax.plot(waypoints[:, 1], waypoints[:, 0], "o", color=color, ms=3, alpha=0.6)
-    path = _cells(grid, reference.path_xy)
-    ax.plot(path[:, 1], path[:, 0], ":", color=color, lw=1.2, label=f"{label}: reference")
+        way = cells_xy(grid, waypoints)
+        ax.plot(way[:, 0], way[:, 1], "o", color=color, ms=3, alpha=0.6)
+    path = _xy(reference.path_xy)
+    ax.plot(path[:, 0], path[:, 1], ":", color=color, lw=1.2, label=f"{label}: reference")
     count = int(reference.subgoal_count)
-    subgoals = _cells(grid, np.asarray(reference.subgoals_xy)[:count])
-    ax.plot(subgoals[:, 1], subgoals[:, 0], "x", color=color, ms=5, label=f"{label}: sub-goals")
+    subgoals = _xy(reference.subgoals_xy)[:count]
+    ax.plot(subgoals[:, 0], subgoals[:, 1], "x", color=color, ms=5, label=f"{label}: sub-goals")
     steps = int(episode.metrics.steps)
-    driven = np.concatenate(
-        [[np.asarray(reference.start_xy)], np.asarray(episode.trace.xy)[:steps]]
-    )
-    driven = _cells(grid, driven)
-    ax.plot(driven[:, 1], driven[:, 0], "-", color=color, lw=2, label=f"{label}: driven")
-    plot_discs(ax, grid, prepared.world, steps * prepared.config.robot.dt)
+    driven = np.concatenate([[_xy(reference.start_xy)], _xy(episode.trace.xy)[:steps]])
+    ax.plot(driven[:, 0], driven[:, 1], "-", color=color, lw=2, label=f"{label}: driven")
+    plot_discs(ax, prepared.world, steps * prepared.config.robot.dt)
     return ax
 
 
-def _disc_circles(grid, world, time_s):
-    """(centres (D, 2) row, col; radii (D,) cells) of the world's real discs at ``time_s``."""
+def _disc_circles(world, time_s):
+    """(centres (D, 2) [m], radii (D,) [m]) of the world's real discs at ``time_s``."""
     from gapjax.local.discs import disc_centers
 
     real = np.isfinite(np.asarray(world.discs.radius_m))
-    centres = _cells(grid, np.asarray(disc_centers(world.discs, time_s))[real])
-    return centres, np.asarray(world.discs.radius_m)[real] / float(grid.resolution)
+    centres = _xy(disc_centers(world.discs, time_s))[real]
+    return centres, np.asarray(world.discs.radius_m)[real]
 
 
-def plot_discs(ax, grid, world, time_s: float):
+def plot_discs(ax, world, time_s: float):
     """The world's moving discs (if any): each one's segment, dashed, and the disc where it is
     at ``time_s``."""
     import matplotlib.pyplot as plt
@@ -66,13 +64,11 @@ def plot_discs(ax, grid, world, time_s: float):
     if world.discs is None:
         return
     real = np.isfinite(np.asarray(world.discs.radius_m))
-    ends = [
-        _cells(grid, np.asarray(end)[real]) for end in (world.discs.start_xy, world.discs.end_xy)
-    ]
-    for (r0, c0), (r1, c1) in zip(*ends, strict=True):
-        ax.plot([c0, c1], [r0, r1], "--", color="tab:red", lw=1, alpha=0.7)
-    for (row, col), radius in zip(*_disc_circles(grid, world, time_s), strict=True):
-        ax.add_patch(plt.Circle((col, row), radius, color="tab:red", alpha=0.35))
+    starts, ends = (_xy(end)[real] for end in (world.discs.start_xy, world.discs.end_xy))
+    for (x0, y0), (x1, y1) in zip(starts, ends, strict=True):
+        ax.plot([x0, x1], [y0, y1], "--", color="tab:red", lw=1, alpha=0.7)
+    for centre, radius in zip(*_disc_circles(world, time_s), strict=True):
+        ax.add_patch(plt.Circle(centre, radius, color="tab:red", alpha=0.35))
 
 
 def episode_figure(grid, runs: dict, title: str | None = None):
@@ -111,32 +107,29 @@ def save_animation(grid, prepared, episode, path, robot_radius_m: float, frames:
     fig, ax = plt.subplots(figsize=(6, 6))
     plot_episode(ax, grid, prepared, episode, "episode", "tab:blue")
     steps = max(1, int(episode.metrics.steps))
-    xy = _cells(grid, np.asarray(episode.trace.xy)[:steps])
+    xy = _xy(episode.trace.xy)[:steps]
     yaw = np.asarray(episode.trace.yaw)[:steps]
-    radius = robot_radius_m / float(grid.resolution)
-    disc = plt.Circle((xy[0, 1], xy[0, 0]), radius, color="tab:red", alpha=0.6)
+    disc = plt.Circle(xy[0], robot_radius_m, color="tab:red", alpha=0.6)
     ax.add_patch(disc)
     (heading,) = ax.plot([], [], "-", color="black", lw=1.5)
     moving = []
     if prepared.world.discs is not None:
-        centres, radii = _disc_circles(grid, prepared.world, 0.0)
+        centres, radii = _disc_circles(prepared.world, 0.0)
         moving = [
-            ax.add_patch(plt.Circle((c, r), rad, color="tab:red"))
-            for (r, c), rad in zip(centres, radii, strict=True)
+            ax.add_patch(plt.Circle(c, r, color="tab:red"))
+            for c, r in zip(centres, radii, strict=True)
         ]
     dt = prepared.config.robot.dt
 
     def draw(k):
-        row, col = xy[k]
-        disc.center = (col, row)
+        x, y = xy[k]
+        disc.center = (x, y)
         if moving:
-            centres, _ = _disc_circles(grid, prepared.world, (k + 1) * dt)
-            for patch, (r, c) in zip(moving, centres, strict=True):
-                patch.center = (c, r)
-        # the world's +y is up, the figure's rows grow downward
-        heading.set_data(
-            [col, col + 2 * radius * np.cos(yaw[k])], [row, row - 2 * radius * np.sin(yaw[k])]
-        )
+            centres, _ = _disc_circles(prepared.world, (k + 1) * dt)
+            for patch, centre in zip(moving, centres, strict=True):
+                patch.center = tuple(centre)
+        reach = 2 * robot_radius_m
+        heading.set_data([x, x + reach * np.cos(yaw[k])], [y, y + reach * np.sin(yaw[k])])
         return disc, heading, *moving
 
     shown = np.unique(np.linspace(0, steps - 1, min(frames, steps)).astype(int))

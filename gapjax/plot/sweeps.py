@@ -26,24 +26,36 @@ def summary_figure(summary: dict, path) -> pathlib.Path:
 
     groups = summary["groups"]
     labels = [_label(g) for g in groups]
-    y = range(len(groups))
     rate = [g["success_rate"] for g in groups]
-    low = [g["success_rate"] - g["success_ci95"][0] for g in groups]
-    high = [g["success_ci95"][1] - g["success_rate"] for g in groups]
     time = [g["median_motion_time_s"] or 0.0 for g in groups]
     height = 1.5 + 0.3 * len(groups)
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, height), sharey=True)
-    left.barh(y, rate, xerr=[low, high], color="tab:blue", capsize=3)
+    intervals = [g["success_ci95"] for g in groups]
+    plot_intervals(left, labels, rate, intervals, "success (95% bootstrap interval)")
     left.set_xlim(0, 1.05)
-    left.set_xlabel("success (95% bootstrap interval)")
-    left.set_yticks(list(y), labels, fontsize=8)
-    right.barh(y, time, color="tab:gray")
+    right.barh(range(len(groups)), time, color="tab:gray")
     right.set_xlabel("median motion time of the arrivals [s]")
     fig.suptitle(f"{summary['episodes']} episodes")
     fig.tight_layout()
     path = pathlib.Path(path)
     save_figure(fig, path, dpi=120)
     return path
+
+
+def plot_intervals(ax, labels, values, intervals, xlabel: str = "", color: str = "tab:blue"):
+    """One horizontal bar a label: ``values`` (N,) with their ``intervals`` (N, 2) [low,
+    high] as error bars (a metric with its 95% interval, per pipeline or setting).
+
+    Returns:
+      the Axes.
+    """
+    values = np.asarray(values, dtype=float)
+    low, high = np.asarray(intervals, dtype=float).T
+    rows = np.arange(len(values))
+    ax.barh(rows, values, xerr=[values - low, high - values], color=color, capsize=3)
+    ax.set_yticks(list(rows), list(labels), fontsize=8)
+    ax.set_xlabel(xlabel)
+    return ax
 
 
 def plot_heatmap(ax, values, row_labels, column_labels, title: str = "", fmt: str = "{:.2f}"):
