@@ -23,7 +23,6 @@ Usage: python sweeps/clutter_study.py [--seed S] [--count N] [--pipelines A,B]
 from __future__ import annotations
 
 import argparse
-import collections
 import concurrent.futures
 import dataclasses
 import json
@@ -44,12 +43,8 @@ from gapjax.core.status import status_name  # noqa: E402
 from gapjax.episode import pipeline_weights, prepare_episode, run_in_batches  # noqa: E402
 from gapjax.local import RobotConfig  # noqa: E402
 from gapjax.maps.generators import cluttered_scenarios, largest_radius_m  # noqa: E402
-from gapjax.testing.bench import (  # noqa: E402
-    bootstrap_interval,
-    machine,
-    run_json_child,
-    write_report,
-)
+from gapjax.sweep.summary import arrival_summary  # noqa: E402
+from gapjax.testing.bench import machine, run_json_child, write_report  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NARROWER_M = 0.015  # the narrow robot's radius below the largest the world admits
@@ -120,29 +115,6 @@ def run_cell(seed: int, count: int, pipeline: str, robot: str, samples: int, vel
     return rows
 
 
-def summarize(rows: list[dict], rng) -> dict:
-    success = np.array([r["success"] for r in rows], float)
-    arrived = [r for r in rows if r["success"]]
-    speed = np.array([r["speed_fraction"] for r in arrived])
-    clearance = np.array([r["min_clearance_m"] for r in arrived])
-    return {
-        "worlds": len(rows),
-        "arrived": len(arrived),
-        "arrival_rate": float(success.mean()),
-        "arrival_ci95": bootstrap_interval(success, rng),
-        "collisions": int(sum(r["collision"] for r in rows)),
-        "statuses": dict(collections.Counter(r["status"] for r in rows)),
-        "speed_fraction": float(speed.mean()) if len(speed) else None,
-        "speed_fraction_ci95": bootstrap_interval(speed, rng) if len(speed) else None,
-        "median_motion_time_s": float(np.median([r["motion_time_s"] for r in arrived]))
-        if arrived
-        else None,
-        "min_clearance_m_p10": float(np.percentile(clearance, 10)) if len(clearance) else None,
-        "recoveries": int(sum(r["recoveries"] for r in rows)),
-        "replans": int(sum(r["replans"] for r in rows)),
-    }
-
-
 def run_in_child(args, pipeline: str, robot: str) -> list[dict]:
     argv = [sys.executable, __file__, "--child", f"{pipeline}:{robot}", "--seed", str(args.seed)]
     argv += ["--count", str(args.count)] + (["--quick"] if args.quick else [])
@@ -185,7 +157,7 @@ def main(argv=None) -> dict:
         "worlds": args.count,
         "narrower_m": NARROWER_M,
         "velocity_weight": args.velocity,
-        "summary": {n: summarize(rows, rng) for n, rows in zip(names, results, strict=True)},
+        "summary": {n: arrival_summary(rows, rng) for n, rows in zip(names, results, strict=True)},
         "rows": dict(zip(names, results, strict=True)),
         "wall_s": time.perf_counter() - t0,
     }

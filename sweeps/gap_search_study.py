@@ -17,8 +17,9 @@ Query sets (`query_sets`):
   `narrow_gap_scenarios` (seed 3); the paper scenarios 1-4; MovingAI maps (the longest
   queries of each scen file).
 
-Rule (`choose`): among the candidates whose choice-set lengths stay within the goal (median
-<= +2%, worst <= +6%), the lowest median ``expanded`` ratio. The goal (<= 0.5 at those
+Rule (`gapjax.sweep.rules.fewest_within_goal`): among the candidates whose choice-set
+lengths stay within the goal (median <= +2%, worst <= +6%), the lowest median ``expanded``
+ratio. The goal (<= 0.5 at those
 lengths) is then judged on every report set separately.
 Writes ``sweeps/results/gap_search_study.json``.
 
@@ -35,14 +36,17 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.ndimage
 
 from gapjax.maps import load_map, load_scen, paper_scenario
 from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.search import AStarConfig, AStarWeights, GapGuide, plan
 from gapjax.search.config import ROUTED_MIX
 from gapjax.search.defaults import default_guide
+from gapjax.sweep.rules import fewest_within_goal
 from gapjax.testing.bench import machine
+from gapjax.testing.data import WALL_FAMILY as FAMILY
+from gapjax.testing.data import WALL_MIXES as MIXES
+from gapjax.testing.data import wall_maps
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "movingai"
@@ -93,59 +97,6 @@ def candidate_config(weights) -> AStarConfig:
 
 
 # ------------------------------------------------------------------------------ scenarios
-def wall_map(rng, size, walls, gaps, gap_cells, clutter, thickness=2):
-    """A bordered ``size`` x ``size`` grid with vertical walls pierced by gaps, clutter
-    squares, start left of the first wall and goal right of the last (4-connected).
-
-    Args:
-      rng: numpy Generator; walls, gaps, gap_cells, clutter: inclusive (low, high) ranges of
-      the wall count, gaps per wall, gap width [cells] and clutter squares (side 2-3).
-
-    Returns:
-      (occupied (size, size) bool, start (row, col), goal (row, col)), or None when this
-      draw leaves start and goal unconnected.
-    """
-    occ = np.zeros((size, size), bool)
-    occ[[0, -1], :] = occ[:, [0, -1]] = True
-    n_walls = int(rng.integers(walls[0], walls[1] + 1))
-    spacing = (size - 2) / (n_walls + 1)
-    cols = [
-        int(1 + spacing * (k + 1) + rng.integers(-spacing // 5, spacing // 5 + 1))
-        for k in range(n_walls)
-    ]
-    for col in cols:
-        occ[:, col : col + thickness] = True
-        for _ in range(int(rng.integers(gaps[0], gaps[1] + 1))):
-            width = int(rng.integers(gap_cells[0], gap_cells[1] + 1))
-            row = int(rng.integers(1, size - 1 - width))
-            occ[row : row + width, col : col + thickness] = False
-    for _ in range(int(rng.integers(clutter[0], clutter[1] + 1))):
-        side = int(rng.integers(2, 4))
-        row, col = rng.integers(1, size - 1 - side, 2)
-        occ[row : row + side, col : col + side] = True
-    occ[[0, -1], :] = occ[:, [0, -1]] = True
-    left = np.argwhere(~occ[:, : cols[0]])
-    right = np.argwhere(~occ[:, cols[-1] + thickness :]) + [0, cols[-1] + thickness]
-    if len(left) == 0 or len(right) == 0:
-        return None
-    start, goal = tuple(left[rng.integers(len(left))]), tuple(right[rng.integers(len(right))])
-    labels, _ = scipy.ndimage.label(~occ)
-    return (occ, start, goal) if labels[start] == labels[goal] else None
-
-
-def wall_maps(seed, count, size, **ranges):
-    """``count`` connected `wall_map` draws from ``numpy.random.default_rng(seed)``."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while len(out) < count:
-        drawn = wall_map(rng, size, **ranges)
-        if drawn is not None:
-            out.append(drawn)
-    return out
-
-
-FAMILY = {"walls": (2, 3), "gaps": (1, 2), "gap_cells": (2, 8), "clutter": (0, 4)}
-MIXES = {"walls": (1, 4), "gaps": (1, 1), "gap_cells": (2, 8), "clutter": (6, 12)}
 
 
 def movingai_queries(n):
@@ -248,15 +199,6 @@ def summarize(base, cand) -> dict:
     return row
 
 
-def choose(choice_rows: dict) -> str | None:
-    """The rule of the module docstring: the lowest median expanded ratio among the
-    candidates whose choice-set lengths are within the goal (None if none is)."""
-    eligible = {k: v for k, v in choice_rows.items() if v["lengths_within_goal"]}
-    if not eligible:
-        return None
-    return min(eligible, key=lambda k: eligible[k]["expanded_ratio_median"])
-
-
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=100, help="maps per generated set")
@@ -276,7 +218,7 @@ def main(argv=None):
             },
         }
         print(f"{set_name}: {len(queries)} queries ({time.perf_counter() - t0:.0f} s)")
-    chosen = choose(rows["choice"]["candidates"])
+    chosen = fewest_within_goal(rows["choice"]["candidates"])
     report = {k: v for k, v in rows.items() if k != "choice"}
     result = {
         "machine": machine(),

@@ -16,9 +16,10 @@ Query sets:
   ``--mapf`` longest queries of Berlin_1_256 and den312d (point robot), generated narrow-gap
   scenarios of seed 3 (robot radius 0.25 m) and the paper scenarios 1-4.
 
-Rule (`choose`): the default is the largest ``tracking_time_s`` (the closest to Eq 19) for
-which, with or without row generation, every QP of the choice set converges and the median
-QP time is <= 5 ms (issue 15's goal), with the faster of the two row modes.
+Rule (`gapjax.sweep.rules.tracking_time_choice`): the default is the largest
+``tracking_time_s`` (the closest to Eq 19) for which, with or without row generation, every
+QP of the choice set converges and the median QP time is <= 5 ms (issue 15's goal), with
+the faster of the two row modes.
 Writes ``sweeps/results/trajectory_study.json``.
 
 Usage: python sweeps/trajectory_study.py [--city N] [--mapf N] [--generated N] [--out DIR]
@@ -29,7 +30,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import pathlib
 import statistics
 
@@ -41,6 +41,7 @@ from gapjax.episode import PipelineConfig, fit_waypoints, plan_global
 from gapjax.local import RobotConfig
 from gapjax.maps import cell_to_world, load_map, load_scen, make_grid, paper_scenario
 from gapjax.maps.generators import narrow_gap_scenarios
+from gapjax.sweep.rules import tracking_time_choice
 from gapjax.testing import bpoly
 from gapjax.testing.bench import machine
 from gapjax.trajectory import jerk_cost
@@ -163,24 +164,6 @@ def summarize(rows: list) -> dict:
     }
 
 
-def choose(summaries: dict) -> tuple:
-    """The rule of the module docstring on the choice set's summaries: (tracking_time_s,
-    row generation). None (Eq 19 alone) when it meets the rule itself; the smallest
-    ``tracking_time_s`` when none does."""
-
-    def median(tau, generation: bool) -> float:
-        s = summaries[f"tau_{tau}" if generation else f"tau_{tau}_all_rows"]
-        return s["median_qp_ms"] if s["converged"] == s["queries"] else math.inf
-
-    def best(tau) -> tuple:
-        return min((median(tau, g), g) for g in (True, False))
-
-    meets = [tau for tau in TAUS if best(tau)[0] <= 5.0]
-    timed = [tau for tau in TAUS if tau is not None]
-    tau = None if None in meets else max((t for t in meets if t is not None), default=min(timed))
-    return tau, best(tau)[1]
-
-
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--city", type=int, default=30, help="Boston queries per set")
@@ -200,7 +183,7 @@ def main(argv=None) -> dict:
         summaries = {v: summarize(r) for v, r in rows.items()}
         results["sets"][name] = {"summaries": summaries, "rows": rows}
         if name == "choice":
-            tau, generation = choose(summaries)
+            tau, generation = tracking_time_choice(summaries, TAUS)
             results["default_tracking_time_s"] = tau
             results["default_row_generation"] = generation
         for v, s in summaries.items():

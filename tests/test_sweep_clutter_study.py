@@ -1,7 +1,7 @@
-"""sweeps/clutter_study.py: the narrow robot's radius and the summary (the study's episodes
-are the closed loop's, tested in test_episode*.py; a quick run: make test-slow)."""
+"""The clutter study: the narrow robot's radius in its committed results and its summary
+(`gapjax.sweep.summary.arrival_summary`); the study's episodes are the closed loop's, tested
+in test_episode*.py; a quick run of sweeps/clutter_study.py: make test-slow."""
 
-import importlib.util
 import json
 import pathlib
 
@@ -10,30 +10,23 @@ import pytest
 from helpers import run_script
 
 from gapjax.maps import cluttered_scenarios, largest_radius_m
+from gapjax.sweep.summary import arrival_summary
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def _study():
-    spec = importlib.util.spec_from_file_location(
-        "clutter_study", ROOT / "sweeps" / "clutter_study.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_narrow_robot_is_3_cm_narrower_than_the_world_admits():
-    study = _study()
-    worlds = cluttered_scenarios(4, 2)
-    radii = study.robot_radii(worlds, "narrow")
-    for world, radius in zip(worlds, radii, strict=True):
-        assert radius == pytest.approx(largest_radius_m(world) - 0.015, abs=1e-4)
-    assert study.robot_radii(worlds, "0.25") == [0.25, 0.25]
+def test_the_narrow_robot_is_a_cm_and_a_half_narrower_than_each_world_admits():
+    """The committed study's narrow robot, on its first worlds drawn again from its seed."""
+    report = json.loads((ROOT / "sweeps" / "results" / "clutter_study.json").read_text())
+    rows = report["rows"]["gap:narrow"][:2]
+    worlds = cluttered_scenarios(report["seed"], len(rows))
+    for row, world in zip(rows, worlds, strict=True):
+        wanted = largest_radius_m(world) - report["narrower_m"]
+        assert row["radius_m"] == pytest.approx(wanted, abs=1e-4)
+    assert all(row["radius_m"] == 0.25 for row in report["rows"]["gap:0.25"])
 
 
 def test_summary_counts_arrivals_and_the_speed_fraction():
-    study = _study()
     rows = [
         {
             "success": True,
@@ -66,7 +59,7 @@ def test_summary_counts_arrivals_and_the_speed_fraction():
             "replans": 1,
         },
     ]
-    summary = study.summarize(rows, np.random.default_rng(0))
+    summary = arrival_summary(rows, np.random.default_rng(0))
     assert summary["arrived"] == 2 and summary["worlds"] == 3 and summary["collisions"] == 1
     assert summary["speed_fraction"] == pytest.approx(0.7)  # over the arrivals only
     assert summary["median_motion_time_s"] == pytest.approx(11.0)

@@ -1,6 +1,7 @@
-"""sweeps/gap_search_study.py: its maps, its choice rule, the default it chose, a smoke run."""
+"""The gap search study: its maps (`gapjax.testing.data.wall_maps`), its choice rule
+(`gapjax.sweep.rules.fewest_within_goal`), the default it chose, a smoke run of
+sweeps/gap_search_study.py."""
 
-import importlib.util
 import json
 import pathlib
 
@@ -10,22 +11,15 @@ import scipy.ndimage
 from helpers import run_script
 
 from gapjax.search import default_weights
+from gapjax.sweep.rules import fewest_within_goal
+from gapjax.testing.data import WALL_FAMILY, wall_maps
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SCRIPT = ROOT / "sweeps" / "gap_search_study.py"
-
-
-def _study():
-    spec = importlib.util.spec_from_file_location("gap_search_study", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_wall_maps_are_bordered_connected_and_reproducible():
-    study = _study()
-    maps = study.wall_maps(5, 6, 40, **study.FAMILY)
-    again = study.wall_maps(5, 6, 40, **study.FAMILY)
+    maps = wall_maps(5, 6, 40, **WALL_FAMILY)
+    again = wall_maps(5, 6, 40, **WALL_FAMILY)
     for (occ, start, goal), (occ2, start2, goal2) in zip(maps, again, strict=True):
         assert occ.shape == (40, 40) and np.array_equal(occ, occ2)
         assert (start, goal) == (start2, goal2)
@@ -34,7 +28,7 @@ def test_wall_maps_are_bordered_connected_and_reproducible():
         labels, _ = scipy.ndimage.label(~occ)
         assert labels[start] == labels[goal]
         walls = np.flatnonzero(occ[1:-1].mean(axis=0) > 0.5)  # mostly blocked columns
-        assert len(walls) >= 2 * study.FAMILY["walls"][0]  # two-cell walls
+        assert len(walls) >= 2 * WALL_FAMILY["walls"][0]  # two-cell walls
 
 
 def _row(expanded, length_median, length_max):
@@ -48,12 +42,11 @@ def _row(expanded, length_median, length_max):
 
 
 def test_choice_rule_takes_the_fewest_cells_within_the_length_goal():
-    study = _study()
     rows = {"a": _row(0.4, 1.0, 1.07), "b": _row(0.7, 1.0, 1.05), "c": _row(0.9, 1.0, 1.0)}
-    assert study.choose(rows) == "b"  # a has fewer cells but a worst case above +6%
+    assert fewest_within_goal(rows) == "b"  # a has fewer cells but a worst case above +6%
     rows["d"] = _row(0.6, 1.021, 1.03)  # median above +2%
-    assert study.choose(rows) == "b"
-    assert study.choose({"a": _row(0.4, 1.0, 1.2)}) is None
+    assert fewest_within_goal(rows) == "b"
+    assert fewest_within_goal({"a": _row(0.4, 1.0, 1.2)}) is None
 
 
 def test_default_weights_are_the_committed_choice():

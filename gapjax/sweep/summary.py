@@ -164,3 +164,32 @@ def format_summary(summary: dict) -> str:
         text += "\n\n" + tabulate(paired, head, tablefmt="github")
     cpus = ", ".join(summary["provenance"]["cpu"])
     return text + f"\n\n{summary['episodes']} episodes; CPU: {cpus}"
+
+
+def arrival_summary(rows: list[dict], rng) -> dict:
+    """Arrivals of a list of episode rows (`gapjax.sweep` rows or a study's, with success,
+    collision, status, motion_time_s, min_clearance_m, recoveries, replans and a
+    ``speed_fraction``: average speed over the reference's length / the speed limit): the
+    arrival rate with its 95% bootstrap interval (``rng``), the statuses, and over the
+    arrivals the mean speed fraction (with its interval), the median motion time and the
+    10th percentile of the smallest clearance."""
+    success = np.array([r["success"] for r in rows], float)
+    arrived = [r for r in rows if r["success"]]
+    speed = np.array([r["speed_fraction"] for r in arrived])
+    clearance = np.array([r["min_clearance_m"] for r in arrived])
+    return {
+        "worlds": len(rows),
+        "arrived": len(arrived),
+        "arrival_rate": float(success.mean()),
+        "arrival_ci95": bootstrap_interval(success, rng),
+        "collisions": int(sum(r["collision"] for r in rows)),
+        "statuses": dict(collections.Counter(r["status"] for r in rows)),
+        "speed_fraction": float(speed.mean()) if len(speed) else None,
+        "speed_fraction_ci95": bootstrap_interval(speed, rng) if len(speed) else None,
+        "median_motion_time_s": float(np.median([r["motion_time_s"] for r in arrived]))
+        if arrived
+        else None,
+        "min_clearance_m_p10": float(np.percentile(clearance, 10)) if len(clearance) else None,
+        "recoveries": int(sum(r["recoveries"] for r in rows)),
+        "replans": int(sum(r["replans"] for r in rows)),
+    }
