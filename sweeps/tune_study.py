@@ -7,12 +7,12 @@
 2. The gradient's roughness at the default weights: its norm and its agreement with a
    central difference at h = 1e-3 (unit-box coordinates, along a random direction) for
    window lengths K and temperatures.
-3. Held-out evaluation with the hard planner of the default weights and every tuner's:
-   generated narrow-gap scenarios (30 x 30 and 45 x 45 cells with 3-6 walls) and clutter
-   fields of seed 12, and the real-map queries of sweeps/specs/closed_loop_maps/ (MovingAI,
-   ROS depot): success with
-   95% intervals, and the motion time of the episodes every weight set arrived in (paired),
-   with a bootstrap interval of the mean difference to the defaults.
+3. Held-out evaluation with the hard planner of the default weights and every tuner's, on
+   the sweep specs of sweeps/specs/tune_held_out/: generated narrow-gap scenarios (30 x 30
+   and 45 x 45 cells with 3-6 walls) and clutter fields of seed 12, and the real-map queries
+   of sweeps/specs/closed_loop_maps/ (MovingAI, ROS depot): success with 95% intervals, and
+   the motion time of the episodes every weight set arrived in (paired), with a bootstrap
+   interval of the mean difference to the defaults.
 
 Writes sweeps/results/tune_narrow_gaps.json, its figure (.png), each tuner's weights file
 under sweeps/results/tune_narrow_gaps/, and sweeps/results/tuned_weights.json (Adam's).
@@ -33,18 +33,8 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parent
 SPEC = ROOT / "specs" / "tune_narrow_gaps.yaml"
 RESULTS = ROOT / "results"
-HELD_OUT = {
-    "narrow_gaps": {"generator": "narrow_gaps", "count": 48, "seed": 12},
-    "clutter": {"generator": "clutter", "count": 48, "seed": 12},
-    "narrow_gaps_45": {
-        "generator": "narrow_gaps",
-        "count": 32,
-        "seed": 12,
-        "size": [45, 45],
-        "params": {"walls": [3, 6]},
-    },
-    "movingai": {"folder": "closed_loop_maps"},
-}
+# the held-out report sets, each a sweep spec: sweeps/specs/tune_held_out/<name>.yaml
+HELD_OUT = ("narrow_gaps", "clutter", "narrow_gaps_45", "movingai")
 VARIANTS = {  # the gradient tuner's variants (TuneSettings changes)
     "adam K=40 T=0.2": {
         "window_steps": 40,
@@ -58,24 +48,18 @@ VARIANTS = {  # the gradient tuner's variants (TuneSettings changes)
 }
 
 
-def _held_out_spec(spec, name: str, smoke: bool):
-    from gapjax.sweep.spec import parse_spec
+def _held_out_spec(name: str, smoke: bool):
+    """The held-out set ``name``'s sweep spec (smoke: two scenarios of each generator)."""
+    from gapjax.sweep.spec import load_spec, parse_spec, read_yaml
 
-    source = dict(HELD_OUT[name])
-    if smoke and "count" in source:
-        source["count"] = 2
-    static = {k: v[0] for k, v in spec.train.static.items()}
-    if name == "movingai":
-        static["max_steps"] = 3000
-    if name == "narrow_gaps_45":
-        static["max_steps"] = 1000
-    raw = {
-        "scenarios": [source],
-        "pipelines": [spec.pipeline],
-        "robot": spec.train.robot,
-        "static": static,
-    }
-    return parse_spec(raw, ROOT / "specs" / "held_out.yaml")
+    path = ROOT / "specs" / "tune_held_out" / f"{name}.yaml"
+    if not smoke:
+        return load_spec(path)
+    raw = read_yaml(path)
+    for source in raw["scenarios"]:
+        if "count" in source:
+            source["count"] = 2
+    return parse_spec(raw, path)
 
 
 def _interval(values, rng) -> list[float]:
@@ -234,7 +218,7 @@ def main(argv=None) -> dict:
     for name in HELD_OUT:
         if args.smoke and name == "movingai":
             continue
-        batch = make_batch(prepared_episodes(_held_out_spec(spec, name, args.smoke)))
+        batch = make_batch(prepared_episodes(_held_out_spec(name, args.smoke)))
         held_out[name] = _evaluate_family(space, units, batch, rng)
         print(
             name,

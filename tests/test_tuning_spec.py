@@ -3,12 +3,16 @@ tune`: tests/test_notebooks.py, on the tuning study's smoke spec)."""
 
 from __future__ import annotations
 
+import pathlib
+
 import pytest
 import yaml
 
 from gapjax.app.cli import main
 from gapjax.sweep import SpecError
 from gapjax.tuning import parse_tune_spec
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def _spec(tmp_path, **changes):
@@ -56,3 +60,28 @@ def test_gapjax_tune_refuses_a_malformed_spec_and_writes_nothing(tmp_path, capsy
     assert main(["tune", str(bad), "--out", str(tmp_path / "x.json")]) == 2
     assert "tune: windows must be" in capsys.readouterr().err
     assert not (tmp_path / "x.json").exists()
+
+
+def test_the_tuning_studys_held_out_specs_share_the_robot_and_draw_other_scenarios():
+    """sweeps/specs/tune_held_out/*.yaml: the tune spec's pipeline, robot and sample count,
+    and no generator draw of the training or validation sets (another seed or map size)."""
+    from gapjax.sweep import load_spec
+    from gapjax.tuning import load_tune_spec
+
+    specs = ROOT / "sweeps" / "specs"
+    tune = load_tune_spec(specs / "tune_narrow_gaps.yaml")
+    seen = {
+        (s.options["name"], s.options["seed"], s.options["config"])
+        for part in (tune.train, tune.validate)
+        for s in part.sources
+    }
+    held_out = sorted((specs / "tune_held_out").glob("*.yaml"))
+    assert [p.stem for p in held_out] == ["clutter", "movingai", "narrow_gaps", "narrow_gaps_45"]
+    for path in held_out:
+        spec = load_spec(path)
+        assert spec.pipelines == (tune.pipeline,) and spec.robot == tune.train.robot
+        assert spec.static["samples"] == tune.train.static["samples"]
+        for source in spec.sources:
+            if source.kind == "generator":
+                drawn = (source.options["name"], source.options["seed"], source.options["config"])
+                assert drawn not in seen, path.name

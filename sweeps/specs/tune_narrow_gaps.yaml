@@ -1,10 +1,10 @@
 # Gradient tuning of the gap pipeline's DWA weights (gapjax tune): trained on generated
 # continuous-narrow-gap scenarios and BARN-style clutter fields (seed 10), validated on
-# seed 11; the held-out report sets (seed 12, other families, MovingAI maps) are in
-# sweeps/tune_study.py. The weights are tuned between 0.02 and 5 on a log scale, from the
-# pipeline's defaults; the soft windows are 10 steps long, 3 per episode (the last ending
-# where the hard rollout ended), at temperature 0.05, small Adam steps (docs/decisions.md,
-# "Tuning by gradients").
+# seed 11; the held-out report sets (seed 12, other families, MovingAI maps) are the sweep
+# specs of sweeps/specs/tune_held_out/ (run by sweeps/tune_study.py). The weights are tuned
+# between 0.02 and 5 on a log scale, from the pipeline's defaults; the soft windows are 10
+# steps long, 3 per episode (the last ending where the hard rollout ended), at temperature
+# 0.05, small Adam steps (docs/decisions.md, "Tuning by gradients").
 train:
   - generator: narrow_gaps
     count: 12

@@ -1,0 +1,12 @@
+# A held-out report set of the tuning study (sweeps/tune_study.py, tune_narrow_gaps.yaml):
+# narrow_gaps scenarios of seed 12 (the spec trains on seed 10 and validates on seed 11), the
+# tune spec's robot and static settings.
+scenarios:
+  - generator: narrow_gaps
+    count: 48
+    seed: 12
+pipelines: [gap]
+robot: {radius_m: 0.25}
+static:
+  samples: 1025
+  max_steps: 600
