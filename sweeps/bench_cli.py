@@ -21,7 +21,6 @@ Usage: python sweeps/bench_cli.py [--quick] [--repeats N] [--out DIR]
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import pathlib
@@ -155,12 +154,11 @@ def padding_rows(quick: bool) -> list[dict]:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size (tests)")
+    from gapjax.testing.bench import machine, script_parser, write_report
+
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (tests)")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
-    from gapjax.testing.bench import machine, write_report
 
     repeats = 1 if args.quick else args.repeats
     base_env = dict(os.environ)

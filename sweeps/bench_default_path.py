@@ -30,7 +30,6 @@ for both planners) comes from one more, counted call per planner, not timed.
 
 from __future__ import annotations
 
-import argparse
 import math
 import pathlib
 import statistics
@@ -46,7 +45,7 @@ from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.search.defaults import default_config
 from gapjax.sweep.provenance import git_commit
 from gapjax.testing import grid_graph, scipy_distances
-from gapjax.testing.bench import machine, write_report
+from gapjax.testing.bench import machine, script_parser, write_report
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data" / "movingai"
@@ -249,11 +248,11 @@ def print_rows(title: str, rows: list[dict]) -> None:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="one map per set, a small maze")
+    parser = script_parser(
+        __doc__, ROOT / "sweeps" / "results", quick="one map per set, a small maze"
+    )
     parser.add_argument("--queries", type=int, default=8)
     parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     started = time.perf_counter()
     choice_maps = QUICK_CHOICE if args.quick else CHOICE

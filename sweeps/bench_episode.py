@@ -66,7 +66,12 @@ from gapjax.episode import (  # noqa: E402
 )
 from gapjax.local import DWAConfig  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    machine,
+    median_time_s,
+    script_parser,  # noqa: E402
+    write_report,
+)
 from gapjax.testing.local import reference_scores  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -98,13 +103,9 @@ def _prepared(count: int, seed: int, config: EpisodeConfig):
 
 
 def _timed(fn, repeats: int) -> float:
+    """Median seconds of ``fn`` after one warm-up call, blocking on its results."""
     jax.block_until_ready(fn())
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+    return median_time_s(lambda: jax.block_until_ready(fn()), repeats)
 
 
 def loop_part(quick: bool) -> dict:
@@ -239,9 +240,7 @@ def two_processes(mode: str, quick: bool, amount: int) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size")
     parser.add_argument("--loop-child", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--pipeline-child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)

@@ -15,7 +15,6 @@ Run: ``flock /tmp/gapjax-bench.lock python sweeps/bench_gapmap.py [--quick] [--o
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
 import pathlib
@@ -25,7 +24,7 @@ import numpy as np
 from scipy import ndimage
 
 from gapjax.testing import oracle_gap_map, scipy_gap_map
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import machine, median_time_s, script_parser
 from gapjax.testing.data import MPD_FILES, mpd_crops
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -44,15 +43,6 @@ def load_inputs(n_small: int):
     return big, mpd_crops(DATA / "mpd", n_small)
 
 
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
-
-
 def _time_jax(fn, arg, repeats: int) -> tuple[float, float]:
     """(compile + first call, median steady call) seconds of a jitted function."""
     import jax
@@ -60,7 +50,7 @@ def _time_jax(fn, arg, repeats: int) -> tuple[float, float]:
     start = time.perf_counter()
     jax.block_until_ready(fn(arg))
     first = time.perf_counter() - start
-    return first, _median_time(lambda: jax.block_until_ready(fn(arg)), repeats)
+    return first, median_time_s(lambda: jax.block_until_ready(fn(arg)), repeats)
 
 
 def run_benchmark(quick: bool) -> dict:
@@ -80,17 +70,17 @@ def run_benchmark(quick: bool) -> dict:
     compile_small, t_small = _time_jax(batched, small, repeats)
     n_peer = 4 if quick else 64
     peers = {
-        "scipy_big_s": _median_time(lambda: scipy_gap_map(big, cfg_big), 1 if quick else 5),
-        "scipy_small_s_per_map": _median_time(
+        "scipy_big_s": median_time_s(lambda: scipy_gap_map(big, cfg_big), 1 if quick else 5),
+        "scipy_small_s_per_map": median_time_s(
             lambda: [scipy_gap_map(m, cfg_small) for m in small[:n_peer]], 3
         )
         / n_peer,
-        "oracle_small_s_per_map": _median_time(
+        "oracle_small_s_per_map": median_time_s(
             lambda: [oracle_gap_map(m, cfg_small) for m in small[:n_peer]], 1
         )
         / n_peer,
     }
-    peers["oracle_big_s"] = 0.0 if quick else _median_time(lambda: oracle_gap_map(big, cfg_big), 1)
+    peers["oracle_big_s"] = 0.0 if quick else median_time_s(lambda: oracle_gap_map(big, cfg_big), 1)
     gap_small = t_small / n_small
     return {
         "machine": machine(),
@@ -142,9 +132,7 @@ def format_table(result: dict) -> str:
 
 def main(argv=None) -> dict:
     """Command line entry point; returns the result dict (also written as JSON)."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"), help="output folder")
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (< 30 s)")
     parser.add_argument("--readings", action="store_true", help="also measure the readings")
     args = parser.parse_args(argv)
     result = run_benchmark(args.quick)

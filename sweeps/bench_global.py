@@ -62,6 +62,7 @@ from gapjax.testing.bench import (
     GOAL_LENGTH_RATIO,
     machine,
     parse_variants,
+    script_parser,
     speed_goal_ratio,
     variant_config,
     variant_key,
@@ -626,9 +627,7 @@ def print_gap_table(gap, quick=False):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (< 30 s)")
     parser.add_argument(
         "--variants",
         default="full:0,full:2,tiled:6,relax:0,relax_tiled:32:8,relax_tiled:32:16:16",

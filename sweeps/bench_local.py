@@ -43,7 +43,7 @@ from gapjax.episode import gap_config_for
 from gapjax.gaps import gap_map
 from gapjax.local import DWAConfig, DWAWeights, RobotConfig, RobotState, dwa_step, local_world
 from gapjax.maps import cell_to_world, load_map, make_grid
-from gapjax.testing.bench import machine, write_report
+from gapjax.testing.bench import call_times_s, machine, script_parser, write_report
 from gapjax.testing.local import loop_scores, reference_scores
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -69,15 +69,6 @@ def bench_inputs(dtype):
     return grid, with_gaps, without, state, subgoal
 
 
-def _times_s(fn, repeats: int) -> list[float]:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return times
-
-
 def time_gapjax(state, subgoal, world, weights, config, repeats: int) -> dict:
     """Compile and median step time of `dwa_step` (and its result)."""
     start = time.perf_counter()
@@ -87,7 +78,7 @@ def time_gapjax(state, subgoal, world, weights, config, repeats: int) -> dict:
     def call():
         jax.block_until_ready(dwa_step(state, subgoal, world, weights, ROBOT, config))
 
-    times = _times_s(call, repeats)
+    times = call_times_s(call, repeats)
     step_s = statistics.median(times)
     sample_steps = config.num_samples * config.horizon_steps
     return {
@@ -125,7 +116,7 @@ def speed_part(quick: bool) -> dict:
                 args = _numpy_inputs(state, subgoal, world, weights)
                 ref = reference_scores(*args, ROBOT, config)
                 numpy_s = statistics.median(
-                    _times_s(
+                    call_times_s(
                         functools.partial(reference_scores, *args, ROBOT, config), 1 if quick else 5
                     )
                 )
@@ -169,8 +160,8 @@ def interleaved_goal(quick: bool) -> dict:
     numpy = functools.partial(reference_scores, *args, ROBOT, config)
     gapjax_times, numpy_times = [], []
     for _ in range(2 if quick else 10):
-        gapjax_times += _times_s(call, 20)
-        numpy_times += _times_s(numpy, 1)
+        gapjax_times += call_times_s(call, 20)
+        numpy_times += call_times_s(numpy, 1)
     step_s, numpy_s = statistics.median(gapjax_times), statistics.median(numpy_times)
     return {
         "samples": config.num_samples,
@@ -256,9 +247,7 @@ def goals(speed: dict) -> dict:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size")
     parser.add_argument("--speed-child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)  # float64 for the exactness rows; float32 too

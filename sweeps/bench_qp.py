@@ -27,7 +27,6 @@ peer's time and its objective relative to the best one found.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import pathlib
@@ -41,9 +40,10 @@ import qpsolvers
 import scipy.linalg
 
 from gapjax import trajectory as tj
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import interleaved_medians_s, machine, median_time_s, script_parser
 from gapjax.trajectory import assemble, banded, bernstein, qp
 
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 PEERS = ("osqp", "clarabel", "piqp")
 PEER_OPTIONS = {
     "osqp": {
@@ -74,24 +74,13 @@ def tight_boxes(waypoints: np.ndarray, margin: float):
 
 
 def median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+    return 1e3 * median_time_s(fn, repeats)
 
 
 def interleaved_median_ms(fns: dict, repeats: int) -> dict:
-    """Median ms of each callable, calling them in turn so that all see the same machine load
-    (the cheap equality-only rows swing by ~2x between back-to-back runs otherwise)."""
-    times = {name: [] for name in fns}
-    for _ in range(repeats):
-        for name, fn in fns.items():
-            start = time.perf_counter()
-            fn()
-            times[name].append(time.perf_counter() - start)
-    return {name: 1e3 * statistics.median(t) for name, t in times.items()}
+    """Median ms of each callable, called in turn (the cheap equality-only rows swing by ~2x
+    between back-to-back runs otherwise)."""
+    return {name: 1e3 * s for name, s in interleaved_medians_s(fns, repeats).items()}
 
 
 def joint_system_numpy(waypoints, durations):
@@ -444,9 +433,7 @@ def city_part(quick: bool) -> dict:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smoke size (< 30 s)")
-    parser.add_argument("--out", default="sweeps/results", help="output directory")
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (< 30 s)")
     parser.add_argument("--sizes", default="10,50,200", help="segment counts")
     parser.add_argument("--batch", type=int, default=1000, help="vmap batch size")
     parser.add_argument("--repeats", type=int, default=21)

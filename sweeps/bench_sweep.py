@@ -24,7 +24,6 @@ Usage: python sweeps/bench_sweep.py [--maps N] [--points P] [--chunk C] [--quick
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 import tempfile
 import time
@@ -46,7 +45,11 @@ from gapjax.sweep import load_spec, read_rows, run_sweep  # noqa: E402
 from gapjax.sweep.execute import BATCH_SLOTS, clear_cache, prepared_case  # noqa: E402
 from gapjax.sweep.plan import episodes  # noqa: E402
 from gapjax.sweep.spec import episode_config, weight_points  # noqa: E402
-from gapjax.testing.bench import machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    machine,
+    script_parser,  # noqa: E402
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SEED, WARM_SEED = 11, 12
@@ -155,12 +158,10 @@ def _timed(label, run, *args) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="4 maps x 4 points")
     parser.add_argument("--maps", type=int, default=200)
     parser.add_argument("--points", type=int, default=50)
     parser.add_argument("--chunk", type=int, default=64)
-    parser.add_argument("--quick", action="store_true", help="4 maps x 4 points")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     args = parser.parse_args(argv)
     maps, points = (4, 4) if args.quick else (args.maps, args.points)
     from dask.distributed import LocalCluster

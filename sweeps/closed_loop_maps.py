@@ -25,7 +25,6 @@ Usage: python sweeps/closed_loop_maps.py [--queries N] [--maps A,B] [--radius R]
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import pathlib
@@ -50,7 +49,12 @@ from gapjax.episode import (  # noqa: E402
 )
 from gapjax.local import DWAConfig, RobotConfig  # noqa: E402
 from gapjax.maps import inflate, load_map, load_scen  # noqa: E402
-from gapjax.testing.bench import bootstrap_interval, machine, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    bootstrap_interval,
+    machine,
+    script_parser,  # noqa: E402
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPS = ROOT / "tests" / "data" / "movingai" / "mapf"
@@ -136,7 +140,7 @@ def summarize(rows: list[dict]) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results")
     parser.add_argument("--queries", type=int, default=8, help="queries per map")
     parser.add_argument("--field", default=None, help="EpisodeConfig.clearance_field")
     parser.add_argument("--clearance-scale", default=None, help="DWAConfig.clearance_scale")
@@ -150,7 +154,6 @@ def main(argv=None) -> dict:
         help="EpisodeConfig.search_clearance (unset: the default)",
     )
     parser.add_argument("--name", default="closed_loop_maps")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     t0 = time.perf_counter()

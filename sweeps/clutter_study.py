@@ -44,7 +44,12 @@ from gapjax.episode import pipeline_weights, prepare_episode, run_in_batches  # 
 from gapjax.local import RobotConfig  # noqa: E402
 from gapjax.maps.generators import cluttered_scenarios, largest_radius_m  # noqa: E402
 from gapjax.sweep.summary import arrival_summary  # noqa: E402
-from gapjax.testing.bench import machine, run_json_child, write_report  # noqa: E402
+from gapjax.testing.bench import (  # noqa: E402
+    machine,
+    run_json_child,
+    script_parser,  # noqa: E402
+    write_report,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 NARROWER_M = 0.015  # the narrow robot's radius below the largest the world admits
@@ -123,16 +128,16 @@ def run_in_child(args, pipeline: str, robot: str) -> list[dict]:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(
+        __doc__, ROOT / "sweeps" / "results", quick="smoke size (2 worlds, few samples)"
+    )
     parser.add_argument("--seed", type=int, default=2, help="generator seed")
     parser.add_argument("--count", type=int, default=100, help="worlds")
     parser.add_argument("--pipelines", default="gap,conventional", help="commas")
     parser.add_argument("--robots", default="0.25,narrow", help="radii [m] or 'narrow', commas")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
-    parser.add_argument("--quick", action="store_true", help="smoke size (2 worlds, few samples)")
     parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
     parser.add_argument("--name", default="clutter_study")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)

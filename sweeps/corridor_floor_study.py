@@ -22,7 +22,6 @@ Usage: python sweeps/corridor_floor_study.py [--sets choice,report] [--out DIR]
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 import statistics
 import time
@@ -34,7 +33,7 @@ from gapjax.episode import PipelineConfig, plan_global
 from gapjax.local import RobotConfig
 from gapjax.maps import cell_to_world, load_map
 from gapjax.maps.generators import narrow_gap_scenarios
-from gapjax.testing.bench import machine, write_report
+from gapjax.testing.bench import machine, script_parser, write_report
 from gapjax.trajectory import TrajectoryConfig, evaluate, fit_trajectory
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -163,9 +162,8 @@ def summary(rows: list[dict]) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results")
     parser.add_argument("--sets", default="choice,report")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     args = parser.parse_args(argv)
     report = {"machine": machine(), "radius_m": RADIUS_M, "sets": {}}
     for name in args.sets.split(","):

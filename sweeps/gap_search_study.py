@@ -28,7 +28,6 @@ Usage: python sweeps/gap_search_study.py [--count N] [--scen N] [--out DIR]
 
 from __future__ import annotations
 
-import argparse
 import json
 import pathlib
 import time
@@ -43,7 +42,7 @@ from gapjax.search import AStarConfig, AStarWeights, GapGuide, plan
 from gapjax.search.config import ROUTED_MIX
 from gapjax.search.defaults import default_guide
 from gapjax.sweep.rules import fewest_within_goal
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import machine, script_parser
 from gapjax.testing.data import WALL_FAMILY as FAMILY
 from gapjax.testing.data import WALL_MIXES as MIXES
 from gapjax.testing.data import wall_maps
@@ -200,10 +199,9 @@ def summarize(base, cand) -> dict:
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results")
     parser.add_argument("--count", type=int, default=100, help="maps per generated set")
     parser.add_argument("--scen", type=int, default=20, help="longest queries per MovingAI map")
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     sets = query_sets(args.count, args.scen)

@@ -54,7 +54,7 @@ from gapjax.maps import load_map, load_scen, make_grid, paper_scenario
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polyline_clearance
 from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.path import PruneConfig
-from gapjax.testing.bench import machine, write_report
+from gapjax.testing.bench import machine, script_parser, write_report
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 MAPF = ROOT / "tests" / "data" / "movingai" / "mapf"
@@ -230,19 +230,17 @@ def _run_child(set_name: str, reading: str, sizes: tuple[int, int, int, int]) ->
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size")
     parser.add_argument("--count", type=int, default=200, help="report-set scenarios")
     parser.add_argument("--choice-count", type=int, default=100, help="choice-set scenarios")
     parser.add_argument("--seed", type=int, default=2)
     parser.add_argument("--movingai", type=int, default=24, help="queries per MovingAI map")
-    parser.add_argument("--quick", action="store_true", help="smoke size")
     parser.add_argument("--child", nargs=2, metavar=("SET", "PIPELINE"), help=argparse.SUPPRESS)
     parser.add_argument(
         "--readings",
         help="comma-separated subset of READINGS (conventional is always run); writes "
         "paths_study_<readings>.json",
     )
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     readings = list(READINGS)

@@ -48,6 +48,7 @@ from gapjax.testing.bench import (  # noqa: E402
     bootstrap_interval,
     machine,
     run_json_child,
+    script_parser,
     write_report,
 )
 
@@ -132,12 +133,10 @@ def run_in_child(args, traffic: str, pipeline: str) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (2 scenarios)")
     parser.add_argument("--count", type=int, default=200, help="generated scenarios")
     parser.add_argument("--seed", type=int, default=2, help="generator seed (2: report set)")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
-    parser.add_argument("--quick", action="store_true", help="smoke size (2 scenarios)")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)

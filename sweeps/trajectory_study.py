@@ -27,7 +27,6 @@ Usage: python sweeps/trajectory_study.py [--city N] [--mapf N] [--generated N] [
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import pathlib
@@ -43,7 +42,7 @@ from gapjax.maps import cell_to_world, load_map, load_scen, make_grid, paper_sce
 from gapjax.maps.generators import narrow_gap_scenarios
 from gapjax.sweep.rules import tracking_time_choice
 from gapjax.testing import bpoly
-from gapjax.testing.bench import machine
+from gapjax.testing.bench import machine, script_parser
 from gapjax.trajectory import jerk_cost
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -165,11 +164,10 @@ def summarize(rows: list) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results")
     parser.add_argument("--city", type=int, default=30, help="Boston queries per set")
     parser.add_argument("--mapf", type=int, default=20, help="queries per MAPF map")
     parser.add_argument("--generated", type=int, default=50, help="narrow-gap scenarios")
-    parser.add_argument("--out", type=pathlib.Path, default=ROOT / "sweeps" / "results")
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     sets = query_sets(args.city, args.mapf, args.generated)

@@ -20,7 +20,6 @@ under sweeps/results/tune_narrow_gaps/, and sweeps/results/tuned_weights.json (A
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import pathlib
@@ -157,9 +156,10 @@ def _figure(curves: dict, roughness: list, path) -> None:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    from gapjax.testing.bench import script_parser
+
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results")
     parser.add_argument("--smoke", action="store_true", help="tiny budgets and sets")
-    parser.add_argument("--out", type=pathlib.Path, default=RESULTS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
     from gapjax.episode.weights_file import write_weights

@@ -47,6 +47,7 @@ from gapjax.testing.bench import (  # noqa: E402
     bootstrap_interval,
     machine,
     run_json_child,
+    script_parser,
     write_report,
 )
 
@@ -131,7 +132,7 @@ def variant_name(wall: float, search: float, searches: list[float]) -> str:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = script_parser(__doc__, ROOT / "sweeps" / "results", quick="smoke size (2 scenarios)")
     parser.add_argument("--seed", type=int, default=1, help="generator seed (1: choosing set)")
     parser.add_argument("--count", type=int, default=96, help="generated scenarios")
     parser.add_argument("--weights", default="0,0.25,0.5,1.0", help="wall weights, commas")
@@ -141,8 +142,6 @@ def main(argv=None) -> dict:
     parser.add_argument("--name", help="results file name (default wall_study_seed<S>.json)")
     parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
     parser.add_argument("--jobs", type=int, default=2, help="weights run at once (processes)")
-    parser.add_argument("--quick", action="store_true", help="smoke size (2 scenarios)")
-    parser.add_argument("--out", default=str(ROOT / "sweeps" / "results"))
     parser.add_argument("--child", type=float, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)

@@ -1,11 +1,16 @@
-"""What the benchmark scripts (``sweeps/bench_*.py``) and their tests share: the targets the
-issues set, and the names of search-engine variants."""
+"""The small harness the benchmark scripts (``sweeps/bench_*.py``) and the studies share:
+timing (median and interleaved wall times), the machine a results file records, result
+files, child processes; and the targets the issues set and the names of search-engine
+variants."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import pathlib
+import statistics
 import subprocess
+import time
 
 from gapjax.search import AStarConfig
 from gapjax.sweep.stats import BOOTSTRAP_DRAWS, bootstrap_interval  # noqa: F401  (re-exported)
@@ -49,6 +54,47 @@ def variant_key(config: AStarConfig) -> str:
     tiles per iteration."""
     tile = f"_t{config.tile}_c{config.tile_capacity}" if config.engine == "relax_tiled" else ""
     return f"{config.engine}_b{config.band:g}{tile}"
+
+
+def script_parser(doc: str, results, quick: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of a benchmark or study script: described by the first line of
+    its docstring ``doc``, with ``--out`` (the folder of its results file, ``results`` by
+    default) and, when ``quick`` names a smoke size, ``--quick`` (its help text)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument(
+        "--out", type=pathlib.Path, default=pathlib.Path(results), help="results folder"
+    )
+    if quick is not None:
+        parser.add_argument("--quick", action="store_true", help=quick)
+    return parser
+
+
+def call_times_s(fn, repeats: int) -> list[float]:
+    """Wall seconds of ``repeats`` calls of ``fn()`` (no warm-up; block on jax results inside
+    ``fn``)."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return times
+
+
+def median_time_s(fn, repeats: int) -> float:
+    """The median of `call_times_s`."""
+    return statistics.median(call_times_s(fn, repeats))
+
+
+def interleaved_medians_s(fns: dict, repeats: int) -> dict:
+    """{name: median wall seconds} of each callable of ``fns``, called in turn ``repeats``
+    times, so that all of them see the same machine load (the way peers are compared)."""
+    times = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in times.items()}
 
 
 def machine() -> dict:
