@@ -28,3 +28,26 @@ def test_the_check_fails_on_a_changed_number(tmp_path):
     child = check("--readme", str(readme))
     assert child.returncode == 1
     assert "whole episodes per minute" in child.stderr and "1,250" in child.stderr
+
+
+def test_the_results_pages_sweep_tables_are_the_sweeps_and_a_changed_cell_is_caught(tmp_path):
+    """docs/results_tables.py --check on a copy of docs/results.md with one cell changed: it
+    fails, and its diff shows that cell alone (so every other generated line, of all the
+    tables, equals the page's)."""
+    text = (ROOT / "docs" / "results.md").read_text()
+    row = "| 0.5 (default) | 100/100 | 20.0 s |"
+    assert text.count(row) == 1
+    page = tmp_path / "results.md"
+    page.write_text(text.replace(row, "| 0.5 (default) | 99/100 | 20.0 s |"))
+    command = [sys.executable, str(ROOT / "docs" / "results_tables.py"), "--check"]
+    child = subprocess.run([*command, "--page", str(page)], capture_output=True, text=True)
+    assert child.returncode == 1
+    changed = [
+        line
+        for line in child.stderr.splitlines()
+        if line[:1] in "+-" and not line.startswith(("+++", "---"))
+    ]
+    changed_row = row.replace("100/100", "99/100")
+    assert len(changed) == 2
+    assert changed[0].startswith("-" + changed_row) and changed[1].startswith("+" + row)
+    assert changed[0][1 + len(changed_row) :] == changed[1][1 + len(row) :]  # the rest equal
