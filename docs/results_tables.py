@@ -1,6 +1,6 @@
-"""The tables of docs/results.md that are built from the committed sweeps' rows and summaries
-under sweeps/results/<sweep>/ (the Parquet rows under ``rows/`` and ``summary.json``, which
-`gapjax sweep --summary` writes).
+"""The tables of docs/results.md that are built from committed results files: the sweeps'
+rows and summaries under sweeps/results/<sweep>/ (the Parquet rows under ``rows/`` and
+``summary.json``, which `gapjax sweep --summary` writes) and the study scripts' JSON files.
 
 Each table sits between two HTML comments of docs/results.md, ``<!-- table NAME: ... -->``
 and ``<!-- end of table NAME -->``; one function per table builds its lines from the files.
@@ -171,11 +171,69 @@ def gap_thresholds() -> list[str]:
     return lines
 
 
+def _json(name: str) -> dict:
+    return json.loads((RESULTS / name).read_text())
+
+
+def closed_loop_maps() -> list[str]:
+    report = _json("closed_loop_maps.json")
+    lines = [
+        "| map | gap arrived | conventional arrived | gap median time | conventional median time |",
+        "|---|---|---|---|---|",
+    ]
+    for name, entry in report["maps"].items():
+        gap, conventional = entry["gap"]["summary"], entry["conventional"]["summary"]
+        cells = [name, f"{gap['arrived']} / {gap['queries']}"]
+        cells.append(f"{conventional['arrived']} / {conventional['queries']}")
+        cells += [f"{s['median_motion_time_s']:.1f} s" for s in (gap, conventional)]
+        lines.append("| " + " | ".join(cells) + " |")
+    queries = sum(entry["gap"]["summary"]["queries"] for entry in report["maps"].values())
+    total = []
+    for pipeline in ("gap", "conventional"):
+        low, high = report["arrival_ci95"][pipeline]
+        total.append(f"{report['total'][pipeline]} / {queries} [{low:.2f}, {high:.2f}]")
+    lines.append("| all | " + " | ".join(total) + " | | |")
+    return lines
+
+
+def _statuses(statuses: dict) -> str:
+    names = {"TIMEOUT": "time-out", "STUCK": "stall", "COLLISION": "collision"}
+    parts = []
+    for status, count in sorted(statuses.items()):
+        if status != "OK":
+            name = names.get(status, status)
+            parts.append(f"{count} {name}{'s' if count != 1 else ''}")
+    return ", ".join(parts) or "-"
+
+
+def clutter_study() -> list[str]:
+    summary = _json("clutter_study.json")["summary"]
+    lines = [
+        "| robot | pipeline | arrived | 95% CI | collisions | statuses | speed / v_max "
+        "| median time |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for robot, label in (("0.25", "0.25 m"), ("narrow", "narrow")):
+        for pipeline in ("gap", "conventional"):
+            group = summary[f"{pipeline}:{robot}"]
+            low, high = group["arrival_ci95"]
+            s_low, s_high = group["speed_fraction_ci95"]
+            cells = [label, pipeline, f"{group['arrived']}/{group['worlds']}"]
+            cells += [f"[{low:.2f}, {high:.2f}]", str(group["collisions"])]
+            cells.append(_statuses(group["statuses"]))
+            cells.append(f"{group['speed_fraction']:.3f} [{s_low:.3f}, {s_high:.3f}]")
+            cells.append(f"{group['median_motion_time_s']:.1f} s")
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
 TABLES = {
     "paper_hybrid": paper_hybrid,
     "gap_weight": gap_weight,
     "dwa_samples_horizon": dwa_samples_horizon,
     "gap_thresholds": gap_thresholds,
+    "closed_loop_maps": closed_loop_maps,
+    "clutter_study": clutter_study,
 }
 
 
