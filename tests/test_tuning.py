@@ -113,7 +113,10 @@ def _window_gradient_check(batch, space, compiler_options, rel):
     args = (batch.worlds, batch.references, carries, WARM, LossWeights.default())
     static = (batch.config, WINDOWS)
     if compiler_options is None:  # the program `window_loss` runs, compiled as the suite does
-        compiled = lambda u, *rest: batch_module._window_loss(space, u, *rest, *static)  # noqa: E731
+
+        def compiled(point, *rest):
+            return batch_module._window_loss(space, point, *rest, *static)
+
     else:
         lowered = batch_module._window_loss.lower(space, jnp.asarray(unit), *args, *static)
         compiled = lowered.compile(compiler_options)
