@@ -36,3 +36,24 @@ if CACHE:
 def data_dir() -> pathlib.Path:
     """Root of the copied test data (see tests/data/SOURCES.md)."""
     return DATA
+
+
+# The files that take longest (summed test time of a fresh-clone run), collected first: with
+# whole files per test process (`--dist loadfile`), pytest-xdist hands files out in
+# collection order, and a long file handed out last ends the run alone.
+LONGEST_FIRST = (
+    "test_tuning.py",
+    "test_search.py",
+    "test_notebooks.py",
+    "test_local_dwa.py",
+    "test_episode.py",
+    "test_gaps.py",
+    "test_app_cli.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Moves the `LONGEST_FIRST` files to the front, in that order (a stable sort: the
+    tests of a file keep their order, and so their shared compiled programs)."""
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
