@@ -12,8 +12,9 @@
 #
 # Sec 3.2 of Wang et al. 2025 runs the whole pipeline (gap map, A*, pruning, quintic
 # trajectory, DWA) in closed loop on scenarios of continuous narrow gaps and compares it with
-# the conventional pipeline (octile A*, line-of-sight pruning, Fox et al.'s DWA): motion
-# time, path length, curvature and success (Tables 3-4). This study reads the committed
+# the conventional pipeline (octile A*, line-of-sight pruning, Fox et al.'s DWA): path
+# length, runtime, average curvature and tracking error, and whether the robot arrives
+# (Tables 3-4). This study reads the committed
 # sweep of that experiment (`sweeps/specs/paper_hybrid.yaml`, its rows in
 # `sweeps/results/paper_hybrid/`: every pipeline and ablation on the reconstructed scenarios
 # 3-4 and 200 generated narrow-gap scenarios of seed 2, a 0.25 m robot, 4,097 DWA samples),
@@ -74,8 +75,9 @@ FAILURES_SHOWN = 1 if SMOKE else 3  # per pipeline
 # ## Part 1: the committed sweep, Tables 3-4 with intervals
 #
 # Per pipeline: success with its 95% bootstrap interval, the statuses, and over the episodes
-# that arrived the medians of motion time, driven path length and mean curvature, and the
-# smallest clearance (`gapjax.sweep.summary.summarize` for the success intervals).
+# that arrived the medians of motion time (the paper's runtime), driven path length, average
+# curvature and tracking error (distance to the reference), and the smallest clearance
+# (`gapjax.sweep.summary.summarize` for the success intervals).
 
 # %%
 table = sweep.read_rows(ROOT / "sweeps" / "results" / "paper_hybrid")
@@ -103,11 +105,12 @@ for group in summary["groups"]:
             median([r["motion_time_s"] for r in arrived]),
             median([r["path_length_m"] for r in arrived]),
             median([r["avg_curvature"] for r in arrived]),
+            median([r["tracking_error_m"] for r in arrived]),
             min((r["min_clearance_m"] for r in arrived), default=float("nan")),
         ]
     )
 headers = ["pipeline", "episodes", "success [95%]", "statuses", "motion s", "path m"]
-headers += ["mean curvature 1/m", "min clearance m"]
+headers += ["mean curvature 1/m", "tracking error m", "min clearance m"]
 print(tabulate(lines, headers=headers, floatfmt=".3g"))
 fig, ax = plt.subplots(figsize=(7, 0.5 + 0.35 * len(summary["groups"])))
 plot_intervals(
