@@ -41,12 +41,13 @@ Row = tuple[str, str, str, str]
 
 
 @functools.cache
-def _json(name: str) -> dict:
+def results_json(name: str) -> dict:
+    """The committed results file ``sweeps/results/<name>`` (JSON)."""
     return json.loads((RESULTS / name).read_text())
 
 
 @functools.cache
-def _rows(folder: str) -> list[dict]:
+def sweep_rows(folder: str) -> list[dict]:
     """The rows of the sweep in ``sweeps/results/<folder>/`` (`gapjax.sweep.read_rows`)."""
     return read_rows(RESULTS / folder).to_pylist()
 
@@ -90,14 +91,14 @@ def _total(maps: dict, pipeline: str) -> str:
 
 def _sweep_total(folder: str, pipeline: str, maps) -> str:
     """``arrived/episodes`` of ``pipeline`` in a sweep's rows whose label names one of ``maps``."""
-    rows = [r for r in _rows(folder) if r["pipeline"] == pipeline]
+    rows = [r for r in sweep_rows(folder) if r["pipeline"] == pipeline]
     rows = [r for r in rows if r["label"].split(".")[0] in maps]
     return f"{sum(r['success'] for r in rows)}/{len(rows)}"
 
 
 def paper_hybrid_row() -> Row:
-    summary = _json("paper_hybrid/summary.json")
-    rows = _rows("paper_hybrid")
+    summary = results_json("paper_hybrid/summary.json")
+    rows = sweep_rows("paper_hybrid")
     papers = sorted(
         {int(r["label"].removeprefix("paper")) for r in rows if r["source_kind"] == "paper"}
     )
@@ -115,7 +116,7 @@ def paper_hybrid_row() -> Row:
 
 
 def closed_loop_movingai_row() -> Row:
-    report = _json("closed_loop_maps.json")
+    report = results_json("closed_loop_maps.json")
     maps = _movingai(report)
     queries = sum(runs["gap"]["summary"]["queries"] for runs in maps.values())
     cells = {p: _total(maps, p) for p in ("gap", "conventional")}
@@ -133,7 +134,7 @@ def closed_loop_movingai_row() -> Row:
 
 
 def closed_loop_depot_row() -> Row:
-    depot = {"depot": _json("closed_loop_maps.json")["maps"]["depot"]}
+    depot = {"depot": results_json("closed_loop_maps.json")["maps"]["depot"]}
     queries = depot["depot"]["gap"]["summary"]["queries"]
     return (
         f"closed loop, ROS depot, {queries} queries",
@@ -144,7 +145,7 @@ def closed_loop_depot_row() -> Row:
 
 
 def closed_loop_narrow_row() -> Row:
-    report = _json("closed_loop_maps_r0485.json")
+    report = results_json("closed_loop_maps_r0485.json")
     maps = _movingai(report)
     radius = report["radius_m"]
     narrower_cm = round(100 * (MOVINGAI_CELL_M - 2 * radius))
@@ -157,7 +158,7 @@ def closed_loop_narrow_row() -> Row:
 
 
 def clutter_row() -> Row:
-    report = _json("clutter_study.json")
+    report = results_json("clutter_study.json")
     summary = report["summary"]
     radius = report["rows"]["gap:0.25"][0]["radius_m"]
     narrower_cm = round(100 * 2 * report["narrower_m"])
@@ -178,7 +179,7 @@ def clutter_row() -> Row:
 
 
 def traffic_row() -> Row:
-    summary = _json("traffic_study.json")["summary"]
+    summary = results_json("traffic_study.json")["summary"]
 
     def cell(pipeline: str) -> str:
         return " / ".join(
@@ -195,12 +196,14 @@ def traffic_row() -> Row:
 
 
 def clearance_row() -> Row:
-    rows = [r for r in _rows("paper_hybrid") if r["source_kind"] == "generator" and r["success"]]
+    rows = [
+        r for r in sweep_rows("paper_hybrid") if r["source_kind"] == "generator" and r["success"]
+    ]
 
     def p10(pipeline: str) -> float:
         return _p10([r["min_clearance_m"] for r in rows if r["pipeline"] == pipeline])
 
-    walls = _json("wall_study_seed2.json")["summary"]["0.5"]  # the near-wall penalty on
+    walls = results_json("wall_study_seed2.json")["summary"]["0.5"]  # the near-wall penalty on
     return (
         "smallest clearance, 10th percentile of arrivals",
         f"{p10('gap'):.3f} m ({walls['min_clearance_m_p10']:.3f} m with the speed weighed "
@@ -211,7 +214,7 @@ def clearance_row() -> Row:
 
 
 def default_path_row() -> Row:
-    report = _json("bench_default_path.json")
+    report = results_json("bench_default_path.json")
     held_out = report["report"]
     every = report["choice"]["rows"] + held_out["rows"]
     small = [r["classical_vs_scipy"] for r in every if r.get("classical_goal") == 1.0]
@@ -234,7 +237,7 @@ def default_path_row() -> Row:
 
 
 def tuning_row() -> Row:
-    report = _json("tune_narrow_gaps.json")
+    report = results_json("tune_narrow_gaps.json")
     movingai = report["held_out"]["movingai"]
     adam, tpe = movingai["weights"]["adam"], movingai["weights"]["tpe"]
     low, high = adam["time_vs_default_ci95"]
@@ -250,7 +253,7 @@ def tuning_row() -> Row:
 
 
 def episodes_row() -> Row:
-    per_min = _json("bench_episode.json")["pipeline_two_processes"]["episodes_per_min"]
+    per_min = results_json("bench_episode.json")["pipeline_two_processes"]["episodes_per_min"]
     return (
         "whole episodes per minute, global half included",
         f"{round(per_min):,} (goal {EPISODE_GOAL_PER_MIN:,})",
@@ -260,7 +263,7 @@ def episodes_row() -> Row:
 
 
 def sweep_row() -> Row:
-    report = _json("bench_sweep.json")
+    report = results_json("bench_sweep.json")
     rates = [report[way]["episodes_per_s"] for way in ("in_process", "dask_2", "dask_1", "loop")]
     return (
         f"`gapjax sweep`, {report['episodes']:,} (map, weights) episodes: this process / "
@@ -299,9 +302,9 @@ def machine_line() -> str:
         "bench_episode.json",
         "bench_sweep.json",
     ):
-        cpus.add(_json(name)["machine"]["cpu"])
-        cores.add(_json(name)["machine"]["cores"])
-    cpus.add(_json("tune_narrow_gaps.json")["cpu"])
+        cpus.add(results_json(name)["machine"]["cpu"])
+        cores.add(results_json(name)["machine"]["cores"])
+    cpus.add(results_json("tune_narrow_gaps.json")["cpu"])
     cpus |= {cpu for folder in ("paper_hybrid", "closed_loop_maps") for cpu in _cpus(folder)}
     if len(cpus) != 1 or len(cores) != 1:
         raise ValueError(f"the results files record more than one machine: {cpus}, {cores}")
@@ -314,7 +317,7 @@ def machine_line() -> str:
 
 
 def _cpus(folder: str) -> set[str]:
-    return {r["cpu"] for r in _rows(folder)}
+    return {r["cpu"] for r in sweep_rows(folder)}
 
 
 def table() -> list[str]:

@@ -17,16 +17,13 @@ from __future__ import annotations
 import argparse
 import collections
 import difflib
-import json
 import pathlib
 import sys
 
 import numpy as np
-
-from gapjax.sweep import read_rows
+from headline import results_json, sweep_rows  # the README table's readers (docs/)
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "sweeps" / "results"
 PAGE = ROOT / "docs" / "results.md"
 HYBRID_ORDER = (  # the paper's pipelines first, then the ablations, then the other peers
     "conventional",
@@ -48,14 +45,6 @@ def end(name: str) -> str:
     return f"<!-- end of table {name} -->"
 
 
-def _summary(folder: str) -> dict:
-    return json.loads((RESULTS / folder / "summary.json").read_text())
-
-
-def _rows(folder: str) -> list[dict]:
-    return read_rows(RESULTS / folder).to_pylist()
-
-
 def _arrived(rows: list[dict]) -> str:
     return f"{sum(r['success'] for r in rows)}/{len(rows)}"
 
@@ -75,7 +64,7 @@ def _number(value: float) -> str:
 
 
 def paper_hybrid() -> list[str]:
-    summary = _summary("paper_hybrid")
+    summary = results_json("paper_hybrid/summary.json")
     groups = {g["pipeline"]: g for g in summary["groups"]}
     paired = {p["pipeline"]: p for p in summary["paired"]}
     lines = [
@@ -104,7 +93,7 @@ def paper_hybrid() -> list[str]:
 
 
 def gap_weight() -> list[str]:
-    rows = _rows("gap_weight")
+    rows = sweep_rows("gap_weight")
     by_point = collections.defaultdict(lambda: collections.defaultdict(list))
     for row in rows:
         by_point[row["w_gap"]][_family(row)].append(row)
@@ -124,7 +113,7 @@ def gap_weight() -> list[str]:
 
 
 def dwa_samples_horizon() -> list[str]:
-    rows = _rows("dwa_samples_horizon")
+    rows = sweep_rows("dwa_samples_horizon")
     cells = collections.defaultdict(list)
     for row in rows:
         cells[row["s_samples"], row["s_horizon_s"], _family(row)].append(row)
@@ -146,7 +135,7 @@ def dwa_samples_horizon() -> list[str]:
 
 
 def gap_thresholds() -> list[str]:
-    rows = _rows("gap_thresholds")
+    rows = sweep_rows("gap_thresholds")
     cells = collections.defaultdict(list)
     for row in rows:
         cells[row["s_max_gap_fraction"], row["s_passable_factor"]].append(row)
@@ -171,12 +160,8 @@ def gap_thresholds() -> list[str]:
     return lines
 
 
-def _json(name: str) -> dict:
-    return json.loads((RESULTS / name).read_text())
-
-
 def closed_loop_maps() -> list[str]:
-    report = _json("closed_loop_maps.json")
+    report = results_json("closed_loop_maps.json")
     lines = [
         "| map | gap arrived | conventional arrived | gap median time | conventional median time |",
         "|---|---|---|---|---|",
@@ -207,7 +192,7 @@ def _statuses(statuses: dict) -> str:
 
 
 def clutter_study() -> list[str]:
-    summary = _json("clutter_study.json")["summary"]
+    summary = results_json("clutter_study.json")["summary"]
     lines = [
         "| robot | pipeline | arrived | 95% CI | collisions | statuses | speed / v_max "
         "| median time |",

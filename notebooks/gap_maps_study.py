@@ -46,15 +46,7 @@ from tabulate import tabulate  # noqa: E402
 import gapjax  # noqa: E402
 from gapjax.episode import gap_config_for  # noqa: E402
 from gapjax.plot.gaps import plot_gap_map  # noqa: E402
-
-
-def checkout_root() -> pathlib.Path:
-    """The gapjax checkout: ``GAPJAX_ROOT``, else the working directory or a parent of it."""
-    if "GAPJAX_ROOT" in os.environ:
-        return pathlib.Path(os.environ["GAPJAX_ROOT"])
-    here = pathlib.Path.cwd().resolve()
-    return next(p for p in (here, *here.parents) if (p / "tests" / "data").is_dir())
-
+from gapjax.testing.data import checkout_root  # noqa: E402
 
 SMOKE = os.environ.get("GAPJAX_NOTEBOOK_SMOKE") == "1"
 OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))

@@ -49,15 +49,7 @@ from gapjax.plot.episode import plot_episode  # noqa: E402
 from gapjax.plot.sweeps import plot_intervals  # noqa: E402
 from gapjax.sweep.spec import episode_config  # noqa: E402
 from gapjax.sweep.summary import summarize  # noqa: E402
-
-
-def checkout_root() -> pathlib.Path:
-    """The gapjax checkout: ``GAPJAX_ROOT``, else the working directory or a parent of it."""
-    if "GAPJAX_ROOT" in os.environ:
-        return pathlib.Path(os.environ["GAPJAX_ROOT"])
-    here = pathlib.Path.cwd().resolve()
-    return next(p for p in (here, *here.parents) if (p / "sweeps" / "results").is_dir())
-
+from gapjax.testing.data import checkout_root  # noqa: E402
 
 SMOKE = os.environ.get("GAPJAX_NOTEBOOK_SMOKE") == "1"
 OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))

@@ -52,16 +52,8 @@ from tabulate import tabulate  # noqa: E402
 import gapjax  # noqa: E402
 from gapjax.maps.generators import narrow_gap_scenarios  # noqa: E402
 from gapjax.plot.trajectory import plot_trajectory  # noqa: E402
+from gapjax.testing.data import checkout_root  # noqa: E402
 from gapjax.trajectory import jerk_cost, sample_times  # noqa: E402
-
-
-def checkout_root() -> pathlib.Path:
-    """The gapjax checkout: ``GAPJAX_ROOT``, else the working directory or a parent of it."""
-    if "GAPJAX_ROOT" in os.environ:
-        return pathlib.Path(os.environ["GAPJAX_ROOT"])
-    here = pathlib.Path.cwd().resolve()
-    return next(p for p in (here, *here.parents) if (p / "sweeps" / "results").is_dir())
-
 
 SMOKE = os.environ.get("GAPJAX_NOTEBOOK_SMOKE") == "1"
 OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))

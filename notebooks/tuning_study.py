@@ -37,21 +37,9 @@ from tabulate import tabulate
 
 from gapjax import tuning
 from gapjax.plot.tuning import learning_curves
+from gapjax.testing.data import checkout_root
 
 jax.config.update("jax_enable_x64", True)  # float64 episodes, the specs' default dtype
-
-
-def checkout_root() -> pathlib.Path:
-    """The gapjax checkout this runs in: ``GAPJAX_ROOT``, else the first folder at or above
-    the working directory that holds sweeps/results/."""
-    if "GAPJAX_ROOT" in os.environ:
-        return pathlib.Path(os.environ["GAPJAX_ROOT"])
-    here = pathlib.Path.cwd()
-    for folder in (here, *here.parents):
-        if (folder / "sweeps" / "results").is_dir():
-            return folder
-    raise FileNotFoundError("run the study inside a gapjax checkout (no sweeps/results/)")
-
 
 ROOT = checkout_root()
 OUT = pathlib.Path(os.environ.get("GAPJAX_NOTEBOOK_OUT", "notebooks/out"))

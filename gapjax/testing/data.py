@@ -3,6 +3,7 @@ or drawn on the host (the gap search study's walls with gaps)."""
 
 from __future__ import annotations
 
+import os
 import pathlib
 
 import numpy as np
@@ -10,6 +11,19 @@ import scipy.ndimage
 
 # planning-datasets "walls with gaps" files copied under tests/data/mpd (see SOURCES.md)
 MPD_FILES = ("alternating_gaps_032_moore_c8.npz", "shifting_gaps_032_moore_c8.npz")
+
+
+def checkout_root() -> pathlib.Path:
+    """The gapjax checkout the notebooks and scripts read their data and committed results
+    from: ``GAPJAX_ROOT``, else the first folder at or above the working directory that holds
+    both tests/data/ and sweeps/results/."""
+    if "GAPJAX_ROOT" in os.environ:
+        return pathlib.Path(os.environ["GAPJAX_ROOT"])
+    here = pathlib.Path.cwd().resolve()
+    for folder in (here, *here.parents):
+        if (folder / "tests" / "data").is_dir() and (folder / "sweeps" / "results").is_dir():
+            return folder
+    raise FileNotFoundError("run inside a gapjax checkout (no tests/data/ and sweeps/results/)")
 
 
 def mpd_crops(mpd_dir, count: int) -> np.ndarray:
