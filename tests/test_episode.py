@@ -77,7 +77,13 @@ def test_straight_corridor_arrives_without_collision(corridor_episode):
     straight = 23 * 0.2  # cell centres (4, 3) -> (4, 26), 0.2 m per cell
     tolerance = SMALL.goal_tolerance_m
     assert straight - tolerance - 1e-9 <= float(m.path_length_m) <= 1.05 * straight
-    assert float(m.tracking_error_m) < 0.05 and float(m.max_curvature) < 1.0
+    assert float(m.tracking_error_m) < 0.05 and float(m.max_curvature) < 1.5
+    # straight until the last second: the final approach may curve (with `reach_goal` an arc
+    # through the goal that turns away from the end wall, 0.6 m behind it, stays admissible
+    # at speed where the straight one does not)
+    v, w = np.asarray(episode.trace.v), np.asarray(episode.trace.w)
+    before = slice(0, int(m.steps) - 10)
+    assert np.max(np.abs(w[before]) / np.maximum(v[before], 1e-9)) < 0.5
     assert 0 < int(m.steps) < prepared.config.max_steps
     # the last position is within the tolerance of the goal, the one before it is not
     xy = np.asarray(episode.trace.xy)
@@ -85,6 +91,28 @@ def test_straight_corridor_arrives_without_collision(corridor_episode):
     steps = int(m.steps)
     assert np.linalg.norm(xy[steps - 1] - goal) <= tolerance
     assert np.linalg.norm(xy[steps - 2] - goal) > tolerance
+
+
+def test_reaching_the_goal_drives_through_it_instead_of_slowing_to_it(corridor_episode):
+    """`EpisodeConfig.reach_goal`: in the straight corridor the robot arrives sooner and
+    faster than with the heading at the arcs' ends, which slows it to the goal (the speed
+    falls toward distance / horizon), and still ends within the goal tolerance."""
+    grid, prepared, reaching = corridor_episode
+    config = prepared.config
+    assert config.reach_goal  # the default
+    plain = dataclasses.replace(config, reach_goal=False)
+    episode = run_episode(
+        prepared.world, prepared.reference, plain, pipeline_weights("gap", jnp.float64)
+    )
+    assert int(reaching.status) == Status.OK and not bool(reaching.metrics.collision)
+    steps, plain_steps = int(reaching.metrics.steps), int(episode.metrics.steps)
+    assert steps < plain_steps
+    last_v = float(reaching.trace.v[steps - 1])
+    assert last_v > float(episode.trace.v[plain_steps - 1]) + 0.1
+    goal = np.asarray(cell_to_world(grid, np.array([4.0, 26.0])))
+    assert (
+        np.linalg.norm(np.asarray(reaching.trace.xy[steps - 1]) - goal) <= config.goal_tolerance_m
+    )
 
 
 def test_the_lookahead_steers_past_near_subgoals_and_not_the_conventional_waypoints(
@@ -123,7 +151,9 @@ def test_done_masking_freezes_the_state(corridor_episode):
 
 def test_episodes_are_deterministic_and_chunks_equal_one_scan(corridor_episode):
     """Two runs agree bit for bit, and the chunked loop's trace equals a plain `lax.scan`
-    over the whole budget (`advance_episodes` steps a batch of one that way)."""
+    over the whole budget (`advance_episodes` steps a batch of one that way): the same
+    statuses and steps, the same values up to rounding (two programs, which XLA may fuse
+    differently: a multiply-add contracted in one and not the other moves the last bit)."""
     _, prepared, first = corridor_episode
     second = _run(prepared)
     for a, b in zip(jax.tree.leaves(first), jax.tree.leaves(second), strict=True):
@@ -135,7 +165,11 @@ def test_episodes_are_deterministic_and_chunks_equal_one_scan(corridor_episode):
     _, rows, _ = advance_episodes(*one, config, weights, config.max_steps)
     assert config.chunk_steps < config.max_steps and int(first.metrics.steps) < config.max_steps
     for a, b in zip(jax.tree.leaves(first.trace), jax.tree.leaves(rows), strict=True):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b)[0])
+        a, b = np.asarray(a), np.asarray(b)[0]
+        if a.dtype.kind in "biu":
+            np.testing.assert_array_equal(a, b)
+        else:
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.slow  # a batch over padded maps (run_in_batches' test covers batches fast)

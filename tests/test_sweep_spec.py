@@ -80,6 +80,7 @@ BAD = [
     ("static int", {"static": {"samples": 40.5}}, "static.samples: must be integers"),
     ("static range", {"static": {"samples": 3}}, "static.samples: samples must be at least 5"),
     ("static config", {"static": {"horizon_s": -1.0}}, "static.horizon_s"),
+    ("static bool", {"static": {"reach_goal": [1, 0]}}, "static.reach_goal: must be true or"),
     ("seeds", {"seeds": 0}, "seeds: must be an integer >= 1"),
     ("dtype", {"dtype": "float16"}, "dtype: must be float64 or float32"),
 ]
@@ -205,6 +206,14 @@ def test_static_points_set_the_configs_and_global_settings_share_a_closed_loop(t
     ]
     assert widest == pytest.approx([30 * 0.1667, 30 * 0.3333])
     assert episode_config(spec, points[0], radius_m=0.4).robot.radius_m == 0.4
+
+
+def test_a_true_or_false_static_axis_sets_the_closed_loop(tmp_path):
+    from gapjax.sweep.spec import episode_config, static_points
+
+    spec = load_spec(_spec(tmp_path, _with(static={"samples": 26, "reach_goal": [False, True]})))
+    configs = [episode_config(spec, p) for p in static_points(spec)]
+    assert [c.reach_goal for c in configs] == [False, True] and configs[0] != configs[1]
 
 
 def test_a_weights_file_is_checked_when_the_spec_is_read(tmp_path):

@@ -58,6 +58,12 @@ class EpisodeConfig:
         ``RobotConfig.v_min`` is 0, as nav2's backup behaviour does).
       crumb_spacing_m: spacing of the breadcrumbs of the driven path that the backup
         reverses to [m].
+      reach_goal: while a step steers to the goal (the last sub-goal), the DWA's heading
+        critic scores 1 every arc that passes within ``goal_tolerance_m`` of it
+        (`gapjax.local.dwa_step`'s ``reach_m``), so that the robot drives through the goal
+        instead of slowing to it (Fox et al.'s heading at the arc's end favours arcs that end
+        at the goal: the speed falls to about distance / horizon). False = the heading at
+        the arc's end always (Fox et al.).
       max_replans: with the hard choice in `gapjax.episode.run_in_batches`, new global plans
         an episode may ask for once its recovery behaviours are spent (from where the robot
         stands, on the map with the moving discs where they are then;
@@ -101,6 +107,7 @@ class EpisodeConfig:
     backup_speed_m_s: float = 0.15
     crumb_spacing_m: float = 0.25
     max_replans: int = 2
+    reach_goal: bool = True
     # the global half's settings: left out of equality and hashing, so that episodes which
     # differ only in them share the closed loop's compiled programs (which never read them)
     search_clearance: float = dataclasses.field(default=0.0, compare=False)
@@ -131,6 +138,7 @@ class EpisodeConfig:
             raise ValueError("lookahead_m > 0 needs subgoal_margin_m > 0 (its visibility test)")
         check.one_of(self, "guidance", GUIDANCE)
         check.one_of(self, "clearance_field", FIELDS)
+        check.one_of(self, "reach_goal", (False, True))
 
     @property
     def lookahead_slots(self) -> int:

@@ -123,13 +123,13 @@ def _initial_status(reference: Reference, start_clearance_m):
     return jnp.where(reference.status != Status.OK, reference.status, status).astype(jnp.int32)
 
 
-def _command(state, subgoal_xy, world, weights, config: EpisodeConfig, temperatures=None):
+def _command(state, subgoal_xy, world, weights, config: EpisodeConfig, temperatures, reach_m):
     """(v, w, DWA status) of one step: the hard choice, or the soft twin's mean command."""
     if config.soft:
         robot, dwa = config.robot, config.dwa
-        v, w = soft_command(state, subgoal_xy, world, weights, robot, dwa, temperatures)
+        v, w = soft_command(state, subgoal_xy, world, weights, robot, dwa, temperatures, reach_m)
         return v, w, jnp.int32(Status.OK)
-    result = dwa_step(state, subgoal_xy, world, weights, config.robot, config.dwa)
+    result = dwa_step(state, subgoal_xy, world, weights, config.robot, config.dwa, reach_m)
     return result.v, result.w, result.status
 
 
@@ -170,10 +170,21 @@ def _recovers(config: EpisodeConfig) -> bool:
     return not config.soft and config.max_recoveries > 0
 
 
-def _drive(carry: _Carry, subgoal_xy, now, after, weights, config: EpisodeConfig, temperatures):
+def _reach(target, reference: Reference, config: EpisodeConfig):
+    """The DWA's reach [m] of a step that steers to sub-goal ``target``: the goal tolerance
+    when that is the goal (the last sub-goal), else 0; None without `EpisodeConfig.reach_goal`."""
+    if not config.reach_goal:
+        return None
+    at_goal = target >= reference.subgoal_count - 1
+    return jnp.where(at_goal, config.goal_tolerance_m, 0.0).astype(reference.path_xy.dtype)
+
+
+def _drive(carry: _Carry, subgoal_xy, now, after, weights, config, temperatures, reach_m):
     """(v, w, DWA status, whether a running recovery behaviour is over) of one step: the
     DWA's command, or the running behaviour's."""
-    v, w, dwa_status = _command(carry.robot, subgoal_xy, now, weights, config, temperatures)
+    v, w, dwa_status = _command(
+        carry.robot, subgoal_xy, now, weights, config, temperatures, reach_m
+    )
     if not _recovers(config):
         return v, w, dwa_status, jnp.asarray(False)
 
@@ -217,7 +228,9 @@ def _step(
     after = at_time(world, (carry.step + 1) * robot.dt)
     target = _target(carry, now, reference, config)
     subgoal_xy = reference.subgoals_xy[target]
-    v, w, dwa_status, done = _drive(carry, subgoal_xy, now, after, weights, config, temperatures)
+    reach_m = _reach(target, reference, config)
+    step = (subgoal_xy, now, after, weights, config, temperatures, reach_m)
+    v, w, dwa_status, done = _drive(carry, *step)
     moved = advance(carry.robot, v, w, robot.dt, config.dwa.arc)
     clear = clearance_now(after, moved.xy) - robot.radius_m
     progress = path_progress(

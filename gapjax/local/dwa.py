@@ -128,15 +128,19 @@ def _score(
     robot: RobotConfig,
     config: DWAConfig,
     gap_temperature=None,
+    reach_m=None,
 ) -> Scored:
     """`score_samples`, not jitted (the kernels below trace it); ``gap_temperature``: the gap
-    term's soft guidance angle at that temperature (None: the hard one)."""
+    term's soft guidance angle at that temperature (None: the hard one); ``reach_m``: the
+    heading critic's reach (`gapjax.local.critics.heading_term`; None: none)."""
     samples = window_samples(state, robot, config)
     prediction = predict(state, samples, world, robot, config)
     ok = admissible(prediction, samples, robot, config)
     subgoal_xy = jnp.asarray(subgoal_xy, state.xy.dtype)
     unguided = jnp.zeros((), state.xy.dtype), jnp.asarray(False)
-    context = Context(state, subgoal_xy, world, samples, prediction, weights, *unguided)
+    if reach_m is not None:
+        reach_m = jnp.asarray(reach_m, state.xy.dtype)
+    context = Context(state, subgoal_xy, world, samples, prediction, weights, *unguided, reach_m)
     if config.scorer == "gap":
         if "gap" in config.critics:
             angle, seen = guidance_angle(
@@ -198,15 +202,19 @@ def soft_choice(scored: Scored, temperature, state: RobotState, subgoal_xy, robo
 
 
 @functools.partial(jax.jit, static_argnames=("robot", "config"))
-def score_samples(state, subgoal_xy, world, weights, robot, config, gap_temperature=None) -> Scored:
+def score_samples(
+    state, subgoal_xy, world, weights, robot, config, gap_temperature=None, reach_m=None
+) -> Scored:
     """Samples, their predicted arcs, admissibility and scores for one step (jitted; robot
     and config static; ``gap_temperature``: the gap term's guidance angle from its soft twin
-    at that temperature, None: the hard one)."""
-    return _score(state, subgoal_xy, world, weights, robot, config, gap_temperature)
+    at that temperature, None: the hard one; ``reach_m`` as for `dwa_step`)."""
+    return _score(state, subgoal_xy, world, weights, robot, config, gap_temperature, reach_m)
 
 
 @programs.jit(static_argnames=("robot", "config"))
-def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig):
+def dwa_step(
+    state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAConfig, reach_m=None
+):
     """One control step's command (`DWAResult`), the hard choice.
 
     Args:
@@ -215,11 +223,15 @@ def dwa_step(state, subgoal_xy, world, weights, robot: RobotConfig, config: DWAC
       world: `LocalWorld` (traced).
       weights: `DWAWeights` (traced: new values do not recompile).
       robot: `RobotConfig` (static); config: `DWAConfig` (static).
+      reach_m: () distance [m] (traced) within which an arc counts as reaching the sub-goal:
+        its heading term is 1, whichever way it faces at the horizon's end (the closed loop
+        passes the goal tolerance while it steers to the goal, `EpisodeConfig.reach_goal`);
+        None = the heading at the arc's end only (Fox et al.).
 
     Returns:
       `DWAResult`. Batch over states, sub-goals, worlds or weights with `jax.vmap`.
     """
-    scored = _score(state, subgoal_xy, world, weights, robot, config)
+    scored = _score(state, subgoal_xy, world, weights, robot, config, reach_m=reach_m)
     return choose(scored, state, subgoal_xy, robot)
 
 
@@ -232,11 +244,13 @@ def soft_command(
     robot: RobotConfig,
     config: DWAConfig,
     temperatures: Temperatures | None = None,
+    reach_m=None,
 ):
     """The differentiable twin of `dwa_step`'s (v, w): `soft_choice` at
     ``temperatures.choice``, with the gap term's soft guidance angle at ``temperatures.gap``
-    (default `Temperatures.default`; traced). Differentiable in the weights."""
+    (default `Temperatures.default`; traced); ``reach_m`` as for `dwa_step`. Differentiable in
+    the weights."""
     if temperatures is None:
         temperatures = Temperatures.default(state.xy.dtype)
-    scored = _score(state, subgoal_xy, world, weights, robot, config, temperatures.gap)
+    scored = _score(state, subgoal_xy, world, weights, robot, config, temperatures.gap, reach_m)
     return soft_choice(scored, temperatures.choice, state, subgoal_xy, robot)

@@ -49,6 +49,7 @@ EPISODE_KEYS = (
     "stuck_steps",
     "max_recoveries",
     "max_replans",
+    "reach_goal",
     "search_clearance",
     "search_decay_m",
     "max_gap_fraction",
@@ -56,6 +57,7 @@ EPISODE_KEYS = (
 )
 DWA_KEYS = ("horizon_s", "horizon_steps", "margin_m", "clearance_cap_m", "wall_decay_m")
 STATIC_KEYS = ("samples", "radius_m", *EPISODE_KEYS, *DWA_KEYS)
+BOOL_KEYS = ("reach_goal",)  # true / false
 INTEGER_KEYS = (
     "samples",
     "max_steps",
@@ -244,7 +246,10 @@ def _axes(value, path, key: str, known) -> dict:
         if not values:
             raise SpecError(path, f"{key}.{name}", "an empty axis")
         for one in values:
-            if not is_number(one):
+            if name in BOOL_KEYS:
+                if not isinstance(one, bool):
+                    raise SpecError(path, f"{key}.{name}", f"must be true or false, got {one!r}")
+            elif not is_number(one):
                 raise SpecError(path, f"{key}.{name}", f"must be finite numbers, got {one!r}")
         if len(set(values)) != len(values):
             raise SpecError(path, f"{key}.{name}", "an axis lists a value twice")

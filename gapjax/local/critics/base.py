@@ -26,6 +26,8 @@ class Context(NamedTuple):
       guidance_yaw: () the gap term's guidance angle [rad] (`guidance_angle`; 0 when no gap
         is seen).
       gap_seen: () bool, whether any gap region is seen this step.
+      reach_m: () distance [m] within which an arc counts as reaching the sub-goal (the
+        heading critic then scores it 1), or None: the heading at the arc's end only.
     """
 
     state: RobotState
@@ -36,3 +38,4 @@ class Context(NamedTuple):
     weights: DWAWeights
     guidance_yaw: jax.Array
     gap_seen: jax.Array
+    reach_m: jax.Array | None = None
