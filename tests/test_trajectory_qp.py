@@ -99,6 +99,47 @@ def test_infeasible_and_not_converged_statuses():
     assert worst > 0 and reported == pytest.approx(worst, rel=5e-3)
 
 
+def test_an_infeasibility_claim_on_split_rows_is_checked(data_dir):
+    """A feasible corridor QP that ProxQP calls primal infeasible once qpsolvers splits its
+    two-sided rows (tests/data/SOURCES.md): through qpsolvers it is solved, to the objective
+    of proxsuite's own API and of Clarabel; made infeasible, it stays INFEASIBLE."""
+    data = np.load(data_dir / "corridor_qp_split_rows.npz")
+    problem = qp.QPProblem(
+        sp.csc_matrix(data["P"]),
+        data["q"],
+        None,
+        None,
+        None,
+        None,
+        sp.csc_matrix(data["C"]),
+        data["l"],
+        data["u"],
+    )
+    config = qp.QPConfig(interface="qpsolvers")
+    split = qpsolvers.solve_problem(qp.to_qpsolvers(problem), solver="proxqp", backend="sparse")
+    assert split.extras["info"].status == proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE
+    through = qp.solve_qp(problem, config)
+    own = qp.solve_qp(problem, dataclasses.replace(config, interface="proxsuite"))
+    clarabel = qpsolvers.solve_problem(qp.to_qpsolvers(problem), solver="clarabel")
+    assert through.status == own.status == Status.OK, through.message
+
+    def objective(x):  # P has eigenvalues of 4e-6: the minimizers agree in value, not in x
+        return 0.5 * x @ data["P"] @ x + data["q"] @ x
+
+    assert objective(through.x) == pytest.approx(objective(own.x), rel=1e-9)
+    assert objective(through.x) == pytest.approx(objective(clarabel.x), rel=1e-7)
+    values = data["C"] @ through.x
+    assert np.all(values >= data["l"] - 1e-9) and np.all(values <= data["u"] + 1e-9)
+    # rows 0 and 1 pinned to values apart by more than the rest allow: no feasible point
+    row = np.asarray(data["C"][0])
+    clash = problem._replace(
+        C=sp.csc_matrix(np.vstack([data["C"], row])),
+        l=np.concatenate([data["l"], [data["u"][0] + 1.0]]),
+        u=np.concatenate([data["u"], [data["u"][0] + 2.0]]),
+    )
+    assert qp.solve_qp(clash, config).status == Status.INFEASIBLE
+
+
 @pytest.mark.parametrize("form", ["hermite", "control_points"])
 def test_waypoint_outside_box_is_infeasible(form):
     wp = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])

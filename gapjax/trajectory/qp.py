@@ -190,8 +190,14 @@ def _finite_or_zero(x, n: int) -> np.ndarray:
 
 
 def _result(problem: QPProblem, x, info, seconds: float) -> QPResult:
+    """The `QPResult` of a solve; a closest-feasible solution whose constraints hold (within
+    `FEASIBLE_TOLERANCE`) is the problem's solution."""
     x = _finite_or_zero(x, problem.q.shape[0])
-    status, message = _status_of(info, _violation(problem, x))
+    violation = _violation(problem, x)
+    closest = info.status == proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE
+    if closest and violation <= FEASIBLE_TOLERANCE * _bound_scale(problem):
+        return QPResult(x, int(Status.OK), int(info.iter), seconds, "solved")
+    status, message = _status_of(info, violation)
     return QPResult(x, int(status), int(info.iter), seconds, message)
 
 
@@ -249,7 +255,10 @@ def to_qpsolvers(problem: QPProblem) -> qpsolvers.Problem:  # noqa: F821 (import
     )
 
 
-def _solve_once(problem: QPProblem, config: QPConfig):
+def _solve_once(problem: QPProblem, config: QPConfig, closest: bool = False):
+    """One ProxQP solve through qpsolvers; ``closest``: ProxQP's closest-feasible mode (it
+    minimizes the objective over the points nearest to satisfying the constraints, which on
+    a feasible problem is its solution)."""
     import qpsolvers
 
     qp = to_qpsolvers(problem)
@@ -264,7 +273,32 @@ def _solve_once(problem: QPProblem, config: QPConfig):
         check_duality_gap=config.check_duality_gap,
         eps_duality_gap_abs=config.eps_abs,
         eps_duality_gap_rel=config.eps_gap_rel,
+        primal_infeasibility_solving=closest,
     )
+
+
+# The largest constraint violation at which a closest-feasible solve counts as feasible,
+# relative to 1 + the largest finite bound
+FEASIBLE_TOLERANCE = 1e-9
+
+
+def _bound_scale(problem: QPProblem) -> float:
+    """1 + the largest finite |bound| of ``problem`` (b, l, u, lb, ub)."""
+    bounds = [v for v in (problem.b, problem.l, problem.u, problem.lb, problem.ub) if v is not None]
+    finite = [np.abs(v[np.isfinite(v)]) for v in bounds]
+    return 1.0 + max((float(np.max(v)) for v in finite if v.size), default=0.0)
+
+
+def _checked_claim(problem: QPProblem, solution, config: QPConfig):
+    """``solution``, or when ProxQP called the problem primal infeasible, the closest-feasible
+    solve (`_solve_once`); the caller's `_result` reads it as solved when its violation is
+    within `FEASIBLE_TOLERANCE`. ProxQP's infeasibility test can fire on a feasible problem
+    whose two-sided rows qpsolvers has split into pairs of one-sided ones (a 20-variable
+    corridor QP after one iteration; solved with the rows two-sided, and by Clarabel, OSQP
+    and PIQP)."""
+    if solution.extras["info"].status != proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE:
+        return solution
+    return _solve_once(problem, config, closest=True)
 
 
 def _diagnose(problem: QPProblem, result: QPResult, config: QPConfig) -> QPResult:
@@ -308,9 +342,12 @@ def _solve_all_rows(problem: QPProblem, config: QPConfig) -> QPResult:
     if config.interface == "proxsuite":
         return WarmQP(config).solve(problem)
     start = time.perf_counter()
-    solution = _solve_once(problem, config)
+    first = _solve_once(problem, config)
+    solution = _checked_claim(problem, first, config)
     seconds = time.perf_counter() - start
     result = _result(problem, solution.x, solution.extras["info"], seconds)
+    if solution is not first:  # both solves' iterations
+        result = result._replace(iterations=result.iterations + int(first.extras["info"].iter))
     return _diagnose(problem, result, config)
 
 
