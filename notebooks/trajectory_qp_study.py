@@ -135,8 +135,9 @@ for variant in VARIANTS:
 # The two QP forms and the two interfaces solve the same problem: where all of them return
 # OK, their jerk integrals agree to the solver's tolerance. A fit that is not OK returns
 # the corridor-free banded curve (`TrajectoryResult`), whose clearance shows it. On the
-# full-size set, one generated scenario's QP is reported primal infeasible through
-# qpsolvers and solved through proxsuite's own API (the default). The tracking term trades
+# full-size set, ProxQP calls one generated scenario's QP primal infeasible once qpsolvers
+# has split its two-sided rows; `gapjax.trajectory.solve_qp` checks such a claim with
+# ProxQP's closest-feasible solve, so both interfaces solve it. The tracking term trades
 # a little jerk for a curve that keeps near the pruned path; dropping the corridor lets the
 # curve cut corners (clearance below 0 on some scenarios).
 
