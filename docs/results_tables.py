@@ -23,6 +23,8 @@ import sys
 import numpy as np
 from headline import results_json, sweep_rows  # the README table's readers (docs/)
 
+from gapjax.sweep.stats import bootstrap_interval
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "results.md"
 HYBRID_ORDER = (  # the paper's pipelines first, then the ablations, then the other peers
@@ -212,6 +214,56 @@ def clutter_study() -> list[str]:
     return lines
 
 
+REACH_SETS = {
+    "folder": "real maps (MovingAI, depot)",
+    "narrow_gaps": "narrow gaps",
+    "clutter": "clutter",
+}
+
+
+def _reach_set(row: dict) -> str:
+    return REACH_SETS["folder" if row["source_kind"] == "folder" else _family(row)]
+
+
+def reach_goal() -> list[str]:
+    """Per scenario set and pipeline: arrivals without / with the reach at the goal, and the
+    paired motion time (with minus without) over the episodes both arrive in."""
+    pairs = collections.defaultdict(dict)
+    for row in sweep_rows("reach_goal"):
+        key = (_reach_set(row), row["pipeline"], row["case"])
+        pairs[key][row["s_reach_goal"]] = row
+    cells = collections.defaultdict(list)
+    for (name, pipeline, _), both in pairs.items():
+        cells[(name, pipeline)].append((both[False], both[True]))
+    lines = [
+        "| scenarios | pipeline | arrived without / with | motion time, with - without "
+        "(paired) | 10th pct. of the smallest clearance |",
+        "|---|---|---|---|---|",
+    ]
+    rng = np.random.default_rng(0)
+    for name in REACH_SETS.values():
+        for pipeline in ("gap", "conventional"):
+            members = cells[(name, pipeline)]
+            plain = [a for a, _ in members]
+            reach = [b for _, b in members]
+            arrived = [(a, b) for a, b in members if a["success"] and b["success"]]
+            diff = np.array([b["motion_time_s"] - a["motion_time_s"] for a, b in arrived])
+            share = np.mean(
+                [d / a["motion_time_s"] for d, (a, _) in zip(diff, arrived, strict=True)]
+            )
+            low, high = bootstrap_interval(diff, rng)
+            clear = [
+                np.percentile([r["min_clearance_m"] for r in rs if r["success"]], 10)
+                for rs in (plain, reach)
+            ]
+            lines.append(
+                f"| {name} | {pipeline} | {_arrived(plain)} / {_arrived(reach)} | "
+                f"{diff.mean():+.2f} s [{low:+.2f}, {high:+.2f}] ({100 * share:+.1f}%) | "
+                f"{clear[0]:.3f} / {clear[1]:.3f} m |"
+            )
+    return lines
+
+
 TABLES = {
     "paper_hybrid": paper_hybrid,
     "gap_weight": gap_weight,
@@ -219,6 +271,7 @@ TABLES = {
     "gap_thresholds": gap_thresholds,
     "closed_loop_maps": closed_loop_maps,
     "clutter_study": clutter_study,
+    "reach_goal": reach_goal,
 }
 
 

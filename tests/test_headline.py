@@ -21,7 +21,7 @@ def test_the_readme_table_matches_the_results_files():
 
 def test_the_check_fails_on_a_changed_number(tmp_path):
     text = (ROOT / "README.md").read_text()
-    row = "| 1,249 (goal 1,000) |"
+    row = "| 1,201 (goal 1,000) |"
     assert text.count(row) == 1
     readme = tmp_path / "README.md"
     readme.write_text(text.replace(row, "| 1,250 (goal 1,000) |"))
@@ -35,10 +35,10 @@ def test_the_results_pages_sweep_tables_are_the_sweeps_and_a_changed_cell_is_cau
     fails, and its diff shows that cell alone (so every other generated line, of all the
     tables, equals the page's)."""
     text = (ROOT / "docs" / "results.md").read_text()
-    row = "| 0.5 (default) | 100/100 | 20.0 s |"
+    row = "| 0.5 (default) | 100/100 | 17.6 s |"
     assert text.count(row) == 1
     page = tmp_path / "results.md"
-    page.write_text(text.replace(row, "| 0.5 (default) | 99/100 | 20.0 s |"))
+    page.write_text(text.replace(row, "| 0.5 (default) | 99/100 | 17.6 s |"))
     command = [sys.executable, str(ROOT / "docs" / "results_tables.py"), "--check"]
     child = subprocess.run([*command, "--page", str(page)], capture_output=True, text=True)
     assert child.returncode == 1
