@@ -4,6 +4,9 @@ it changes (an arc through the goal at speed instead of one that ends at it)."""
 
 from __future__ import annotations
 
+import functools
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -38,6 +41,19 @@ def _unicycle_points(xy, yaw, v, w, times):
     return xy + np.stack([dx, dy], axis=-1)
 
 
+_window_samples = jax.jit(window_samples, static_argnames=("robot", "config"))
+
+
+@functools.partial(jax.jit, static_argnames=("robot",))
+def _reaches(state, samples, subgoal_xy, reach_m, world, robot):
+    """`reaches` of one state's samples (one program per robot)."""
+    prediction = predict(state, samples, world, robot, CONFIG)
+    unguided = (jnp.zeros(()), jnp.asarray(False))
+    weights = DWAWeights.paper()
+    context = Context(state, subgoal_xy, world, samples, prediction, weights, *unguided, reach_m)
+    return reaches(context, CONFIG)
+
+
 @pytest.mark.parametrize(
     "seed, robot", [(0, ROBOT), (1, ROBOT), (2, RobotConfig(v_min=0.5, v_max=0.5))]
 )
@@ -56,7 +72,7 @@ def test_reaches_equals_the_integrated_unicycle(seed, robot):
             jnp.float64(rng.uniform(-1.0, 1.0)),
         )
         subgoal = xy + rng.uniform(-1.5, 1.5, size=2)
-        samples = window_samples(state, robot, CONFIG)
+        samples = _window_samples(state, robot, CONFIG)
         miss = np.array(
             [
                 np.min(
@@ -68,19 +84,9 @@ def test_reaches_equals_the_integrated_unicycle(seed, robot):
             ]
         )
         reach = float(np.median(miss)) + 1e-6
-        prediction = predict(state, samples, world, robot, CONFIG)
-        unguided = (jnp.float64(0.0), jnp.asarray(False))
-        context = Context(
-            state,
-            jnp.asarray(subgoal),
-            world,
-            samples,
-            prediction,
-            DWAWeights.paper(),
-            *unguided,
-            jnp.float64(reach),
+        got = np.asarray(
+            _reaches(state, samples, jnp.asarray(subgoal), jnp.float64(reach), world, robot)
         )
-        got = np.asarray(reaches(context, CONFIG))
         np.testing.assert_array_equal(got, miss <= reach)
         assert 0 < got.sum() < got.size
 
