@@ -1,5 +1,5 @@
-"""The heading critic's reach (`dwa_step(..., reach_m)`): the closest approach of every arc
-to the sub-goal against the unicycle integrated in closed form with numpy, and the choice
+"""The heading critic's reach (`dwa_step(..., reach_m)`): which arcs come within the reach
+of the sub-goal, against the unicycle integrated in closed form with numpy, and the choice
 it changes (an arc through the goal at speed instead of one that ends at it)."""
 
 from __future__ import annotations

@@ -33,8 +33,8 @@ def reaches(context: Context, config) -> jax.Array:
     O(yaw rates x steps + samples) work, not O(samples x steps). The current command's arc is
     tested point by point."""
     state, samples = context.state, context.samples
-    # its own (J + 1, T, 2) table (`gapjax.local.model.arc_table`): sharing the prediction's
-    # would change how XLA fuses the prediction, and with it the rounding of the arcs
+    # the (J + 1, T, 2) unit-speed table of `gapjax.local.model.arc_table`, as the prediction
+    # builds it
     table = arc_table(state.yaw, samples.w_table, config.step_s, config.horizon_steps, config.arc)
     unit = table.unit
     offset = state.xy - context.subgoal_xy  # a
