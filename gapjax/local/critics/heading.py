@@ -31,16 +31,18 @@ def reaches(context: Context, config) -> jax.Array:
     grid's speeds are evenly spaced (`gapjax.local.samples`), so each interval is a range of
     speed indices; their union over the steps is a difference array summed along the speeds:
     O(yaw rates x steps + samples) work, not O(samples x steps). The current command's arc is
-    tested point by point."""
-    state, samples = context.state, context.samples
+    tested point by point. A mask: no gradient flows through it (its inputs are cut)."""
+    state, samples, subgoal_xy, reach_m = jax.lax.stop_gradient(
+        (context.state, context.samples, context.subgoal_xy, context.reach_m)
+    )
     # the (J + 1, T, 2) unit-speed table of `gapjax.local.model.arc_table`, as the prediction
     # builds it
     table = arc_table(state.yaw, samples.w_table, config.step_s, config.horizon_steps, config.arc)
     unit = table.unit
-    offset = state.xy - context.subgoal_xy  # a
+    offset = state.xy - subgoal_xy  # a
     b = jnp.sum(unit**2, axis=-1)  # (J + 1, T), > 0
     a = 2.0 * (unit @ offset)
-    c = offset @ offset - context.reach_m**2
+    c = offset @ offset - reach_m**2
     num_v, num_w = config.num_v, config.num_w
     root = jnp.sqrt(jnp.maximum(a**2 - 4.0 * b * c, 0.0))
     low, high = (-a - root) / (2.0 * b), (-a + root) / (2.0 * b)  # the interval's ends
