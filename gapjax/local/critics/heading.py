@@ -44,9 +44,10 @@ def reaches(context: Context, config) -> jax.Array:
     a = 2.0 * (unit @ offset)
     c = offset @ offset - reach_m**2
     num_v, num_w = config.num_v, config.num_w
-    root = jnp.sqrt(jnp.maximum(a**2 - 4.0 * b * c, 0.0))
+    discriminant = a**2 - 4.0 * b * c
+    root = jnp.sqrt(jnp.maximum(discriminant, 0.0))
     low, high = (-a - root) / (2.0 * b), (-a + root) / (2.0 * b)  # the interval's ends
-    hit = a**2 - 4.0 * b * c >= 0.0
+    hit = discriminant >= 0.0
     speeds = samples.v[: num_v * num_w : num_w]
     v0, step = speeds[0], speeds[1] - speeds[0]
     spacing = jnp.where(step > 0, step, 1.0)
