@@ -203,8 +203,17 @@ def test_adam_steps_lower_the_window_loss_without_retracing(batch, space):
 
 @pytest.mark.parametrize("method", ["adam", "cma", "tpe", "random"])
 def test_every_tuner_runs_at_smoke_size_within_its_budget(batch, space, method):
+    """Adam with the mixed first/zeroth-order estimate (plain Adam steps: the test above and
+    `gapjax tune` in tests/test_notebooks.py)."""
+    sigma = 0.05 if method == "adam" else 0.0
     settings = TuneSettings(
-        method=method, budget=8, population=2, batch=2, window_steps=6, windows=2
+        method=method,
+        budget=8,
+        population=2,
+        batch=2,
+        window_steps=6,
+        windows=2,
+        zero_order_sigma=sigma,
     )
     result = tune(space, batch, batch, settings)
     assert result.episodes >= 8 and result.method == method
@@ -215,6 +224,24 @@ def test_every_tuner_runs_at_smoke_size_within_its_budget(batch, space, method):
         assert low * (1 - 1e-9) <= float(getattr(result.weights, name)) <= high * (1 + 1e-9)
 
 
+def test_the_mixed_estimate_keeps_the_loss_and_a_weight_in_0_1(batch, space):
+    """One draw of the program the Adam smoke test above compiled (the averaging: below);
+    the tuner's temperatures (weakly typed arrays: the same program)."""
+    from gapjax.tuning import mixed_window_loss
+
+    unit = _start(space)
+    _, carries = hard_starts(space, unit, batch, WINDOWS)
+    tuners = Temperatures(jnp.asarray(0.2), jnp.asarray(0.2))  # TuneSettings' default
+    strong = Temperatures(jnp.float64(0.2), jnp.float64(0.2))  # WARM's types: its program
+    args = (batch, carries, WINDOWS)
+    loss, _, _ = window_loss(space, unit, *args, strong, LossWeights.default())
+    extra = (LossWeights.default(), 0.05, jax.random.key(0))
+    mixed, gradient, _, alpha = mixed_window_loss(space, unit, *args, tuners, *extra)
+    assert float(mixed) == pytest.approx(float(loss), rel=1e-12)
+    assert 0.0 <= float(alpha) <= 1.0 and np.all(np.isfinite(np.asarray(gradient)))
+
+
+@pytest.mark.slow  # its program runs in make test through the Adam tuner's smoke test
 def test_the_mixed_estimate_averages_to_the_first_order_gradient(batch, space):
     """Mixed first/zeroth order (Suh et al.): alpha in [0, 1], the same loss, and over many
     noise draws the mean estimate points where the first-order gradient does (the smoothing
