@@ -1,7 +1,8 @@
-"""The README's headline table: every number in it is what docs/headline.py reads from the
-committed results files under sweeps/results/."""
+"""The README's headline table and measured limits: every number in them is what
+docs/headline.py reads from the committed results files under sweeps/results/."""
 
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -28,6 +29,20 @@ def test_the_check_fails_on_a_changed_number(tmp_path):
     child = check("--readme", str(readme))
     assert child.returncode == 1
     assert "whole episodes per minute" in child.stderr and "1,250" in child.stderr
+
+
+def test_the_check_fails_on_a_changed_limit(tmp_path):
+    """One number of the generated known-limits bullets changed (the maze's ratio to scipy)."""
+    text = (ROOT / "README.md").read_text()
+    begin = text.index("<!-- measured limits:")
+    region = text[begin : text.index("<!-- end of measured limits -->")]
+    ratio = re.search(r"takes (\d+)x scipy's Dijkstra", region)
+    assert ratio is not None
+    changed = region.replace(ratio.group(0), f"takes {int(ratio.group(1)) + 1}x scipy's Dijkstra")
+    readme = tmp_path / "README.md"
+    readme.write_text(text.replace(region, changed))
+    child = check("--readme", str(readme))
+    assert child.returncode == 1 and "maze of 1-cell corridors" in child.stderr
 
 
 def test_the_results_pages_sweep_tables_are_the_sweeps_and_a_changed_cell_is_caught(tmp_path):
