@@ -240,13 +240,34 @@ def test_run_in_batches_refills_slots_keeps_the_order_and_equals_single_runs(cor
 
 
 def test_a_budget_too_small_is_a_timeout(corridor_episode):
+    """The episode's own budget (`Reference.max_steps`, traced: the same program) one step
+    short of its arrival ends it as a time-out after the same steps; the config's
+    ``max_steps`` caps it."""
     _, prepared, episode = corridor_episode
-    short = dataclasses.replace(prepared.config, max_steps=int(episode.metrics.steps) - 1)
-    timed_out = _run(prepared._replace(config=short))
+    steps = int(episode.metrics.steps) - 1
+    short = prepared.reference._replace(max_steps=np.int32(steps))
+    timed_out = _run(prepared._replace(reference=short))
     assert int(timed_out.status) == Status.TIMEOUT and bool(timed_out.metrics.timeout)
-    assert int(timed_out.metrics.steps) == short.max_steps
-    steps = short.max_steps  # the same steps as the episode that arrived, one fewer
-    np.testing.assert_array_equal(timed_out.trace.xy, episode.trace.xy[:steps])
+    assert int(timed_out.metrics.steps) == steps
+    np.testing.assert_array_equal(timed_out.trace.xy[:steps], episode.trace.xy[:steps])
+    capped = dataclasses.replace(prepared.config, max_steps=steps)
+    timed_out = _run(prepared._replace(config=capped))  # reference.max_steps: 200
+    assert int(timed_out.status) == Status.TIMEOUT and int(timed_out.metrics.steps) == steps
+
+
+def test_auto_budget_is_the_step_budget_of_the_reference_capped_by_max_steps(corridor_episode):
+    grid, prepared, _ = corridor_episode
+    assert int(prepared.reference.max_steps) == SMALL.max_steps  # without: the config's
+    length_m = float(np.asarray(prepared.reference.arc_m)[-1])
+    robot, chunk = SMALL.robot, SMALL.chunk_steps
+    steps = 3 * length_m / (robot.v_max * robot.dt) + 200  # three times over, and a slack
+    budget = int(np.ceil(steps / chunk)) * chunk  # whole chunks
+    assert SMALL.max_steps < budget < 10_000
+    for cap in (SMALL.max_steps, 10_000):
+        config = dataclasses.replace(SMALL, auto_budget=True, max_steps=cap)
+        auto = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", config)
+        assert int(auto.reference.max_steps) == min(cap, budget)
+    assert dataclasses.replace(SMALL, auto_budget=True) == SMALL  # one closed-loop program
 
 
 def test_unreachable_goal_is_a_status_not_nan():

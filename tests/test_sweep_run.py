@@ -242,6 +242,9 @@ def test_separate_scheduler_and_worker_processes_on_loopback(swept, tmp_path):
 def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
     import dataclasses
 
+    import numpy as np
+
+    from gapjax.episode.config import step_budget
     from gapjax.sweep.execute import prepared_case
     from gapjax.sweep.spec import episode_config
 
@@ -253,6 +256,13 @@ def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
     other, _ = prepared_case(spec, (0, 0, 0), "gap", wide)
     again, seconds = prepared_case(spec, (0, 0, 0), "gap", base)
     assert other is not first and again is first and seconds == 0.0
+    same = dataclasses.replace(base, auto_budget=True)
+    assert same == base and prepared_case(spec, (0, 0, 0), "gap", same)[0] is not first
+    auto = dataclasses.replace(base, auto_budget=True, max_steps=10_000)  # a cap, not a budget
+    budgeted, _ = prepared_case(spec, (0, 0, 0), "gap", auto)
+    length_m = float(np.asarray(first.reference.arc_m)[-1])
+    assert int(first.reference.max_steps) == 300
+    assert int(budgeted.reference.max_steps) == step_budget(length_m, base) < 10_000
 
 
 def test_each_row_equals_its_episode_run_alone_with_its_weights(swept):

@@ -81,6 +81,7 @@ BAD = [
     ("static range", {"static": {"samples": 3}}, "static.samples: samples must be at least 5"),
     ("static config", {"static": {"horizon_s": -1.0}}, "static.horizon_s"),
     ("static bool", {"static": {"reach_goal": [1, 0]}}, "static.reach_goal: must be true or"),
+    ("static bool", {"static": {"auto_budget": "yes"}}, "static.auto_budget: must be true or"),
     ("seeds", {"seeds": 0}, "seeds: must be an integer >= 1"),
     ("dtype", {"dtype": "float16"}, "dtype: must be float64 or float32"),
 ]
@@ -214,6 +215,11 @@ def test_a_true_or_false_static_axis_sets_the_closed_loop(tmp_path):
     spec = load_spec(_spec(tmp_path, _with(static={"samples": 26, "reach_goal": [False, True]})))
     configs = [episode_config(spec, p) for p in static_points(spec)]
     assert [c.reach_goal for c in configs] == [False, True] and configs[0] != configs[1]
+    raw = _with(static={"samples": 26, "auto_budget": [False, True]})
+    spec = load_spec(_spec(tmp_path, raw))
+    configs = [episode_config(spec, p) for p in static_points(spec)]
+    assert [c.auto_budget for c in configs] == [False, True]
+    assert configs[0] == configs[1]  # the preparation's setting: one closed loop
 
 
 def test_a_weights_file_is_checked_when_the_spec_is_read(tmp_path):

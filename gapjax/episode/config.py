@@ -20,7 +20,8 @@ class EpisodeConfig:
     Attributes:
       robot: the robot (size, limits, control period ``dt``).
       dwa: the DWA step's settings.
-      max_steps: control steps of the episode (the ``lax.scan`` length).
+      max_steps: control steps of the episode (the ``lax.scan`` length): the step budget,
+        or with ``auto_budget`` its cap.
       goal_tolerance_m: distance to the goal that counts as arrival [m].
       subgoal_threshold_m: distance at which the guidance sub-goal switches to the next [m].
       guidance: how sub-goals are placed on the reference: "clear" (about every
@@ -76,9 +77,12 @@ class EpisodeConfig:
         (`PipelineConfig.max_gap_fraction`, `passable_factor`: the paper's 1/6 of the map
         size and 1.5 robot widths).
       count_expanded: the global search reports ``expanded`` (`PipelineConfig.count_expanded`).
+      auto_budget: each episode's step budget (`Reference.max_steps`) is `step_budget` of its
+        reference's length (three times the time to drive it at full speed, and
+        `SLACK_STEPS`), at most ``max_steps``; False = ``max_steps`` for every episode.
 
-    The last five are the global half's settings: configs that differ only in them compare
-    equal (one compiled closed loop for all of them).
+    The last six are settings of the episode's preparation: configs that differ only in them
+    compare equal (one compiled closed loop for all of them).
     """
 
     robot: RobotConfig = RobotConfig()
@@ -108,13 +112,14 @@ class EpisodeConfig:
     crumb_spacing_m: float = 0.25
     max_replans: int = 2
     reach_goal: bool = True
-    # the global half's settings: left out of equality and hashing, so that episodes which
+    # the preparation's settings: left out of equality and hashing, so that episodes which
     # differ only in them share the closed loop's compiled programs (which never read them)
     search_clearance: float = dataclasses.field(default=0.0, compare=False)
     search_decay_m: float = dataclasses.field(default=0.3, compare=False)
     max_gap_fraction: float = dataclasses.field(default=1.0 / 6.0, compare=False)
     passable_factor: float = dataclasses.field(default=1.5, compare=False)
     count_expanded: bool = dataclasses.field(default=False, compare=False)
+    auto_budget: bool = dataclasses.field(default=False, compare=False)
 
     def __post_init__(self):
         for name in ("max_steps", "num_subgoals", "stuck_steps", "chunk_steps"):
@@ -139,6 +144,7 @@ class EpisodeConfig:
         check.one_of(self, "guidance", GUIDANCE)
         check.one_of(self, "clearance_field", FIELDS)
         check.one_of(self, "reach_goal", (False, True))
+        check.one_of(self, "auto_budget", (False, True))
 
     @property
     def lookahead_slots(self) -> int:

@@ -17,7 +17,7 @@ import numpy as np
 
 from gapjax.core import programs
 from gapjax.core.status import Status
-from gapjax.episode.config import EpisodeConfig
+from gapjax.episode.config import EpisodeConfig, step_budget
 from gapjax.episode.global_half import GlobalPlan, PipelineConfig, plan_global
 from gapjax.episode.pipelines import parts, pipeline_dwa
 from gapjax.episode.reference import Reference, make_reference
@@ -114,6 +114,10 @@ def prepare_episode(
     dtype = jnp.result_type(float)
     world = local_world(grid, gapmap, dtype, discs, field=config.clearance_field)
     reference = _reference(grid, plan, start_ij, goal_ij, start_yaw, part.reference, world, config)
+    if config.auto_budget:
+        length_m = float(np.asarray(reference.arc_m)[-1])
+        budget = min(step_budget(length_m, config), config.max_steps)
+        reference = reference._replace(max_steps=np.int32(budget))
     query = Query(grid, tuple(int(c) for c in goal_ij), pipeline, discs)
     return Prepared(world, reference, plan, config, global_s, qp_s, query)
 
@@ -169,6 +173,7 @@ def replan_reference(one: Prepared, xy_m, yaw: float, time_s: float) -> Referenc
         return None
     kind = parts(query.pipeline).reference
     reference = _reference(grid, plan, start_ij, query.goal_ij, yaw, kind, one.world, one.config)
+    reference = reference._replace(max_steps=one.reference.max_steps)  # the episode's budget
     return reference if int(reference.status) == Status.OK else None
 
 

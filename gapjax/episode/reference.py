@@ -35,6 +35,8 @@ class Reference(NamedTuple):
       subgoal_count: int32 sub-goals in use (the last is the goal).
       status: int32 `gapjax.core.Status` of the global half (OK, or why there is no
         reference: the episode then ends at step 0 with this status).
+      max_steps: int32 step budget of the episode: it ends as TIMEOUT after this many steps
+        (at most `EpisodeConfig.max_steps`, the loop's length; `EpisodeConfig.auto_budget`).
     """
 
     start_xy: jax.Array
@@ -46,6 +48,7 @@ class Reference(NamedTuple):
     subgoal_arc_m: jax.Array
     subgoal_count: jax.Array
     status: jax.Array
+    max_steps: jax.Array
 
 
 def _vertex_subgoals(points_xy, count, capacity: int):
@@ -107,4 +110,5 @@ def make_reference(
         subgoal_arc_m=subgoal_arc.astype(dtype),
         subgoal_count=jnp.asarray(used, jnp.int32),
         status=jnp.asarray(status, jnp.int32),
+        max_steps=jnp.int32(config.max_steps),
     )

@@ -159,7 +159,8 @@ def _target(carry: _Carry, world, reference: Reference, config: EpisodeConfig):
 def _end_status(carry: _Carry, moved_xy, clear, stuck, reference, config: EpisodeConfig):
     """The episode's status after a step: collision, arrival, stuck, time-out or running."""
     arrived = jnp.linalg.norm(moved_xy - reference.goal_xy) <= config.goal_tolerance_m
-    status = jnp.where(carry.step + 1 >= config.max_steps, Status.TIMEOUT, Status.RUNNING)
+    budget = jnp.minimum(reference.max_steps, config.max_steps)
+    status = jnp.where(carry.step + 1 >= budget, Status.TIMEOUT, Status.RUNNING)
     status = jnp.where(stuck, Status.STUCK, status)
     status = jnp.where(arrived, Status.OK, status)
     return jnp.where(clear <= 0, Status.COLLISION, status).astype(jnp.int32)

@@ -126,6 +126,7 @@ def prepared_case(spec: Spec, case_key: tuple, pipeline: str, config):
     excluded: 0 when this process had planned it already)."""
     # the global half's settings too: EpisodeConfig's equality leaves them out
     key = (spec.digest, case_key, pipeline, config, global_config(pipeline, config))
+    key += (config.auto_budget,)  # the reference's step budget
     if key in _PLANS:
         _PLANS.move_to_end(key)
         return _PLANS[key], 0.0
@@ -172,7 +173,7 @@ def _row(spec, task, ref, case, one, episode, weights, global_s, local_s) -> dic
     )
     row["status"] = status_name(episode.status)
     row["reference_status"] = status_name(one.reference.status)
-    row["max_steps"] = one.config.max_steps
+    row["max_steps"] = int(one.reference.max_steps)  # this episode's step budget
     row["global_s"] = global_s
     row["qp_s"] = one.qp_s if global_s > 0 else 0.0
     row["local_s"] = local_s

@@ -50,6 +50,7 @@ EPISODE_KEYS = (
     "max_recoveries",
     "max_replans",
     "reach_goal",
+    "auto_budget",
     "search_clearance",
     "search_decay_m",
     "max_gap_fraction",
@@ -57,7 +58,7 @@ EPISODE_KEYS = (
 )
 DWA_KEYS = ("horizon_s", "horizon_steps", "margin_m", "clearance_cap_m", "wall_decay_m")
 STATIC_KEYS = ("samples", "radius_m", *EPISODE_KEYS, *DWA_KEYS)
-BOOL_KEYS = ("reach_goal",)  # true / false
+BOOL_KEYS = ("reach_goal", "auto_budget")  # true / false
 INTEGER_KEYS = (
     "samples",
     "max_steps",
