@@ -28,6 +28,7 @@ from gapjax.episode import (
     stack_episodes,
     start_state,
 )
+from gapjax.episode.reference import NO_BUDGET
 from gapjax.local import (
     DWAConfig,
     DWAWeights,
@@ -251,22 +252,26 @@ def test_a_budget_too_small_is_a_timeout(corridor_episode):
     assert int(timed_out.metrics.steps) == steps
     np.testing.assert_array_equal(timed_out.trace.xy[:steps], episode.trace.xy[:steps])
     capped = dataclasses.replace(prepared.config, max_steps=steps)
-    timed_out = _run(prepared._replace(config=capped))  # reference.max_steps: 200
+    timed_out = _run(prepared._replace(config=capped))  # reference.max_steps: NO_BUDGET
     assert int(timed_out.status) == Status.TIMEOUT and int(timed_out.metrics.steps) == steps
+    # prepared under the short budget, run under a longer one (as `gapjax run` sets its own)
+    grid = _corridor()
+    short = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", capped)
+    arrived = _run(short._replace(config=prepared.config))
+    assert int(arrived.status) == Status.OK and int(arrived.metrics.steps) == steps + 1
 
 
-def test_auto_budget_is_the_step_budget_of_the_reference_capped_by_max_steps(corridor_episode):
+def test_auto_budget_is_the_step_budget_of_the_reference(corridor_episode):
     grid, prepared, _ = corridor_episode
-    assert int(prepared.reference.max_steps) == SMALL.max_steps  # without: the config's
+    assert int(prepared.reference.max_steps) == NO_BUDGET  # without: the config's alone
     length_m = float(np.asarray(prepared.reference.arc_m)[-1])
     robot, chunk = SMALL.robot, SMALL.chunk_steps
     steps = 3 * length_m / (robot.v_max * robot.dt) + 200  # three times over, and a slack
     budget = int(np.ceil(steps / chunk)) * chunk  # whole chunks
     assert SMALL.max_steps < budget < 10_000
-    for cap in (SMALL.max_steps, 10_000):
-        config = dataclasses.replace(SMALL, auto_budget=True, max_steps=cap)
-        auto = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", config)
-        assert int(auto.reference.max_steps) == min(cap, budget)
+    config = dataclasses.replace(SMALL, auto_budget=True)
+    auto = prepare_episode(grid, (4, 3), (4, 26), 0.0, "gap", config)
+    assert int(auto.reference.max_steps) == budget  # the loop caps it (the test above)
     assert dataclasses.replace(SMALL, auto_budget=True) == SMALL  # one closed-loop program
 
 

@@ -245,6 +245,7 @@ def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
     import numpy as np
 
     from gapjax.episode.config import step_budget
+    from gapjax.episode.reference import NO_BUDGET
     from gapjax.sweep.execute import prepared_case
     from gapjax.sweep.spec import episode_config
 
@@ -261,7 +262,7 @@ def test_points_that_differ_in_the_global_half_are_planned_apart(swept):
     auto = dataclasses.replace(base, auto_budget=True, max_steps=10_000)  # a cap, not a budget
     budgeted, _ = prepared_case(spec, (0, 0, 0), "gap", auto)
     length_m = float(np.asarray(first.reference.arc_m)[-1])
-    assert int(first.reference.max_steps) == 300
+    assert int(first.reference.max_steps) == NO_BUDGET  # the config's 300 alone
     assert int(budgeted.reference.max_steps) == step_budget(length_m, base) < 10_000
 
 

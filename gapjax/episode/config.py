@@ -79,7 +79,8 @@ class EpisodeConfig:
       count_expanded: the global search reports ``expanded`` (`PipelineConfig.count_expanded`).
       auto_budget: each episode's step budget (`Reference.max_steps`) is `step_budget` of its
         reference's length (three times the time to drive it at full speed, and
-        `SLACK_STEPS`), at most ``max_steps``; False = ``max_steps`` for every episode.
+        `SLACK_STEPS`), at most ``max_steps`` (the loop applies the cap); False =
+        ``max_steps`` for every episode.
 
     The last six are settings of the episode's preparation: configs that differ only in them
     compare equal (one compiled closed loop for all of them).

@@ -114,10 +114,9 @@ def prepare_episode(
     dtype = jnp.result_type(float)
     world = local_world(grid, gapmap, dtype, discs, field=config.clearance_field)
     reference = _reference(grid, plan, start_ij, goal_ij, start_yaw, part.reference, world, config)
-    if config.auto_budget:
+    if config.auto_budget:  # the loop caps it at config.max_steps
         length_m = float(np.asarray(reference.arc_m)[-1])
-        budget = min(step_budget(length_m, config), config.max_steps)
-        reference = reference._replace(max_steps=np.int32(budget))
+        reference = reference._replace(max_steps=np.int32(step_budget(length_m, config)))
     query = Query(grid, tuple(int(c) for c in goal_ij), pipeline, discs)
     return Prepared(world, reference, plan, config, global_s, qp_s, query)
 

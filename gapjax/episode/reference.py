@@ -20,6 +20,8 @@ from gapjax.episode.config import EpisodeConfig
 from gapjax.local.world import LocalWorld, clearance_at
 from gapjax.trajectory.guidance import clear_subgoals, equal_arc_subgoals, resample_polyline
 
+NO_BUDGET = 2**31 - 1  # `Reference.max_steps` of an episode without its own budget
+
 
 class Reference(NamedTuple):
     """One episode's reference (world metres, x right, y up).
@@ -35,8 +37,9 @@ class Reference(NamedTuple):
       subgoal_count: int32 sub-goals in use (the last is the goal).
       status: int32 `gapjax.core.Status` of the global half (OK, or why there is no
         reference: the episode then ends at step 0 with this status).
-      max_steps: int32 step budget of the episode: it ends as TIMEOUT after this many steps
-        (at most `EpisodeConfig.max_steps`, the loop's length; `EpisodeConfig.auto_budget`).
+      max_steps: int32, the episode's own step budget (`EpisodeConfig.auto_budget`), or
+        `NO_BUDGET`: it ends as TIMEOUT after this many steps or `EpisodeConfig.max_steps`
+        (the loop's length), whichever is fewer.
     """
 
     start_xy: jax.Array
@@ -110,5 +113,5 @@ def make_reference(
         subgoal_arc_m=subgoal_arc.astype(dtype),
         subgoal_count=jnp.asarray(used, jnp.int32),
         status=jnp.asarray(status, jnp.int32),
-        max_steps=jnp.int32(config.max_steps),
+        max_steps=jnp.int32(NO_BUDGET),
     )

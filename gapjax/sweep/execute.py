@@ -173,7 +173,7 @@ def _row(spec, task, ref, case, one, episode, weights, global_s, local_s) -> dic
     )
     row["status"] = status_name(episode.status)
     row["reference_status"] = status_name(one.reference.status)
-    row["max_steps"] = int(one.reference.max_steps)  # this episode's step budget
+    row["max_steps"] = min(int(one.reference.max_steps), one.config.max_steps)  # its budget
     row["global_s"] = global_s
     row["qp_s"] = one.qp_s if global_s > 0 else 0.0
     row["local_s"] = local_s
