@@ -242,16 +242,31 @@ def default_path_row() -> Row:
 
 
 def tuning_row() -> Row:
+    """Adam's and the black-box tuner that validation ranks first: their held-out paired
+    motion time on the real maps against the defaults."""
     report = results_json("tune_narrow_gaps.json")
     movingai = report["held_out"]["movingai"]
-    adam, tpe = movingai["weights"]["adam"], movingai["weights"]["tpe"]
-    low, high = adam["time_vs_default_ci95"]
+
+    def validated(run: str) -> float:
+        return min(p["validate_objective"] for p in report["runs"][run]["curve"])
+
+    black_box = min(("cma", "tpe", "random"), key=validated)
+    names = {"cma": "CMA-ES", "tpe": "TPE", "random": "random search"}
+
+    def cell(run: str) -> str:
+        result = movingai["weights"][run]
+        low, high = result["time_vs_default_ci95"]
+        episodes = round(report["runs"][run]["episodes"])
+        return (
+            f"{result['time_vs_default_s']:+.2f} s [{low:+.2f}, {high:+.2f}] "
+            f"({episodes:,} episodes)"
+        )
+
     return (
         f"tuned weights, held-out real maps ({movingai['episodes']} queries), motion time vs "
         "the defaults",
-        f"Adam {adam['time_vs_default_s']:.2f} s [{low:.2f}, {high:.2f}] "
-        f"({round(report['runs']['adam']['episodes']):,} episodes); "
-        f"TPE {tpe['time_vs_default_s']:.2f} s ({round(report['runs']['tpe']['episodes']):,})",
+        f"Adam {cell('adam')}; {names[black_box]}, the black-box tuner validation ranks "
+        f"first, {cell(black_box)}",
         "-",
         "`tune_narrow_gaps.json`",
     )

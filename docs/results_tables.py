@@ -183,6 +183,37 @@ def closed_loop_maps() -> list[str]:
     return lines
 
 
+RADIUS_FILES = (  # the closed loop on the MovingAI maps by robot radius
+    "closed_loop_maps.json",
+    "closed_loop_maps_r035.json",
+    "closed_loop_maps_r045.json",
+    "closed_loop_maps_r0485.json",
+)
+
+
+def closed_loop_radii() -> list[str]:
+    """Per robot radius: each pipeline's arrivals on the MovingAI maps (the depot left out)
+    with a 95% bootstrap interval over the queries."""
+    lines = [
+        "| robot radius | gap arrived | conventional arrived | results file |",
+        "|---|---|---|---|",
+    ]
+    for name in RADIUS_FILES:
+        report = results_json(name)
+        cells = [f"{report['radius_m']:g} m"]
+        for pipeline in ("gap", "conventional"):
+            success = [
+                row["status"] == "OK"
+                for map_name, entry in report["maps"].items()
+                if map_name != "depot"
+                for row in entry[pipeline]["rows"]
+            ]
+            low, high = bootstrap_interval(success, np.random.default_rng(0))
+            cells.append(f"{sum(success)}/{len(success)} [{low:.2f}, {high:.2f}]")
+        lines.append("| " + " | ".join([*cells, f"`{name}`"]) + " |")
+    return lines
+
+
 def _statuses(statuses: dict) -> str:
     names = {"TIMEOUT": "time-out", "STUCK": "stall", "COLLISION": "collision"}
     parts = []
@@ -264,14 +295,150 @@ def reach_goal() -> list[str]:
     return lines
 
 
+TUNERS = {  # the tuning study's runs (sweeps/tune_study.py), as the table names them
+    "cma": "CMA-ES",
+    "tpe": "TPE",
+    "random": "random search",
+    "adam T=0.1": "Adam, T = 0.1",
+    "adam K=40 T=0.2": "Adam, K = 40, T = 0.2",
+    "adam T 0.2->0.05": "Adam, T 0.2 -> 0.05",
+    "adam no clip": "Adam, no clipping",
+    "adam lr=0.02": "Adam, lr 0.02",
+    "adam mixed first-zeroth order": "Adam, mixed first/zeroth order (sigma 0.05)",
+}
+HELD_OUT = {  # the tuning study's held-out sets (sweeps/specs/tune_held_out/)
+    "narrow_gaps": "narrow-gap, seed 12",
+    "clutter": "clutter fields, seed 12",
+    "narrow_gaps_45": "narrow-gap 45 x 45, 3-6 walls",
+    "movingai": "real-map queries (MovingAI, ROS depot; `closed_loop_maps/`)",
+}
+
+
+def _chosen(run: dict) -> dict:
+    """The point of a tuner's curve it returned: the best validation objective, earliest."""
+    return min(run["curve"], key=lambda p: (p["validate_objective"], p["episodes"]))
+
+
+def tuning_runs() -> list[str]:
+    """Per tuner: its budget spent, wall time, and the validation scores where it stopped."""
+    report = results_json("tune_narrow_gaps.json")
+    runs = report["runs"]
+    adam = runs["adam"]["settings"]
+    first = runs["adam"]["curve"][0]
+    lines = [
+        "| tuner | episodes simulated | wall [s] | validation success | validation motion "
+        "time [s] | chosen after [episodes] |",
+        "|---|---|---|---|---|---|",
+        f"| defaults | - | - | {first['validate_success']:.2f} | "
+        f"{first['validate_motion_time_s']:.2f} | - |",
+    ]
+    names = {
+        "adam": f"Adam (K = {adam['window_steps']}, J = {adam['windows']}, "
+        f"T = {_number(adam['choice_temperature'][0])}, lr {_number(adam['learning_rate'])})",
+        **TUNERS,
+    }
+    for label, name in names.items():
+        run = runs[label]
+        chosen = _chosen(run)
+        time = f"{chosen['validate_motion_time_s']:.2f}"
+        if chosen["episodes"] == 0:
+            time += " (the defaults)"
+        lines.append(
+            f"| {name} | {run['episodes']:.0f} | {run['wall_s']:.0f} | "
+            f"{chosen['validate_success']:.2f} | {time} | {chosen['episodes']:.0f} |"
+        )
+    return lines
+
+
+def _success(result: dict) -> str:
+    low, high = result["success_ci95"]
+    if low == high == result["success"]:
+        return f"{result['success']:.3f}"
+    return f"{result['success']:.3f} [{low:.3f}, {high:g}]"
+
+
+def _held_out_cell(result: dict, default: bool) -> str:
+    """Success (with its interval unless it is 0 or 1 throughout), then the motion time (the
+    defaults') or its paired difference to the defaults' with its interval."""
+    cell = _success(result)
+    if default:
+        cell += f"; {result['motion_time_s']:.2f} s"
+    else:
+        low, high = result["time_vs_default_ci95"]
+        cell += f"; {result['time_vs_default_s']:+.2f} s [{low:+.2f}, {high:+.2f}]"
+    if result["collisions"]:
+        cell += f"; {result['collisions']} collision{'s' if result['collisions'] != 1 else ''}"
+    return cell
+
+
+def tuning_held_out() -> list[str]:
+    """Per weight set (rows) and held-out set (columns): success, and the motion time over
+    the episodes every weight set arrived in (the defaults'; the others' paired difference)."""
+    held_out = results_json("tune_narrow_gaps.json")["held_out"]
+    header = ["weights"]
+    for name, label in HELD_OUT.items():
+        family = held_out[name]
+        both = family["all_arrived"]
+        timed = f", times over {both}" if both < family["episodes"] else ""
+        header.append(f"{family['episodes']} {label}{timed}")
+    lines = ["| " + " | ".join(header) + " |", "|---|" + "---|" * len(HELD_OUT)]
+    report = results_json("tune_narrow_gaps.json")
+    names = {"default": "defaults", "adam": "Adam", **TUNERS}
+    for key, name in names.items():
+        if key != "default" and _is_default(report, key):
+            cells = ["the defaults"] * len(HELD_OUT)
+        else:
+            cells = [
+                _held_out_cell(held_out[s]["weights"][key], key == "default") for s in HELD_OUT
+            ]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _is_default(report: dict, run: str) -> bool:
+    """Whether a tuner returned the default weights (its incumbent never changed)."""
+    weights, default = report["runs"][run]["weights"], report["default_weights"]
+    return all(np.isclose(weights[k], default[k], rtol=1e-12, atol=0) for k in weights)
+
+
+def _short(value: float, sign: str = "") -> str:
+    """Three significant digits, an exponent without its plus sign and leading zeros."""
+    text = f"{value:{sign}.3g}"
+    mantissa, _, exponent = text.partition("e")
+    return f"{mantissa}e{int(exponent)}" if exponent else text
+
+
+def tuning_roughness() -> list[str]:
+    """The window loss's gradient norm at the defaults, and its derivative along a random
+    direction against a central difference (h = 1e-3), per window length and temperature."""
+    rows = results_json("tune_narrow_gaps.json")["roughness"]
+    temperatures = sorted({r["temperature"] for r in rows})
+    lines = [
+        "| K [steps] | " + " | ".join(f"T = {_number(t)}" for t in temperatures) + " |",
+        "|---|" + "---|" * len(temperatures),
+    ]
+    for steps in sorted({r["window_steps"] for r in rows}):
+        cells = []
+        for t in temperatures:
+            r = next(r for r in rows if r["window_steps"] == steps and r["temperature"] == t)
+            norm, along = _short(r["gradient_norm"]), _short(r["directional"], "+")
+            cells.append(f"{norm} ({along} / {_short(r['central_difference_h1e-3'], '+')})")
+        lines.append(f"| {steps} | " + " | ".join(cells) + " |")
+    return lines
+
+
 TABLES = {
     "paper_hybrid": paper_hybrid,
     "gap_weight": gap_weight,
     "dwa_samples_horizon": dwa_samples_horizon,
     "gap_thresholds": gap_thresholds,
     "closed_loop_maps": closed_loop_maps,
+    "closed_loop_radii": closed_loop_radii,
     "clutter_study": clutter_study,
     "reach_goal": reach_goal,
+    "tuning_runs": tuning_runs,
+    "tuning_held_out": tuning_held_out,
+    "tuning_roughness": tuning_roughness,
 }
 
 

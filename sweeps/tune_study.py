@@ -40,6 +40,7 @@ VARIANTS = {  # the gradient tuner's variants (TuneSettings changes)
         "choice_temperature": (0.2, 0.2),
         "gap_temperature": (0.2, 0.2),
     },
+    "adam T=0.1": {"choice_temperature": (0.1, 0.1), "gap_temperature": (0.1, 0.1)},
     "adam T 0.2->0.05": {"choice_temperature": (0.2, 0.05), "gap_temperature": (0.2, 0.05)},
     "adam no clip": {"clip": 0.0},
     "adam lr=0.02": {"learning_rate": 0.02},

@@ -31,6 +31,7 @@ tune:
     velocity: [0.02, 5.0]
     gap: [0.02, 5.0]
     wall: [0.02, 5.0]
+    gap_width: [0.02, 5.0]   # m1 of Eq 8; m2 (gap_angle) stays 1: the hard choice reads m1 / m2
   method: adam
   budget: 600
   population: 8
