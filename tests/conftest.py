@@ -41,7 +41,7 @@ def data_dir() -> pathlib.Path:
 # The files that take longest (summed test time of a fresh-clone run), collected first: with
 # whole files per test process (`--dist loadfile`), pytest-xdist hands files out in
 # collection order, and a long file handed out last ends the run alone.
-LONGEST_FIRST = (
+LONGEST_FIRST = (  # every file over 10 s, longest first (each of the rest under 10 s)
     "test_tuning.py",
     "test_search.py",
     "test_notebooks.py",
@@ -49,6 +49,20 @@ LONGEST_FIRST = (
     "test_episode.py",
     "test_gaps.py",
     "test_app_cli.py",
+    "test_trajectory.py",
+    "test_app_queries.py",
+    "test_search_relax.py",
+    "test_search_best_first.py",
+    "test_sweep_run.py",
+    "test_search_costs.py",
+    "test_maps_scenarios.py",
+    "test_episode_recovery.py",
+    "test_path.py",
+    "test_path_middles.py",
+    "test_local_blocks.py",
+    "test_core_programs.py",
+    "test_maps_clearance.py",
+    "test_local_discs.py",
 )
 
 
