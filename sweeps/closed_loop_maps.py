@@ -4,8 +4,9 @@ would").
 Maps: MovingAI's room-32-32-4, maze-32-32-2, random-32-32-20, random-64-64-10 and den312d at
 their full size and 1 m per cell (`gapjax.maps.load_map`); ``--queries`` rows of each map's
 scen file, evenly spaced over its rows (so short and long queries), whose start and goal leave
-room for the robot (``--radius``, default 0.25 m). ``depot`` (in ``--maps``) is the ROS depot
-map (0.05 m cells) with ``--depot-queries`` random pairs of its largest region with 0.3 m of
+room for the robot (``--radius``, default 0.25 m). ``depot`` (in ``--maps``; the default set,
+that of ``sweeps/results/closed_loop_maps.json``, has it) is the ROS depot map (0.05 m cells)
+with ``--depot-queries`` random pairs of its largest region with 0.3 m of
 clearance, at least 5 m apart (seed 1). Every query runs the "gap" and the "conventional" pipeline
 with the defaults of ``gapjax run`` (`gapjax.app.episode_run.episode_config`: 4,097 samples,
 the step budget from the reference's length), float64, batched per map
@@ -144,7 +145,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--queries", type=int, default=8, help="queries per map")
     parser.add_argument("--field", default=None, help="EpisodeConfig.clearance_field")
     parser.add_argument("--clearance-scale", default=None, help="DWAConfig.clearance_scale")
-    parser.add_argument("--maps", default=",".join(NAMES), help="MovingAI names and/or depot")
+    maps = ",".join((*NAMES, "depot"))
+    parser.add_argument("--maps", default=maps, help="MovingAI names and/or depot")
     parser.add_argument("--radius", type=float, default=0.25, help="robot radius [m]")
     parser.add_argument("--depot-queries", type=int, default=4, help="queries on the depot")
     parser.add_argument(
