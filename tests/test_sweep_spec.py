@@ -64,6 +64,11 @@ BAD = [
         {"scenarios": [{"generator": "narrow_gaps", "params": {"walls": [1]}}]},
         "scenarios[0].params.walls",
     ),
+    (
+        "radius below",
+        {"scenarios": [{"generator": "clutter", "radius_below_largest_m": -0.1}]},
+        "scenarios[0].radius_below_largest_m: must be >= 0",
+    ),
     ("map file", {"scenarios": [{"map": "nowhere.npy", "queries": [[0, 0, 1, 1]]}]}, "no such"),
     ("robot field", {"robot": {"wheels": 2}}, "robot.wheels: unknown"),
     ("robot value", {"robot": {"radius_m": "big"}}, "robot.radius_m: must be"),
@@ -181,6 +186,32 @@ def test_the_sources_give_their_cases(tmp_path, room):
     assert len(table) == 1 + 3 + 1 + 2 * 2  # the generator once per seed
     redrawn = source_cases(spec.sources[3], seed=1)
     assert not np.array_equal(redrawn[0].grid.occupied, cases[3][0].grid.occupied)
+
+
+def test_a_generator_can_size_each_robot_below_the_largest_its_world_admits(tmp_path):
+    """``radius_below_largest_m``: each case's robot is that much below the largest disc whose
+    start and goal stay connected on the exactly inflated grid (found here by scipy's
+    labelling at the radius and at 3 cm more); the groups carry the radii."""
+    from scipy import ndimage
+
+    from gapjax.maps.grid import inflate
+
+    source = {"generator": "clutter", "count": 3, "seed": 4, "radius_below_largest_m": 0.015}
+    spec = load_spec(_spec(tmp_path, _with(scenarios=[source], pipelines=["gap"])))
+    cases = source_cases(spec.sources[0])
+
+    def connected(case, radius_m):
+        free = ~np.asarray(inflate(case.grid.occupied, radius_m / float(case.grid.resolution)))
+        labels, _ = ndimage.label(free)
+        start, goal = labels[case.start_ij], labels[case.goal_ij]
+        return bool(start) and start == goal
+
+    for case in cases:
+        assert connected(case, case.radius_m) and not connected(case, case.radius_m + 0.03)
+    assert len({c.radius_m for c in cases}) == 2
+    assert [r for *_, r in case_table(spec)] == [c.radius_m for c in cases]
+    radii = {group.radius_m for group in episodes(spec)}
+    assert radii == {c.radius_m for c in cases}
 
 
 def test_static_points_set_the_configs_and_global_settings_share_a_closed_loop(tmp_path):

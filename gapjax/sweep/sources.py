@@ -35,7 +35,15 @@ GENERATORS = {
 NARROW_GAP_RANGES = ("gap_multiples", "walls")  # `narrow_gap_scenarios`' own keyword ranges
 KEYS = {
     "paper": ("paper",),
-    "generator": ("generator", "count", "seed", "size", "resolution", "params"),
+    "generator": (
+        "generator",
+        "count",
+        "seed",
+        "size",
+        "resolution",
+        "params",
+        "radius_below_largest_m",
+    ),
     "map": ("map", "resolution", "queries", "yaw"),
     "scen": ("scen", "map", "limit", "yaw"),
     "folder": ("folder", "queries", "resolution"),
@@ -103,7 +111,11 @@ def source_cases(source: Source, seed: int = 0) -> list[Case]:
             options["count"],
             options["ranges"],
         )
-        return [_scenario_case(k, f"{options['name']}[{k}]", s) for k, s in enumerate(drawn)]
+        below = options["radius_below_largest_m"]
+        return [
+            _scenario_case(k, f"{options['name']}[{k}]", s, _radius(s, below))
+            for k, s in enumerate(drawn)
+        ]
     return [
         Case(
             k,
@@ -122,10 +134,21 @@ def is_seeded(source: Source) -> bool:
     return source.kind == "generator"
 
 
-def _scenario_case(index: int, label: str, scenario) -> Case:
+def _scenario_case(index: int, label: str, scenario, radius_m: float | None = None) -> Case:
     start = tuple(int(c) for c in np.asarray(scenario.start_ij))
     goal = tuple(int(c) for c in np.asarray(scenario.goal_ij))
-    return Case(index, label, scenario.grid, start, goal, float(scenario.start_yaw), None)
+    return Case(index, label, scenario.grid, start, goal, float(scenario.start_yaw), radius_m)
+
+
+def _radius(scenario, below_m: float | None) -> float | None:
+    """The robot radius of a generated case: ``below_m`` under the largest its start and goal
+    stay connected at (`gapjax.maps.largest_radius_m`, to 0.1 mm), or None (the spec's)."""
+    if below_m is None:
+        return None
+    radius_m = round(generators.largest_radius_m(scenario) - below_m, 4)
+    if radius_m <= 0:
+        raise ValueError(f"a generated world admits no robot {below_m} m below its largest")
+    return radius_m
 
 
 def _generated(name: str, config, seed: int, count: int, ranges: dict) -> list:
@@ -223,12 +246,16 @@ def _check_generator(item, folder, path, key) -> dict:
         config = config_class(**fields)
     except (TypeError, ValueError) as err:
         raise SpecError(path, f"{key}.params", str(err)) from None
+    below = _number(item, "radius_below_largest_m", path, key)
+    if below is not None and below < 0:
+        raise SpecError(path, f"{key}.radius_below_largest_m", f"must be >= 0, got {below!r}")
     return {
         "name": name,
         "count": count,
         "seed": seed,
         "config": config,
         "ranges": ranges,
+        "radius_below_largest_m": below,
         "files": (),
     }
 
