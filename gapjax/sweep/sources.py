@@ -142,13 +142,14 @@ def _scenario_case(index: int, label: str, scenario, radius_m: float | None = No
 
 def _radius(scenario, below_m: float | None) -> float | None:
     """The robot radius of a generated case: ``below_m`` under the largest its start and goal
-    stay connected at (`gapjax.maps.largest_radius_m`, to 0.1 mm), or None (the spec's)."""
+    stay connected at (`gapjax.maps.largest_radius_m`), rounded down to 0.1 mm; or None (the
+    spec's robot)."""
     if below_m is None:
         return None
-    radius_m = round(generators.largest_radius_m(scenario) - below_m, 4)
+    radius_m = np.floor((generators.largest_radius_m(scenario) - below_m) * 1e4) / 1e4
     if radius_m <= 0:
         raise ValueError(f"a generated world admits no robot {below_m} m below its largest")
-    return radius_m
+    return float(radius_m)
 
 
 def _generated(name: str, config, seed: int, count: int, ranges: dict) -> list:
