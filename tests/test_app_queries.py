@@ -151,7 +151,22 @@ def test_bucket_padding_leaves_every_result_unchanged(data_dir):
             np.testing.assert_array_equal(a, b)
 
 
-@pytest.mark.slow  # two compiles on a 128 x 128 grid, one with a 16,384-cell path buffer
+def test_a_whole_path_buffer_holds_the_measured_lengths_or_any_path():
+    """`whole_path_config`: a power of two of at least the lengths' cells (L + 1 for a path
+    of length L), the free cells without lengths, never below the default buffer."""
+    from gapjax.episode.global_half import whole_path_config
+    from gapjax.search import AStarConfig
+
+    occ = np.zeros((100, 100), bool)
+    occ[::2, 1:] = True  # 5,050 free cells
+    config = AStarConfig()  # default buffer 4 (H + W) = 800
+    assert whole_path_config(config, occ, [1023.0]).path_capacity == 1024
+    assert whole_path_config(config, occ, [1024.0, 7.5]).path_capacity == 2048
+    assert whole_path_config(config, occ, [10.0]).path_capacity == 800
+    assert whole_path_config(config, occ).path_capacity == 8192
+
+
+@pytest.mark.slow  # two compiles on a 128 x 128 grid, one with a 2,048-cell path buffer
 def test_a_path_longer_than_the_default_buffer_comes_out_whole(data_dir):
     """maze-128-128-2's longest scen query (1458.1 octile, about 1,200 cells) overflows the
     default 4 (H + W) = 1,024-cell buffer; the query is planned again with a whole-path
@@ -168,6 +183,7 @@ def test_a_path_longer_than_the_default_buffer_comes_out_whole(data_dir):
     np.testing.assert_allclose(paths.search.length, scen.optimal[[longest, 0]], atol=1e-6)
     count = int(paths.search.path_len[0])
     assert count > 4 * sum(grid.shape)  # longer than the default buffer
+    assert paths.search.path_ij.shape[1] == 2048  # the power of 2 that holds 1458.1 + 1 cells
     cells = np.asarray(paths.search.path_ij[0])[:count]
     assert cells[0].tolist() == starts[0][::-1].tolist()
     assert cells[-1].tolist() == goals[0][::-1].tolist()

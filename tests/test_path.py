@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import scen_queries
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,7 +23,7 @@ from gapjax.path import (
     turning_points,
 )
 from gapjax.search import AStarConfig, AStarWeights, plan
-from gapjax.testing.prune import los_reference
+from gapjax.testing.prune import los_reference, walk_reference
 
 BATCHED_LOS = jax.jit(jax.vmap(line_of_sight, in_axes=(None, 0, 0)))
 
@@ -150,6 +151,76 @@ def test_a_sight_window_keeps_valid_waypoints_and_a_wide_one_changes_nothing():
             wide, plain = prune(PruneConfig(sight_window=slots)), prune(PruneConfig())
             np.testing.assert_array_equal(wide.waypoints_ij, plain.waypoints_ij)
             assert int(wide.count) == int(plain.count)
+
+
+def _maze_paths(data_dir, rows):
+    """MovingAI maze-32-32-2 (2-cell corridors, winding paths): the grid and the exact
+    classical search's paths of ``rows`` of its scen file."""
+    occ, starts, goals, _ = scen_queries(
+        data_dir, "movingai/mapf/maze-32-32-2.map", "movingai/mapf/maze-32-32-2-random-1.scen", rows
+    )
+    config, weights = AStarConfig(path_capacity=512), AStarWeights.classical()
+    return occ, [plan(occ, s, g, config, weights) for s, g in zip(starts, goals, strict=True)]
+
+
+def test_the_reach_bound_holds_between_every_pair_in_sight_on_shortest_paths(data_dir):
+    """`simplify_line_of_sight(shortest=True)`'s premise, by brute force: on an exact search's
+    path, any two nodes in sight of each other (the exact reference) are at most their
+    Manhattan distance apart along the path."""
+    occ, results = _maze_paths(data_dir, [0, 40, 80])
+    rng = np.random.default_rng(8)
+    cases = [(occ, result) for result in results] + [_planned(rng) for _ in range(3)]
+    for grid, result in cases:
+        cells = np.asarray(result.path_ij)[: int(result.path_len)]
+        steps = np.linalg.norm(np.diff(cells, axis=0), axis=1)
+        along = np.concatenate([[0.0], np.cumsum(steps)])
+        pairs = 0
+        for a in range(len(cells)):
+            for j in range(a + 1, len(cells)):
+                if los_reference(grid, tuple(cells[a]), tuple(cells[j])):
+                    pairs += 1
+                    assert along[j] - along[a] <= np.abs(cells[j] - cells[a]).sum() + 1e-9
+        assert pairs >= len(cells) - 1
+
+
+def test_the_shortest_path_walk_keeps_every_waypoint_of_the_reference(data_dir):
+    """With ``shortest=True`` fewer rays are cast, not other waypoints: the plain-loop walk's
+    (every ray), on winding maze paths and random grids, with and without a sight window and
+    a clearance radius."""
+    occ, results = _maze_paths(data_dir, [5, 45, 85, 125])
+    cases = [(occ, result) for result in results]
+    rng = np.random.default_rng(9)
+    cases += [_planned(rng, density=0.3) for _ in range(3)]
+    configs = (PruneConfig(), PruneConfig(sight_window=16), PruneConfig(keep_clearance=0.2))
+    for occ, result in cases:
+        cells = [
+            tuple(int(v) for v in c) for c in np.asarray(result.path_ij)[: int(result.path_len)]
+        ]
+        for config in configs:
+            sees = lambda a, b, occ=occ: los_reference(occ, a, b)  # noqa: E731
+            pruned = simplify_line_of_sight(
+                occ, result.path_ij, result.path_len, config, occ, shortest=True
+            )
+            plain = simplify_line_of_sight(occ, result.path_ij, result.path_len, config, occ)
+            np.testing.assert_array_equal(pruned.waypoints_ij, plain.waypoints_ij)
+            assert int(pruned.count) == int(plain.count)
+            if config == PruneConfig():
+                got = [tuple(p) for p in np.asarray(pruned.waypoints_ij)[: int(pruned.count)]]
+                assert got == walk_reference(cells, [True] * len(cells), sees, "farthest")
+
+
+def test_the_shortest_path_walk_casts_no_ray_beyond_reach():
+    """On a path that is not shortest (a U-shaped detour on an empty grid) ``shortest=True``
+    skips the nodes the bound rules out, here the goal in plain sight of the start: the flag
+    acts, and only a shortest path may set it."""
+    detour = [(5, c) for c in range(0, 6)] + [(r, 5) for r in (4, 3, 2)]
+    detour += [(2, c) for c in range(4, -1, -1)]
+    path = np.array(detour + [detour[-1]] * 4, np.int32)
+    occ = np.zeros((8, 8), bool)
+    plain = simplify_line_of_sight(occ, path, len(detour))
+    skipping = simplify_line_of_sight(occ, path, len(detour), shortest=True)
+    assert int(plain.count) == 2  # start -> goal
+    assert int(skipping.count) > 2
 
 
 def test_prune_reduces_to_baseline_without_or_with_all_gap_cells():

@@ -62,8 +62,20 @@ def _one_query(occ_inflated, obstacles, proximity, ends, weights, guide, rooms, 
             crossings = GapCrossings(guide.region_label, guide.gap_width, guide.gap_middle_offset)
         pruned = prune_path(occ_inflated, *path, guide.gap_mask, prune_config, crossings, obstacles)
     else:
-        pruned = simplify_line_of_sight(occ_inflated, *path, prune_config, obstacles)
+        shortest = _shortest_paths(config, weights, proximity)
+        pruned = simplify_line_of_sight(occ_inflated, *path, prune_config, obstacles, shortest)
     return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
+
+
+def _shortest_paths(config: AStarConfig, weights: AStarWeights, proximity) -> jax.Array:
+    """Traced bool: the search returns shortest grid paths (classical mode, where every engine
+    is exact, with a consistent heuristic, h <= the grid metric, and the grid's own move
+    costs), which lets `simplify_line_of_sight` skip the rays it knows are blocked."""
+    if config.mode != "classical":
+        return jnp.asarray(False)
+    coefficients = jnp.stack([weights.h_grid, weights.h_euclid, weights.h_cheb])
+    consistent = jnp.all(coefficients >= 0) & (jnp.sum(coefficients) <= 1)
+    return consistent & (True if proximity is None else weights.clearance == 0)
 
 
 @programs.jit(static_argnames=("config", "prune_config", "planner", "pruning"))
@@ -118,13 +130,17 @@ def plan_paths(
     return jax.lax.map(query, (starts_ij, goals_ij))
 
 
-def whole_path_config(config: AStarConfig, occupied_inflated) -> AStarConfig:
-    """``config`` with a path buffer that holds any shortest path on the grid: the free cells
-    (a shortest path visits each at most once), rounded up to a power of two so that grids
-    of similar sizes share a program."""
-    free = int(np.count_nonzero(~np.asarray(occupied_inflated, bool)))
+def whole_path_config(config: AStarConfig, occupied_inflated, lengths=None) -> AStarConfig:
+    """``config`` with a path buffer that holds the paths of ``lengths`` (grid path lengths
+    [cells]: a path of length L has at most L + 1 cells), or, without them, any path the
+    search returns on the grid (the free cells: a path visits each at most once); rounded up
+    to a power of two so that similar queries and grids share a program."""
+    if lengths is None:
+        cells = int(np.count_nonzero(~np.asarray(occupied_inflated, bool)))
+    else:
+        cells = int(np.floor(np.max(lengths))) + 1
     capacity = max(
-        config.capacity_for(np.shape(occupied_inflated)), 2 ** max(free - 1, 1).bit_length()
+        config.capacity_for(np.shape(occupied_inflated)), 2 ** max(cells - 1, 1).bit_length()
     )
     return dataclasses.replace(config, path_capacity=capacity)
 
@@ -143,7 +159,8 @@ def replan_overflows(
 ):
     """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
-    `whole_path_config`'s buffer, so that every path the search finds comes out whole; the
+    `whole_path_config`'s buffer for the longest of their paths (the first search measured
+    their lengths), so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
     cell, as they are), and their pruning looks a default buffer's length ahead at each jump
     (`gapjax.path.PruneConfig.sight_window`); ``obstacles``, ``proximity`` and ``rooms`` as
@@ -156,7 +173,8 @@ def replan_overflows(
     # the walk looks one default buffer ahead: a whole path's pruning stays linear in its length
     window = config.capacity_for(np.shape(occupied_inflated))
     prune_config = dataclasses.replace(prune_config, sight_window=window)
-    whole = (whole_path_config(config, occupied_inflated), prune_config, *rest)
+    lengths = np.asarray(paths.search.length)[overflow]  # a found path's whole length
+    whole = (whole_path_config(config, occupied_inflated, lengths), prune_config, *rest)
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
     arrays = (occupied_inflated, *ends, weights, guide)
     costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}

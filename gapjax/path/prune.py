@@ -30,11 +30,15 @@ import jax.numpy as jnp
 
 from gapjax.core import validate as check
 from gapjax.core.gather import segment_op
+from gapjax.core.grid_ops import SQRT2
 from gapjax.core.status import Status
 from gapjax.maps.clearance import segment_keeps
 from gapjax.path.sight import line_of_sight, visible_from
 
 GAP_POINTS = ("cells", "middle")
+# slack [cells] of the reach test on shortest paths (`_along`): the relaxation engines' int32
+# cost keys leave a path up to about 1e-4 cells longer than the optimum
+ALONG_TOLERANCE = 1e-2
 WALKS = ("farthest", "neighbours")
 
 
@@ -205,31 +209,36 @@ def _last_keeping(sight: _Sight, path_ij, anchor, mask) -> jax.Array:
     return jax.lax.while_loop(too_close, back_off, _last_true(mask))
 
 
-def _next_node(sight: _Sight, path_ij, path_len, candidate, anchor, config: PruneConfig):
+def _next_node(sight: _Sight, path_ij, path_len, candidate, along, anchor, config: PruneConfig):
     """The next waypoint after ``anchor`` and whether the segment to it is free.
 
     "farthest": the farthest candidate in sight; "neighbours": the next candidate if in
     sight. Otherwise the farthest node in sight before the next candidate. With
     ``config.sight_window`` the nodes looked at are the window of that many slots from the
-    anchor on (the buffer's last slots when it runs past them)."""
+    anchor on (the buffer's last slots when it runs past them). ``along``: `_along` of the
+    path."""
     slots = path_ij.shape[0]
     if config.sight_window is None or config.sight_window >= slots:
-        return _next_node_in(sight, path_ij, path_len, candidate, anchor, config)
+        return _next_node_in(sight, path_ij, path_len, candidate, along, anchor, config)
     start = jnp.clip(anchor, 0, slots - config.sight_window).astype(jnp.int32)
     size = (config.sight_window,)
     window_ij = jax.lax.dynamic_slice(path_ij, (start, jnp.int32(0)), (config.sight_window, 2))
     window_candidate = jax.lax.dynamic_slice(candidate, (start,), size)
+    window_along = jax.lax.dynamic_slice(along, (start, jnp.int32(0)), (config.sight_window, 2))
     chosen, clear = _next_node_in(
-        sight, window_ij, path_len - start, window_candidate, anchor - start, config
+        sight, window_ij, path_len - start, window_candidate, window_along, anchor - start, config
     )
     return chosen + start, clear
 
 
-def _next_node_in(sight, path_ij, path_len, candidate, anchor, config: PruneConfig):
+def _next_node_in(sight, path_ij, path_len, candidate, along, anchor, config: PruneConfig):
     """`_next_node` over ``path_ij``: the whole buffer, or a window of it (``anchor`` and
     ``path_len`` then count from the window's first slot, and so does the chosen slot)."""
     idx = jnp.arange(path_ij.shape[0])
-    after = (idx > anchor) & (idx < path_len)
+    manhattan = jnp.sum(jnp.abs(path_ij - path_ij[anchor]), axis=-1)
+    moves = (along - along[anchor]).astype(jnp.result_type(float))
+    within_reach = moves[:, 0] + SQRT2 * moves[:, 1] <= manhattan + ALONG_TOLERANCE
+    after = (idx > anchor) & (idx < path_len) & within_reach
     seen = visible_from(sight.inflated, path_ij, anchor, after, config.sight_chunk)
     next_candidate = jnp.min(jnp.where(after & candidate, idx, path_len - 1))
     if config.walk == "farthest":
@@ -242,9 +251,28 @@ def _next_node_in(sight, path_ij, path_len, candidate, anchor, config: PruneConf
     return chosen, clear
 
 
-def _greedy(sight: _Sight, path_ij, path_len, candidate, config: PruneConfig) -> PrunedPath:
-    """Shared greedy line-of-sight walk over a grid path with a candidate mask."""
+def _along(path_ij, shortest) -> jax.Array:
+    """(P, 2) int32 each node's (cardinal, diagonal) moves along the grid path from its first
+    node where ``shortest`` (traced bool: the path is a shortest grid path), else zeros.
+
+    A segment that `line_of_sight` passes has a grid path within the cells it touches no
+    longer than the Manhattan distance of its ends (a cardinal move per row or column
+    boundary crossed, or a diagonal at a free corner), so on a shortest path a node farther
+    along than that from the anchor is out of sight (`_next_node_in` casts no ray to it).
+    Zeros leave every node within reach. Integer counts keep the test exact on long paths."""
+    steps = jnp.sum(jnp.abs(jnp.diff(path_ij, axis=0)), axis=-1)  # 1 cardinal, 2 diagonal
+    moves = jnp.stack([steps == 1, steps == 2], axis=-1).astype(jnp.int32)
+    along = jnp.concatenate([jnp.zeros((1, 2), jnp.int32), jnp.cumsum(moves, axis=0)])
+    return jnp.where(shortest, along, 0)
+
+
+def _greedy(
+    sight: _Sight, path_ij, path_len, candidate, config: PruneConfig, shortest=False
+) -> PrunedPath:
+    """Shared greedy line-of-sight walk over a grid path with a candidate mask; ``shortest``
+    as in `_along`."""
     path_ij = jnp.asarray(path_ij, jnp.int32)
+    along = _along(path_ij, shortest)
     capacity = _capacity(path_ij, config)
     start = path_ij[0]
     init = _Greedy(
@@ -255,7 +283,7 @@ def _greedy(sight: _Sight, path_ij, path_len, candidate, config: PruneConfig) ->
         return state.anchor < path_len - 1
 
     def jump(state):
-        chosen, clear = _next_node(sight, path_ij, path_len, candidate, state.anchor, config)
+        chosen, clear = _next_node(sight, path_ij, path_len, candidate, along, state.anchor, config)
         waypoints = state.waypoints.at[state.count].set(path_ij[chosen], mode="drop")
         return _Greedy(chosen.astype(jnp.int32), state.count + 1, waypoints, state.clear & clear)
 
@@ -292,7 +320,12 @@ def _capacity(path_ij, config: PruneConfig) -> int:
 
 @functools.partial(jax.jit, static_argnames=("config",))
 def simplify_line_of_sight(
-    occupied, path_ij, path_len, config: PruneConfig = PruneConfig(), obstacles=None
+    occupied,
+    path_ij,
+    path_len,
+    config: PruneConfig = PruneConfig(),
+    obstacles=None,
+    shortest=False,
 ):
     """Baseline: greedy farthest-in-sight jumps over all path nodes.
 
@@ -302,6 +335,10 @@ def simplify_line_of_sight(
       path_len: int number of valid cells, traced.
       config: `PruneConfig` (static; its gap settings do not apply).
       obstacles: (H, W) bool un-inflated grid, for ``config.keep_clearance``.
+      shortest: bool (traced): the path is a shortest grid path on ``occupied``
+        (the exact classical search's). Then no ray is cast to a node farther along the path
+        from the anchor than their Manhattan distance (it cannot be in sight): the same
+        waypoints for far fewer rays on winding paths (`_along`). False checks every node.
 
     Returns:
       `PrunedPath`.
@@ -309,9 +346,8 @@ def simplify_line_of_sight(
     path_ij = jnp.asarray(path_ij, jnp.int32)
     candidate = jnp.arange(path_ij.shape[0]) < path_len
     sight = _sight(occupied, obstacles, config)
-    return _greedy(
-        sight, path_ij, path_len, candidate, dataclasses.replace(config, walk="farthest")
-    )
+    walk = dataclasses.replace(config, walk="farthest")
+    return _greedy(sight, path_ij, path_len, candidate, walk, shortest)
 
 
 def gap_points(path_ij, path_len, gap_mask) -> jax.Array:

@@ -70,9 +70,9 @@ def line_of_sight(occupied, a_ij, b_ij) -> jax.Array:
 def visible_from(occupied, path_ij, anchor, active, chunk: int) -> jax.Array:
     """(P,) bool line of sight from path node ``anchor`` to every node (False where inactive).
 
-    The slots go in chunks of ``chunk``, and a chunk without an active node is skipped (a
-    `lax.cond`): a vmapped ray loop runs every lane for as long as its longest ray, and the
-    path buffer (4 (H + W) slots) is mostly empty."""
+    The slots go in chunks of ``chunk``, from the first chunk with an active node to the last
+    (a `lax.fori_loop` with traced bounds): a vmapped ray loop runs every lane for as long as
+    its longest ray, and the path buffer (4 (H + W) slots) is mostly empty."""
     origin = path_ij[anchor]
     slots = path_ij.shape[0]
     targets = jnp.where(active[:, None], path_ij, origin)
@@ -84,13 +84,13 @@ def visible_from(occupied, path_ij, anchor, active, chunk: int) -> jax.Array:
         return sight(targets) & active
     pad = -slots % chunk
     targets = jnp.concatenate([targets, jnp.broadcast_to(origin, (pad, 2))])
-    live = jnp.concatenate([active, jnp.zeros(pad, bool)])
+    idx = jnp.arange(slots)
+    first = jnp.min(jnp.where(active, idx, slots)) // chunk
+    last = jnp.max(jnp.where(active, idx, -1)) // chunk  # -1 // chunk = -1: no chunk
 
-    def rays(part):
-        part_targets, part_live = part
-        return jax.lax.cond(
-            jnp.any(part_live), lambda: sight(part_targets), lambda: jnp.zeros(chunk, bool)
-        )
+    def rays(k, seen):
+        part = jax.lax.dynamic_slice(targets, (k * chunk, 0), (chunk, 2))
+        return jax.lax.dynamic_update_slice(seen, sight(part), (k * chunk,))
 
-    seen = jax.lax.map(rays, (targets.reshape(-1, chunk, 2), live.reshape(-1, chunk)))
-    return seen.reshape(-1)[:slots] & active
+    seen = jax.lax.fori_loop(first, last + 1, rays, jnp.zeros(slots + pad, bool))
+    return seen[:slots] & active
