@@ -19,6 +19,7 @@ import collections
 import difflib
 import pathlib
 import sys
+import textwrap
 
 import numpy as np
 from headline import results_json, sweep_rows  # the README table's readers (docs/)
@@ -427,7 +428,87 @@ def tuning_roughness() -> list[str]:
     return lines
 
 
+def _ms(seconds: float) -> str:
+    """Milliseconds with three significant digits up to 1,000 (0.16, 8.81, 14.4, 776)."""
+    ms = 1e3 * seconds
+    return f"{ms:.0f}" if ms >= 100 else f"{ms:.1f}" if ms >= 10 else f"{ms:.2f}"
+
+
+def _default_path(label: str) -> list[str]:
+    """One set of `bench_default_path.json`'s maps: times per query and ratios."""
+    lines = [
+        "| map | cells | scipy | classical | gap, new map | gap, kept | classical / scipy "
+        "| gap / classical (new / kept) | gap `expanded` / classical | gap length |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results_json("bench_default_path.json")[label]["rows"]:
+        height, width = r["shape"]
+        cells = [
+            r["map"],
+            f"{height} x {width}",
+            *(_ms(r[key]) for key in ("scipy_s", "classical_s", "gap_s", "gap_kept_s")),
+            f"{r['classical_vs_scipy']:.2f}",
+            f"{r['gap_vs_classical']:.2f} / {r['gap_kept_vs_classical_kept']:.2f}",
+            f"{r['gap_expanded_ratio_median']:.2f}",
+            f"{r['gap_length_ratio_median']:.3f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def default_path_choice() -> list[str]:
+    return _default_path("choice")
+
+
+def default_path_report() -> list[str]:
+    return _default_path("report")
+
+
+def _span(values) -> str:
+    return f"{min(values):.2f}-{max(values):.2f}"
+
+
+def default_path_goals() -> list[str]:
+    """Issue 33's goals read from the run: the classical planner against scipy by map size,
+    the gap planner against the classical one on the report maps."""
+    report = results_json("bench_default_path.json")
+    every = report["choice"]["rows"] + report["report"]["rows"]
+    small = [r for r in every if r.get("classical_goal") == 1.0]
+    large = [r for r in every if r.get("classical_goal") == 2.0]  # none between the two
+    held_out = report["report"]["rows"]
+    ratios = {r["map"]: r["classical_vs_scipy"] for r in large}
+    over = ", ".join(f"{name} {ratio:.1f}x" for name, ratio in ratios.items() if ratio > 2.0)
+    new = [r["gap_vs_classical"] for r in held_out]
+    kept = [r["gap_kept_vs_classical_kept"] for r in held_out]
+    cells = [r["gap_expanded_ratio_median"] for r in held_out]
+    summary = report["report"]["summary"]
+    met = sum(r["classical_vs_scipy"] <= 1.0 for r in small)
+    met_large = sum(ratio <= 2.0 for ratio in ratios.values())
+    text = (
+        f"Issue 33's goals, read from this run (commit {report['commit'][:7]}, "
+        f"{report['machine']['cpu']}): the classical planner is within 1x scipy on {met} of the "
+        f"{len(small)} maps up to 64 x 64 ({_span([r['classical_vs_scipy'] for r in small])}x), "
+        f"and within 2x on {met_large} of the {len(large)} maps of 256-512 cells a side "
+        f"({_span(ratios.values())}x; over 2x: {over or 'none'}). The gap planner expands "
+        f"{_span(cells)}x the classical cells on the report maps; its time is "
+        f"{summary['gap_vs_classical_geomean']:.2f}x the classical planner's on a new map "
+        f"(geometric mean, {_span(new)}x) and {summary['gap_kept_vs_classical_kept_geomean']:.2f}x "
+        f"with its per-map work kept ({_span(kept)}x; at most 1x on "
+        f"{sum(k <= 1.0 for k in kept)} of the {len(kept)} report maps). The classical "
+        "planner's lengths equal the optimum on every map up to float32 rounding (at most "
+        f"{max(r['classical_max_error'] for r in every):.1e} cells)."
+    )
+    return _wrapped(text)
+
+
+def _wrapped(text: str, width: int = 92) -> list[str]:
+    return textwrap.wrap(text, width, break_on_hyphens=False)
+
+
 TABLES = {
+    "default_path_choice": default_path_choice,
+    "default_path_report": default_path_report,
+    "default_path_goals": default_path_goals,
     "paper_hybrid": paper_hybrid,
     "gap_weight": gap_weight,
     "dwa_samples_horizon": dwa_samples_horizon,
