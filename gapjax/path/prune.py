@@ -233,14 +233,21 @@ def _next_node(sight: _Sight, path_ij, path_len, candidate, along, anchor, confi
 
 def _next_node_in(sight, path_ij, path_len, candidate, along, anchor, config: PruneConfig):
     """`_next_node` over ``path_ij``: the whole buffer, or a window of it (``anchor`` and
-    ``path_len`` then count from the window's first slot, and so does the chosen slot)."""
+    ``path_len`` then count from the window's first slot, and so does the chosen slot).
+
+    Rays go only to the nodes the walk can choose: the candidates (the farthest walk) and
+    the nodes up to the next candidate, and of them only those within reach (`_along`)."""
     idx = jnp.arange(path_ij.shape[0])
+    after = (idx > anchor) & (idx < path_len)
+    next_candidate = jnp.min(jnp.where(after & candidate, idx, path_len - 1))
+    choosable = idx <= next_candidate
+    if config.walk == "farthest":
+        choosable = choosable | candidate
     manhattan = jnp.sum(jnp.abs(path_ij - path_ij[anchor]), axis=-1)
     moves = (along - along[anchor]).astype(jnp.result_type(float))
     within_reach = moves[:, 0] + SQRT2 * moves[:, 1] <= manhattan + ALONG_TOLERANCE
-    after = (idx > anchor) & (idx < path_len) & within_reach
-    seen = visible_from(sight.inflated, path_ij, anchor, after, config.sight_chunk)
-    next_candidate = jnp.min(jnp.where(after & candidate, idx, path_len - 1))
+    rays = after & choosable & within_reach
+    seen = visible_from(sight.inflated, path_ij, anchor, rays, config.sight_chunk)
     if config.walk == "farthest":
         jump = _last_keeping(sight, path_ij, anchor, seen & candidate)
     else:
