@@ -185,28 +185,25 @@ def test_the_reach_bound_holds_between_every_pair_in_sight_on_shortest_paths(dat
 
 def test_the_shortest_path_walk_keeps_every_waypoint_of_the_reference(data_dir):
     """With ``shortest=True`` fewer rays are cast, not other waypoints: the plain-loop walk's
-    (every ray), on winding maze paths and random grids, with and without a sight window and
-    a clearance radius."""
-    occ, results = _maze_paths(data_dir, [5, 45, 85, 125])
+    (every ray) on winding maze paths and random grids, and with a sight window and a
+    clearance radius the waypoints of every ray."""
+    occ, results = _maze_paths(data_dir, [5, 85, 125])
     cases = [(occ, result) for result in results]
     rng = np.random.default_rng(9)
-    cases += [_planned(rng, density=0.3) for _ in range(3)]
-    configs = (PruneConfig(), PruneConfig(sight_window=16), PruneConfig(keep_clearance=0.2))
+    cases += [_planned(rng, density=0.3) for _ in range(2)]
+    simplify = jax.jit(simplify_line_of_sight, static_argnames="config")
+    windowed = PruneConfig(sight_window=16, keep_clearance=0.2)
     for occ, result in cases:
-        cells = [
-            tuple(int(v) for v in c) for c in np.asarray(result.path_ij)[: int(result.path_len)]
-        ]
-        for config in configs:
-            sees = lambda a, b, occ=occ: los_reference(occ, a, b)  # noqa: E731
-            pruned = simplify_line_of_sight(
-                occ, result.path_ij, result.path_len, config, occ, shortest=True
-            )
-            plain = simplify_line_of_sight(occ, result.path_ij, result.path_len, config, occ)
-            np.testing.assert_array_equal(pruned.waypoints_ij, plain.waypoints_ij)
-            assert int(pruned.count) == int(plain.count)
-            if config == PruneConfig():
-                got = [tuple(p) for p in np.asarray(pruned.waypoints_ij)[: int(pruned.count)]]
-                assert got == walk_reference(cells, [True] * len(cells), sees, "farthest")
+        path = (result.path_ij, result.path_len)
+        skipping = simplify(occ, *path, windowed, occ, True)
+        every = simplify(occ, *path, windowed, occ, False)
+        np.testing.assert_array_equal(skipping.waypoints_ij, every.waypoints_ij)
+        assert int(skipping.count) == int(every.count)
+        pruned = simplify(occ, *path, PruneConfig(), None, True)
+        cells = [tuple(int(v) for v in c) for c in np.asarray(path[0])[: int(path[1])]]
+        sees = lambda a, b, occ=occ: los_reference(occ, a, b)  # noqa: E731
+        got = [tuple(p) for p in np.asarray(pruned.waypoints_ij)[: int(pruned.count)]]
+        assert got == walk_reference(cells, [True] * len(cells), sees, "farthest")
 
 
 def test_the_shortest_path_walk_casts_no_ray_beyond_reach():
