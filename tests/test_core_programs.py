@@ -146,3 +146,16 @@ def test_precompile_compiles_once_per_shape_and_statics():
     assert _scaled.precompile(x + 1, (3.0, 4.0), power=2) is first  # same shapes
     assert _scaled.precompile(x, (1.0, 2.0), power=3) is not first
     _check(first(x, (5.0, 6.0)), x, (5.0, 6.0), 2)
+
+
+def test_compile_seconds_count_a_compile_and_not_a_kept_program():
+    """`programs.compile_seconds` (what `solve_queries` leaves out of ``time_s``) grows by
+    a precompile that compiles, by nothing for one that finds its program."""
+    programs.open_store(None)
+    x = jnp.arange(7.0)  # a shape no other test compiles
+    before = programs.compile_seconds()
+    _scaled.precompile(x, (1.0, 2.0), power=5)
+    compiled = programs.compile_seconds()
+    assert compiled > before
+    _scaled.precompile(x + 1, (3.0, 4.0), power=5)
+    assert programs.compile_seconds() == compiled

@@ -5,6 +5,7 @@ sweeps/gap_search_study.py."""
 import json
 import pathlib
 
+import jax
 import numpy as np
 import pytest
 import scipy.ndimage
@@ -57,7 +58,25 @@ def test_default_weights_are_the_committed_choice():
     weights = default_weights("gap", (30, 30))
     np.testing.assert_allclose([float(x) for x in weights][: len(chosen)], chosen, atol=1e-6)
     assert float(weights.clearance) == 0.0  # the study ran without the clearance cost
+    assert default_weights("gap", (30, 30)) is weights  # built once
     assert result["choice"]["candidates"][result["chosen"]]["lengths_within_goal"]
+
+
+def test_default_weights_follow_the_float_dtype():
+    """The kept presets are per float dtype: float32 weights where x64 is off."""
+    from gapjax.search import AStarWeights
+
+    with jax.enable_x64(False):
+        single = default_weights("classical", (30, 30))
+    double = default_weights("classical", (30, 30))
+    assert single.h_grid.dtype == np.float32 and double.h_grid.dtype == np.float64
+    for got, want in zip(double, AStarWeights.classical(), strict=True):
+        assert float(got) == float(want)
+    assert default_weights("gap", (200, 200)).gap_route.dtype == np.float64
+    np.testing.assert_array_equal(
+        [float(x) for x in default_weights("gap", (200, 200))],
+        [float(x) for x in AStarWeights.routed()],
+    )
 
 
 @pytest.mark.slow  # ~60 s (make test-slow)

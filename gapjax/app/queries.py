@@ -8,6 +8,7 @@ query (JSON-ready: non-finite numbers become None).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -18,6 +19,7 @@ import numpy as np
 
 from gapjax.app.map_data import map_data
 from gapjax.app.rows import finite_or_none, path_row
+from gapjax.core import programs
 from gapjax.core.status import Status
 from gapjax.core.validate import validate_weights
 from gapjax.episode import GlobalPath, plan_paths
@@ -56,17 +58,24 @@ def _interleaved_parts(n_queries: int, parts: int) -> list[np.ndarray]:
     return [np.resize(np.arange(k, n_queries, parts), size) for k in range(parts)]
 
 
+@functools.cache
+def _pool(threads: int, pid: int) -> ThreadPoolExecutor:
+    """Process ``pid``'s pool of ``threads`` worker threads (started once, not per call; a
+    forked child, whose copy has no threads, starts its own)."""
+    return ThreadPoolExecutor(threads, thread_name_prefix="gapjax-queries")
+
+
 def _run_in_threads(run_share, n_queries: int, threads: int):
     """Calls ``run_share(indices)`` on interleaved shares of the queries side by side on
     ``threads`` Python threads (XLA:CPU runs one call of a small map on one core) and puts
-    the results back in query order. Returns (results, wall seconds)."""
+    the results back in query order."""
     parts = _interleaved_parts(n_queries, threads)
-    t0 = time.perf_counter()
-    with ThreadPoolExecutor(len(parts)) as pool:
-        outs = list(pool.map(run_share, parts))
-    wall = time.perf_counter() - t0
+    if len(parts) == 1:
+        outs = [run_share(parts[0])]
+    else:
+        outs = list(_pool(len(parts), os.getpid()).map(run_share, parts))
     _, first = np.unique(np.concatenate(parts), return_index=True)  # one row per query
-    return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs), wall
+    return jax.tree.map(lambda *xs: np.concatenate(xs)[first], *outs)
 
 
 BUCKET_STEPS = 4  # bucket sides per doubling: 16, 20, 24, 28, 32, 40, ...
@@ -213,15 +222,16 @@ def solve_queries(
 
     Returns:
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
-      query: the batch's wall time plus the per-map work (`gapjax.app.map_data`: inflation,
-      gap map, room graph; 0 when kept from an earlier call on the same map) over N, compile
-      excluded). A query whose path is longer than
-      the path buffer is planned again with a buffer that holds any path on the grid
+      query: the call's wall time, input checks, per-map work (`gapjax.app.map_data`:
+      inflation, gap map, room graph; kept from an earlier call on the same map) and
+      replans included, less the time spent compiling, over N). A query whose path is
+      longer than the path buffer is planned again with a buffer that holds its path
       (`gapjax.episode.global_half.replan_overflows`), so it is never PATH_OVERFLOW.
 
     Raises:
       ValueError: on a bad planner name, grid, cell or a non-finite weight.
     """
+    started, compiling = time.perf_counter(), programs.compile_seconds()
     if planner not in PLANNERS:
         raise ValueError(f"planner must be one of {PLANNERS}, got {planner!r}")
     occ = np.asarray(occupied)
@@ -254,7 +264,7 @@ def solve_queries(
     threads = min(threads, len(starts))
     width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
     search_shape = bucket_shape(occ.shape) if bucket else occ.shape
-    shared, map_s = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
+    shared, _ = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
     occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
     obstacles = None
@@ -271,8 +281,8 @@ def solve_queries(
         out = compiled(occ_inflated, *ends, weights, guide, *costs.values())
         return jax.block_until_ready(out)
 
-    paths, wall = _run_in_threads(run_share, len(starts), threads)
-    paths, replan_s = replan_overflows(
+    paths = _run_in_threads(run_share, len(starts), threads)
+    paths, _ = replan_overflows(
         paths,
         occ_inflated,
         starts,
@@ -282,4 +292,5 @@ def solve_queries(
         *static,
         **costs,
     )
-    return paths, (map_s + wall + replan_s) / len(starts)
+    seconds = time.perf_counter() - started - (programs.compile_seconds() - compiling)
+    return paths, seconds / len(starts)

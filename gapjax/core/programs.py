@@ -22,11 +22,19 @@ import inspect
 import os
 import pathlib
 import pickle
+import time
 
 import jax
 import numpy as np
 
 _STORE: dict = {"folder": None, "loaded": {}, "failed": set()}
+_COMPILING = {"seconds": 0.0}  # `precompile`'s compile time in this process
+
+
+def compile_seconds() -> float:
+    """Seconds this process has spent compiling in `StoredJit.precompile` (a timer that
+    excludes compiling subtracts the difference of two readings)."""
+    return _COMPILING["seconds"]
 
 
 def bucket(count: int, least: int = 1) -> int:
@@ -97,6 +105,7 @@ class StoredJit:
         cached = self._compiled.get((key, _STORE["folder"])) if key is not None else None
         if cached is not None:
             return cached
+        start = time.perf_counter()
         program, leaves = self._program(keyed)
         if program is None:
             bound = self._signature.bind(*args, **kwargs)
@@ -106,6 +115,7 @@ class StoredJit:
             compiled = self._stored_compiled(program, leaves)
         if key is not None:
             self._compiled[(key, _STORE["folder"])] = compiled
+        _COMPILING["seconds"] += time.perf_counter() - start
         return compiled
 
     def _stored_compiled(self, program, leaves):

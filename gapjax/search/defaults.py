@@ -14,6 +14,7 @@ that applies it).
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import jax.numpy as jnp
 
@@ -54,12 +55,20 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
 
 def default_weights(planner: str, shape: tuple[int, int]) -> AStarWeights:
     """The weights of ``planner`` on a grid of ``shape``: the octile heuristic (classical),
-    the landmark bound up to `LANDMARK_MAX_CELLS` and `AStarWeights.routed` above (gap)."""
+    the landmark bound up to `LANDMARK_MAX_CELLS` and `AStarWeights.routed` above (gap).
+    Built once per preset and float dtype (nine eager array conversions cost about 1 ms)."""
     if planner != "gap":
-        return AStarWeights.classical()
-    if shape[0] * shape[1] <= LANDMARK_MAX_CELLS:
-        return AStarWeights.landmarked()
-    return AStarWeights.routed()
+        preset = "classical"
+    elif shape[0] * shape[1] <= LANDMARK_MAX_CELLS:
+        preset = "landmarked"
+    else:
+        preset = "routed"
+    return _preset(preset, jnp.dtype(jnp.result_type(float)).name)
+
+
+@functools.cache
+def _preset(name: str, dtype: str) -> AStarWeights:
+    return getattr(AStarWeights, name)(dtype=jnp.dtype(dtype))
 
 
 def default_guide(occupied, robot_width_cells: float = 1.0) -> GapGuide:
