@@ -487,6 +487,33 @@ def test_gap_route_bound_is_admissible(seed, connectivity):
         np.testing.assert_array_equal(np.asarray(shared), bound)
 
 
+def test_the_route_bound_by_row_blocks_equals_one_region_at_a_time(monkeypatch):
+    """`gap_route_bound` takes all region slots of a block of rows at once above
+    `ROUTE_LOOP_MAX_REGIONS` used slots: the same plane as the loop over regions, bit for
+    bit, on walls with many doors, with row blocks that leave a padded last block."""
+    from gapjax.search import route
+
+    occ = np.zeros((23, 30), bool)
+    occ[:, 6::6] = True
+    for col in range(6, 30, 6):
+        occ[1::4, col] = False  # a door every 4 rows: dozens of gap regions
+    guide = GapGuide.from_gapmap(
+        gap_map(jnp.asarray(occ), GapConfig(max_gap_cells=2, min_passable_cells=1))
+    )
+    used = int(route.used_slots(guide.region_valid))
+    assert used > route.ROUTE_LOOP_MAX_REGIONS
+    config = AStarConfig(mode="gap")
+    rooms = gap_rooms(occ, guide, config, jnp.float64)
+    cost = route._route_costs(
+        rooms, jnp.asarray((20, 27)), guide.region_valid, route._grid_metric_of(config)
+    )
+    monkeypatch.setattr(route, "ROUTE_BLOCK_CELLS", 5 * 30 * guide.region_valid.shape[0])
+    args = (rooms, cost, occ.shape, 8, jnp.float64, jnp.int32(used))
+    by_rows = route._route_by_rows(*args)  # 5 rows a block, the last padded
+    np.testing.assert_array_equal(np.asarray(by_rows), np.asarray(route._route_by_region(*args)))
+    assert np.isfinite(np.asarray(by_rows)).sum() > occ.size // 2
+
+
 def test_gap_route_bound_sees_the_wall():
     """Behind a wall with one door the bound exceeds the octile distance (it is informative)."""
     occ = np.zeros((20, 20), bool)

@@ -20,6 +20,11 @@ from gapjax.core.grid_ops import cell_coordinates, dilate, grid_metric
 from gapjax.search.config import AStarConfig, GapGuide
 from gapjax.search.landmarks import landmark_cells, landmark_keys
 
+# (cell, region) pairs the route bound computes at once (`_best_route`): rows of the grid
+# times all region slots; 2**20 measured fastest among 2**18-2**22 (docs/decisions.md)
+ROUTE_BLOCK_CELLS = 2**20
+ROUTE_LOOP_MAX_REGIONS = 8  # up to this many used region slots: one region at a time
+
 
 def used_slots(valid: jax.Array) -> jax.Array:
     """Number of leading region slots to visit: one past the last valid slot (traced).
@@ -200,15 +205,72 @@ def gap_route_bound(
     cells = cell_coordinates(occupied.shape, dtype)
     valid = guide.region_valid
     cost = _route_costs(rooms, goal_ij, valid, metric)
-
-    def visit(k, best):
-        touch = rooms.touches[rooms.room, k] | (rooms.region == k)
-        via = metric(_box_gaps(_point_box(cells), rooms.box[k].astype(dtype))) + cost[k]
-        return jnp.where(touch, jnp.minimum(best, via), best)
-
-    init = jnp.full(occupied.shape, jnp.inf, dtype)
-    best = jax.lax.fori_loop(0, used_slots(valid), visit, init)
+    best = _best_route(rooms, cost, occupied.shape, config.connectivity, dtype, valid)
     base = metric(cells - goal_ij.astype(dtype))
     goal_room = rooms.room[goal_ij[0], goal_ij[1]]
     same_room = (rooms.room == goal_room) & (goal_room < occupied.size)
     return jnp.where(same_room | ~jnp.isfinite(best), base, jnp.maximum(best, base))
+
+
+def _best_route(rooms: RoomGraph, cost, shape, connectivity: int, dtype, valid) -> jax.Array:
+    """(H, W) ``min_k d(n, box k) + cost[k]`` over the regions k that cell n's room touches
+    (or that hold n), +inf where none: one region at a time when at most
+    `ROUTE_LOOP_MAX_REGIONS` slots are used, else all K slots of a block of rows at once."""
+    used = used_slots(valid)
+    by_region = functools.partial(_route_by_region, rooms, cost, shape, connectivity, dtype)
+    by_rows = functools.partial(_route_by_rows, rooms, cost, shape, connectivity, dtype)
+    return jax.lax.cond(used <= ROUTE_LOOP_MAX_REGIONS, by_region, by_rows, used)
+
+
+def _route_by_region(rooms: RoomGraph, cost, shape, connectivity: int, dtype, used):
+    """`_best_route` by a loop over the ``used`` region slots, one (H, W) plane each."""
+    rows = jnp.arange(shape[0], dtype=dtype)[:, None]
+    cols = jnp.arange(shape[1], dtype=dtype)[None, :]
+
+    def visit(k, best):
+        box = rooms.box[k].astype(dtype)
+        d_row = jnp.maximum(jnp.maximum(box[0] - rows, rows - box[1]), 0)
+        d_col = jnp.maximum(jnp.maximum(box[2] - cols, cols - box[3]), 0)
+        touch = rooms.touches[rooms.room, k] | (rooms.region == k)
+        via = grid_metric(d_row, d_col, connectivity) + cost[k]
+        return jnp.where(touch, jnp.minimum(best, via), best)
+
+    return jax.lax.fori_loop(0, used, visit, jnp.full(shape, jnp.inf, dtype))
+
+
+def _route_by_rows(rooms: RoomGraph, cost, shape, connectivity: int, dtype, used):
+    """`_best_route` over all K region slots of a block of rows at once (a fused (rows, W,
+    K) computation; the row and column distances to the boxes are separable),
+    `ROUTE_BLOCK_CELLS` (cell, region) pairs a block."""
+    del used  # every slot: an unused one touches no room
+    height, width = shape
+    n_slots = rooms.box.shape[0]
+    rows_per_block = min(height, max(1, ROUTE_BLOCK_CELLS // (width * n_slots)))
+    blocks = -(-height // rows_per_block)
+    pad = blocks * rows_per_block - height
+    no_room = rooms.touches.shape[0] - 1  # the row of `touches` that touches nothing
+    box = rooms.box.astype(dtype)
+    d_col = jnp.maximum(
+        jnp.maximum(box[:, 2] - _column(width, dtype), _column(width, dtype) - box[:, 3]), 0
+    )
+    slots = jnp.arange(n_slots)
+
+    def block(part):
+        rows, room, region = part  # (B,), (B, W), (B, W)
+        d_row = jnp.maximum(jnp.maximum(box[:, 0] - rows[:, None], rows[:, None] - box[:, 1]), 0)
+        via = grid_metric(d_row[:, None], d_col[None], connectivity) + cost  # (B, W, K)
+        touch = rooms.touches[room] | (region[..., None] == slots)
+        return jnp.min(jnp.where(touch, via, jnp.inf), axis=-1)
+
+    parts = (
+        jnp.arange(blocks * rows_per_block, dtype=dtype).reshape(blocks, rows_per_block),
+        jnp.pad(rooms.room, ((0, pad), (0, 0)), constant_values=no_room),
+        jnp.pad(rooms.region, ((0, pad), (0, 0)), constant_values=n_slots),
+    )
+    parts = (parts[0], *(x.reshape(blocks, rows_per_block, width) for x in parts[1:]))
+    best = jax.lax.map(block, parts).reshape(blocks * rows_per_block, width)
+    return best[:height]
+
+
+def _column(width: int, dtype) -> jax.Array:
+    return jnp.arange(width, dtype=dtype)[:, None]
