@@ -487,19 +487,25 @@ def test_gap_route_bound_is_admissible(seed, connectivity):
         np.testing.assert_array_equal(np.asarray(shared), bound)
 
 
+def _doors():
+    """Walls with a door every 4 rows (dozens of gap regions) and their gap map."""
+    occ = np.zeros((23, 30), bool)
+    occ[:, 6::6] = True
+    for col in range(6, 30, 6):
+        occ[1::4, col] = False
+    guide = GapGuide.from_gapmap(
+        gap_map(jnp.asarray(occ), GapConfig(max_gap_cells=2, min_passable_cells=1))
+    )
+    return occ, guide
+
+
 def test_the_route_bound_by_row_blocks_equals_one_region_at_a_time(monkeypatch):
     """`gap_route_bound` takes all region slots of a block of rows at once above
     `ROUTE_LOOP_MAX_REGIONS` used slots: the same plane as the loop over regions, bit for
     bit, on walls with many doors, with row blocks that leave a padded last block."""
     from gapjax.search import route
 
-    occ = np.zeros((23, 30), bool)
-    occ[:, 6::6] = True
-    for col in range(6, 30, 6):
-        occ[1::4, col] = False  # a door every 4 rows: dozens of gap regions
-    guide = GapGuide.from_gapmap(
-        gap_map(jnp.asarray(occ), GapConfig(max_gap_cells=2, min_passable_cells=1))
-    )
+    occ, guide = _doors()
     used = int(route.used_slots(guide.region_valid))
     assert used > route.ROUTE_LOOP_MAX_REGIONS
     config = AStarConfig(mode="gap")
@@ -512,6 +518,24 @@ def test_the_route_bound_by_row_blocks_equals_one_region_at_a_time(monkeypatch):
     by_rows = route._route_by_rows(*args)  # 5 rows a block, the last padded
     np.testing.assert_array_equal(np.asarray(by_rows), np.asarray(route._route_by_region(*args)))
     assert np.isfinite(np.asarray(by_rows)).sum() > occ.size // 2
+
+
+def test_the_room_graph_by_scatter_equals_one_region_at_a_time(monkeypatch):
+    """`gap_rooms` pairs rooms and regions by scatters and a matmul above
+    `ROUTE_LOOP_MAX_REGIONS` used slots: the same `touches` and `links` as the loop over
+    regions, with the rooms' rows gathered first and, with more rooms than `ROOM_ROWS`,
+    every row taken."""
+    from gapjax.search import route
+
+    occ, guide = _doors()
+    rooms = gap_rooms(occ, guide, AStarConfig(mode="gap"), jnp.float64)  # by scatter
+    graph = (rooms.room, rooms.region, guide.region_valid)
+    touches, links = (np.asarray(x) for x in route._graph_by_region(*graph))
+    assert links.sum() > 2 * int(route.used_slots(guide.region_valid))  # rooms join regions
+    np.testing.assert_array_equal(np.asarray(rooms.touches), touches)
+    np.testing.assert_array_equal(np.asarray(rooms.links), links)
+    monkeypatch.setattr(route, "ROOM_ROWS", 1)  # fewer rows than rooms: every row
+    np.testing.assert_array_equal(np.asarray(route._graph_by_scatter(*graph)[1]), links)
 
 
 def test_gap_route_bound_sees_the_wall():

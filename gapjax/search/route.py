@@ -16,14 +16,19 @@ import jax
 import jax.numpy as jnp
 
 from gapjax.core.components import label_components
-from gapjax.core.grid_ops import cell_coordinates, dilate, grid_metric
+from gapjax.core.grid_ops import DIRECTIONS, cell_coordinates, dilate, grid_metric, shift
 from gapjax.search.config import AStarConfig, GapGuide
 from gapjax.search.landmarks import landmark_cells, landmark_keys
 
 # (cell, region) pairs the route bound computes at once (`_best_route`): rows of the grid
 # times all region slots; 2**20 measured fastest among 2**18-2**22 (docs/decisions.md)
 ROUTE_BLOCK_CELLS = 2**20
-ROUTE_LOOP_MAX_REGIONS = 8  # up to this many used region slots: one region at a time
+# up to this many used region slots the route bound's plane and `gap_rooms`' graph go one
+# region at a time, above it all slots at once
+ROUTE_LOOP_MAX_REGIONS = 8
+# the rooms next to a gap region that `gap_rooms` pairs up by one small matmul; a map with
+# more takes the matmul over every room row (exact, slower)
+ROOM_ROWS = 1024
 
 
 def used_slots(valid: jax.Array) -> jax.Array:
@@ -121,6 +126,26 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
     room, _ = label_components(~occupied & ~in_gap, 8)
     room = jnp.where(room >= 0, room, size).astype(jnp.int32)
     valid = guide.region_valid
+    graph = (room, region, valid)
+    touches, links = jax.lax.cond(
+        used_slots(valid) <= ROUTE_LOOP_MAX_REGIONS,
+        lambda: _graph_by_region(*graph),
+        lambda: _graph_by_scatter(*graph),
+    )
+    landmarks = (None, None)
+    if config.landmarks > 0:
+        cells, landmark_valid = landmark_cells(occupied, guide, min(config.landmarks, n_slots))
+        landmarks = (landmark_keys(occupied, cells, config), landmark_valid)
+    return RoomGraph(
+        room, region, touches, links, _region_boxes(region, n_slots, dtype), *landmarks
+    )
+
+
+def _graph_by_region(room, region, valid):
+    """(`RoomGraph.touches`, `RoomGraph.links`) by a loop over the used region slots: the
+    rooms in each region's 3 x 3 neighbourhood, and the regions next to those rooms or to
+    the region itself."""
+    n_slots, size = valid.shape[0], room.size
 
     def visit(k, carry):
         touches, links = carry
@@ -135,14 +160,50 @@ def gap_rooms(occupied, guide: GapGuide, config: AStarConfig, dtype) -> RoomGrap
         return touches, links.at[k].set((hits[:n_slots] > 0) & valid)
 
     init = (jnp.zeros((size + 1, n_slots), bool), jnp.zeros((n_slots, n_slots), bool))
-    touches, links = jax.lax.fori_loop(0, used_slots(valid), visit, init)
-    landmarks = (None, None)
-    if config.landmarks > 0:
-        cells, landmark_valid = landmark_cells(occupied, guide, min(config.landmarks, n_slots))
-        landmarks = (landmark_keys(occupied, cells, config), landmark_valid)
-    return RoomGraph(
-        room, region, touches, links, _region_boxes(region, n_slots, dtype), *landmarks
+    return jax.lax.fori_loop(0, used_slots(valid), visit, init)
+
+
+def _graph_by_scatter(room, region, valid):
+    """`_graph_by_region` for all slots at once: (room, region) and (region, region) pairs
+    of neighbouring cells scattered into tables, and the regions sharing a room by a matmul
+    of the rooms' rows (`_links`)."""
+    n_slots, size = valid.shape[0], room.size
+    touches = _neighbours(room, region, size + 1, n_slots + 1)[:, :n_slots].at[size].set(False)
+    touches = touches & valid
+    return touches, _links(touches, region, valid)
+
+
+def _neighbours(label_a, label_b, rows: int, cols: int) -> jax.Array:
+    """(rows, cols) bool: label a sits in the 3 x 3 neighbourhood of a cell labelled b (the
+    pairs of each cell's label b and its 8 neighbours' labels a, one scatter per offset;
+    off-grid neighbours count as label ``rows - 1``)."""
+    table = jnp.zeros((rows, cols), bool)
+    for d_row, d_col in DIRECTIONS:
+        near = shift(label_a, d_row, d_col, rows - 1)
+        table = table.at[near.ravel(), label_b.ravel()].set(True)
+    return table
+
+
+def _links(touches, region, valid) -> jax.Array:
+    """(K, K) bool `RoomGraph.links`: regions k and j (both valid) share a room, or a cell of
+    one lies in the 3 x 3 neighbourhood of a cell of the other (or k = j)."""
+    n_slots = valid.shape[0]
+    adjacent = _neighbours(region, region, n_slots + 1, n_slots + 1)[:n_slots, :n_slots]
+    adjacent = adjacent | jnp.diag(jnp.any(region[..., None] == jnp.arange(n_slots), (0, 1)))
+    in_a_room = jnp.any(touches, axis=1)
+    rows = jnp.nonzero(in_a_room, size=ROOM_ROWS, fill_value=touches.shape[0] - 1)[0]
+    shared = jax.lax.cond(
+        jnp.sum(in_a_room) <= ROOM_ROWS,
+        lambda: _share_a_room(touches[rows]),
+        lambda: _share_a_room(touches),
     )
+    return (adjacent | shared) & valid[:, None] & valid[None, :]
+
+
+def _share_a_room(touches) -> jax.Array:
+    """(K, K) bool: some row (room) of ``touches`` holds both regions (a count by matmul)."""
+    counts = touches.astype(jnp.float32)
+    return (counts.T @ counts) > 0
 
 
 def _route_costs(rooms: RoomGraph, goal_ij, valid, metric) -> jax.Array:
