@@ -12,9 +12,9 @@ N drawn free cells on the generated maps) go to three planners, timed in turn ov
 - classical / gap: `gapjax.app.solve_queries` with the command line's settings (bucket
   padding, two threads, ``expanded`` not counted), its ``time_s`` per query: the whole
   call's wall time with the per-map work (inflation, the gap map, the gap route's room graph
-  and landmark planes) counted once per call, compilation excluded. The per-map data is dropped before
-  each timed call (``first call``: what a new map costs) and kept for a second call
-  (``kept``: what a later call on the same map costs).
+  and landmark planes) counted once per call, compilation excluded. The per-map data is
+  dropped before each timed call (``first call``: what a new map costs) and kept for a
+  second call (``kept``: what a later call on the same map costs).
 
 Map sets: ``choice`` holds the maps the planners' defaults (`gapjax.search.defaults`) were
 chosen on; ``report`` maps were not used for any choice: other MovingAI maps, a 511 x 511

@@ -224,7 +224,8 @@ def solve_queries(
       (`gapjax.episode.GlobalPath` of numpy arrays with a leading query axis, seconds per
       query: the call's wall time, input checks, per-map work (`gapjax.app.map_data`:
       inflation, gap map, room graph; kept from an earlier call on the same map) and
-      replans included, less the time spent compiling, over N). A query whose path is
+      replans included, less the compile time of its precompiled programs during the call
+      (`gapjax.core.programs.compile_seconds`), over N). A query whose path is
       longer than the path buffer is planned again with a buffer that holds its path
       (`gapjax.episode.global_half.replan_overflows`), so it is never PATH_OVERFLOW.
 

@@ -33,7 +33,8 @@ _COMPILING = {"seconds": 0.0}  # `precompile`'s compile time in this process
 
 def compile_seconds() -> float:
     """Seconds this process has spent compiling in `StoredJit.precompile` (a timer that
-    excludes compiling subtracts the difference of two readings)."""
+    excludes compiling subtracts the difference of two readings; plain calls of a `jit`
+    function, which compile inside `jax.jit`, are not counted)."""
     return _COMPILING["seconds"]
 
 
