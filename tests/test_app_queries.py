@@ -213,8 +213,43 @@ def test_per_map_data_is_kept_between_calls_and_changes_nothing(data_dir):
     free = np.argwhere(~np.asarray(first.occupied))
     rng = np.random.default_rng(4)
     starts, goals = (free[rng.choice(len(free), 4)][:, ::-1] for _ in range(2))
-    kept_paths, _ = solve_queries(occ, starts, goals, "gap", inflate_cells=0.6)
+    settings = {"config": config, "weights": AStarWeights.landmarked(), "inflate_cells": 0.6}
+    kept_paths, _ = solve_queries(occ, starts, goals, "gap", **settings)
     map_data.clear_cache()
-    fresh_paths, _ = solve_queries(occ, starts, goals, "gap", inflate_cells=0.6)
+    fresh_paths, _ = solve_queries(occ, starts, goals, "gap", **settings)
     for a, b in zip(jax.tree.leaves(kept_paths), jax.tree.leaves(fresh_paths), strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_the_gap_planner_computes_landmark_planes_only_where_the_call_repays_them():
+    """Up to 64 x 64 cells the default gap planner takes the landmark bound when the call has
+    `LANDMARK_MIN_QUERIES` queries or the map's planes are kept, `routed()` otherwise: a few
+    queries on a new map leave only the routed settings' per-map data behind, a large call
+    computes the planes, and a later small call then plans with them."""
+    from gapjax.app import map_data
+    from gapjax.app.queries import solve_queries
+    from gapjax.search.defaults import LANDMARK_MIN_QUERIES
+
+    rng = np.random.default_rng(5)
+    occ = rng.random((24, 28)) < 0.2
+    free = np.argwhere(~occ)[:, ::-1]
+    starts, goals = (free[rng.choice(len(free), LANDMARK_MIN_QUERIES)] for _ in range(2))
+    landmarked = default_config("gap", occ.shape)
+    routed = dataclasses.replace(RELAX_TILING, mode="gap")
+    assert landmarked.landmarks > 0 and routed.landmarks == 0
+    map_data.clear_cache()
+
+    def kept(config):
+        return map_data.kept(occ, 0.0, None, 1.0, config, occ.shape)
+
+    few, _ = solve_queries(occ, starts[:4], goals[:4], "gap")
+    assert kept(routed) and not kept(landmarked)
+    solve_queries(occ, starts, goals, "gap")
+    assert kept(landmarked)
+    again, _ = solve_queries(occ, starts[:4], goals[:4], "gap")
+    settings = {"config": landmarked, "weights": AStarWeights.landmarked()}
+    with_planes, _ = solve_queries(occ, starts[:4], goals[:4], "gap", **settings)
+    for a, b in zip(jax.tree.leaves(again), jax.tree.leaves(with_planes), strict=True):
+        np.testing.assert_array_equal(a, b)
+    found = np.asarray(few.search.status) == 0
+    np.testing.assert_array_equal(found, np.asarray(again.search.status) == 0)

@@ -65,6 +65,31 @@ def map_data(
       shape: the padded (H', W') search shape, >= (H, W).
     """
     occupied = np.asarray(occupied, bool)
+    static, key = _static_and_key(occupied, inflate_cells, guide, robot_width_cells, config, shape)
+    if key is not None and key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key], 0.0
+    args = (jax.device_put(occupied), np.float64(inflate_cells), guide)
+    compiled = _map_program.precompile(*args, **static)
+    start = time.perf_counter()
+    data = jax.block_until_ready(compiled(*args))
+    seconds = time.perf_counter() - start
+    if key is not None:
+        _CACHE[key] = data
+        while len(_CACHE) > CACHED_MAPS:
+            _CACHE.popitem(last=False)
+    return data, seconds
+
+
+def kept(occupied, inflate_cells, guide, robot_width_cells, config, shape) -> bool:
+    """Whether `map_data` of these arguments would return kept data (no work)."""
+    occupied = np.asarray(occupied, bool)
+    key = _static_and_key(occupied, inflate_cells, guide, robot_width_cells, config, shape)[1]
+    return key is not None and key in _CACHE
+
+
+def _static_and_key(occupied, inflate_cells, guide, robot_width_cells, config, shape):
+    """(the map program's static arguments, the cache key or None for a given guide)."""
     gap_config = None
     if guide is None and robot_width_cells is not None:
         gap_config = GapConfig.from_robot(occupied.shape, robot_width_cells)
@@ -81,23 +106,10 @@ def map_data(
         "shape": tuple(shape),
         "inflated": inflate_cells > 0,
     }
-    key = None
-    if guide is None:
-        digest = hashlib.blake2b(np.packbits(occupied).tobytes(), digest_size=16).hexdigest()
-        key = (digest, occupied.shape, float(inflate_cells), tuple(sorted(static.items())))
-        if key in _CACHE:
-            _CACHE.move_to_end(key)
-            return _CACHE[key], 0.0
-    args = (jax.device_put(occupied), np.float64(inflate_cells), guide)
-    compiled = _map_program.precompile(*args, **static)
-    start = time.perf_counter()
-    data = jax.block_until_ready(compiled(*args))
-    seconds = time.perf_counter() - start
-    if key is not None:
-        _CACHE[key] = data
-        while len(_CACHE) > CACHED_MAPS:
-            _CACHE.popitem(last=False)
-    return data, seconds
+    if guide is not None:
+        return static, None
+    digest = hashlib.blake2b(np.packbits(occupied).tobytes(), digest_size=16).hexdigest()
+    return static, (digest, occupied.shape, float(inflate_cells), tuple(sorted(static.items())))
 
 
 def clear_cache() -> None:

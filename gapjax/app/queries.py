@@ -17,6 +17,7 @@ from concurrent.futures import ThreadPoolExecutor
 import jax
 import numpy as np
 
+from gapjax.app.map_data import kept as map_data_kept
 from gapjax.app.map_data import map_data
 from gapjax.app.rows import finite_or_none, path_row
 from gapjax.core import programs
@@ -126,6 +127,15 @@ def _pad_free(occupied, shape: tuple[int, int]):
     return jax.device_put(np.pad(occupied, padding, constant_values=False))
 
 
+def _landmarks_kept(occupied, inflate_cells, guide, width, search_shape) -> bool:
+    """Whether the gap planner's default landmark planes for this map are kept from an
+    earlier call (`gapjax.app.map_data.kept`): they then cost this call nothing."""
+    landmarked = default_config("gap", occupied.shape, queries=None)
+    if width is None or landmarked.landmarks == 0:
+        return False
+    return map_data_kept(occupied, inflate_cells, guide, width, landmarked, search_shape)
+
+
 def pruned_clearances(
     occupied, paths: GlobalPath, radius_cells: float, bucket: bool = False
 ) -> np.ndarray:
@@ -199,7 +209,9 @@ def solve_queries(
       config: search settings; default `default_config`.
       weights: default `gapjax.search.default_weights`: `AStarWeights.classical()`; for the
         gap planner `AStarWeights.landmarked()` (the octile distance raised to the landmark
-        bound) up to 64 x 64 cells and `AStarWeights.routed()` above
+        bound) up to 64 x 64 cells when the call has at least
+        `gapjax.search.defaults.LANDMARK_MIN_QUERIES` queries or the map's landmark planes
+        are kept from an earlier call, and `AStarWeights.routed()` otherwise
         (``docs/decisions.md`` says why).
       guide: gap map for ``planner="gap"``; default `default_guide`.
       inflate_cells: robot radius [cells]; > 0 plans and prunes on the inflated grid.
@@ -246,12 +258,15 @@ def solve_queries(
     goals = _cells_ij("goal", goals_xy, occ.shape)
     if starts.shape != goals.shape:
         raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
+    width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
+    search_shape = bucket_shape(occ.shape) if bucket else occ.shape
+    load = (len(starts), _landmarks_kept(occ_host, inflate_cells, guide, width, search_shape))
     if weights is None:
-        weights = default_weights(planner, occ.shape)
+        weights = default_weights(planner, occ.shape, *load)
     validate_weights(weights)
     proximity = _proximity(occ, weights, inflate_cells, clearance_decay_cells, bucket)
     uses_eq6 = float(weights.dynamic) != 0.0
-    config = config or default_config(planner, occ.shape, eq6=uses_eq6)
+    config = config or default_config(planner, occ.shape, uses_eq6, *load)
     if count_expanded:
         config = dataclasses.replace(config, count_expanded=True)
     if config.mode == "gap" and uses_eq6 and not registry.get(config.engine).eq6:
@@ -263,8 +278,6 @@ def solve_queries(
     if not isinstance(threads, int) or threads < 1:
         raise ValueError(f"threads must be a positive int, got {threads!r}")
     threads = min(threads, len(starts))
-    width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
-    search_shape = bucket_shape(occ.shape) if bucket else occ.shape
     shared, _ = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
     occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)

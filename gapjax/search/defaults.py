@@ -27,12 +27,32 @@ PLANNERS = ("classical", "gap")
 # per landmark and map); the tiled relaxation in gap mode with the routed heuristic above:
 LANDMARK_MAX_CELLS = 64 * 64
 LANDMARK_SLOTS = 12  # gap-middle landmarks (besides the four corners)
+# A call of fewer queries on a map whose landmark planes are not kept uses the routed
+# heuristic instead: the planes (8-17 ms on 64 x 64 cells) pay for themselves at about this
+# many queries (measured on the defaults' choice maps, docs/decisions.md)
+LANDMARK_MIN_QUERIES = 64
 RELAX_TILED_MIN_CELLS = 64 * 64 + 1  # the classical planner's tiled relaxation from here up
 # Up to 8 tiles of 8 x 8 cells per iteration, 8 rounds per visit, keys within 32 cells.
 RELAX_TILING = AStarConfig(engine="relax_tiled", tile=8, tile_capacity=8, local_steps=8, band=32.0)
 
 
-def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> AStarConfig:
+def uses_landmarks(shape: tuple[int, int], queries: int | None = None, kept: bool = False):
+    """Whether the gap planner's defaults take the landmark bound on a grid of ``shape``: up to
+    `LANDMARK_MAX_CELLS` cells, and there for a call of ``queries`` queries only when its
+    planes are ``kept`` from an earlier call or the call has at least `LANDMARK_MIN_QUERIES`
+    queries (None: any number, the settings of one map's planner)."""
+    if shape[0] * shape[1] > LANDMARK_MAX_CELLS:
+        return False
+    return queries is None or kept or queries >= LANDMARK_MIN_QUERIES
+
+
+def default_config(
+    planner: str,
+    shape: tuple[int, int],
+    eq6: bool = False,
+    queries: int | None = None,
+    kept: bool = False,
+) -> AStarConfig:
     """The search settings of ``planner`` ("classical" or "gap") on a grid of ``shape``.
 
     Args:
@@ -40,6 +60,8 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
       shape: (H, W) of the grid.
       eq6: the weights' ``dynamic`` is nonzero: the gap planner then runs the full-grid
         engine (the only one that applies Eq 6).
+      queries, kept: the call's number of queries and whether its map's landmark planes are
+        kept (`uses_landmarks`).
     """
     cells = shape[0] * shape[1]
     if planner != "gap":
@@ -48,18 +70,21 @@ def default_config(planner: str, shape: tuple[int, int], eq6: bool = False) -> A
         return RELAX_TILING
     if eq6:
         return AStarConfig(mode="gap", band=2.0)
-    if cells <= LANDMARK_MAX_CELLS:
+    if uses_landmarks(shape, queries, kept):
         return AStarConfig(mode="gap", engine="best_first", landmarks=LANDMARK_SLOTS)
     return dataclasses.replace(RELAX_TILING, mode="gap")
 
 
-def default_weights(planner: str, shape: tuple[int, int]) -> AStarWeights:
+def default_weights(
+    planner: str, shape: tuple[int, int], queries: int | None = None, kept: bool = False
+) -> AStarWeights:
     """The weights of ``planner`` on a grid of ``shape``: the octile heuristic (classical),
-    the landmark bound up to `LANDMARK_MAX_CELLS` and `AStarWeights.routed` above (gap).
-    Built once per preset and float dtype (nine eager array conversions cost about 1 ms)."""
+    the landmark bound where `uses_landmarks` (``queries``, ``kept``) says so and
+    `AStarWeights.routed` elsewhere (gap). Built once per preset and float dtype (nine eager
+    array conversions cost about 1 ms)."""
     if planner != "gap":
         preset = "classical"
-    elif shape[0] * shape[1] <= LANDMARK_MAX_CELLS:
+    elif uses_landmarks(shape, queries, kept):
         preset = "landmarked"
     else:
         preset = "routed"
