@@ -4,8 +4,10 @@ Chosen by measurement (``sweeps/bench_default_path.py``, ``sweeps/bench_global.p
 ``sweeps/gap_search_study.py``; the figures are in ``docs/decisions.md``): the classical
 planner runs the whole-grid relaxation up to 64 x 64 cells and the active-tile one above.
 The gap planner runs the best-first engine with the landmark bound up to 64 x 64 cells (exact
-lengths, the fewest expansions; its landmark planes cost a few milliseconds per map there) and
-the classical planner's active-tile relaxation in gap mode with the routed heuristic above
+lengths, the fewest expansions) for calls that repay its planes (`uses_landmarks`: 64 queries
+or more, or the planes kept from an earlier call; they cost 8-17 ms a 64 x 64 map) and
+the classical planner's active-tile relaxation in gap mode with the routed heuristic otherwise
+and above
 (landmark planes cost 0.04-0.5 s per map from 81 x 65 to 128 x 128 cells, more than the
 queries of a call save); the full-grid wavefront at band 2 when Eq 6 is on (the only engine
 that applies it).
