@@ -62,8 +62,8 @@ def default_config(
       shape: (H, W) of the grid.
       eq6: the weights' ``dynamic`` is nonzero: the gap planner then runs the full-grid
         engine (the only one that applies Eq 6).
-      queries, kept: the call's number of queries and whether its map's landmark planes are
-        kept (`uses_landmarks`).
+      queries: the call's number of queries, or None (`uses_landmarks`).
+      kept: the map's landmark planes are kept from an earlier call (`uses_landmarks`).
     """
     cells = shape[0] * shape[1]
     if planner != "gap":
