@@ -260,7 +260,9 @@ def solve_queries(
         raise ValueError(f"got {len(starts)} starts but {len(goals)} goals")
     width = max(1.0, 2.0 * inflate_cells) if planner == "gap" else None
     search_shape = bucket_shape(occ.shape) if bucket else occ.shape
-    load = (len(starts), _landmarks_kept(occ_host, inflate_cells, guide, width, search_shape))
+    load = (len(starts), False)  # the call's size for the gap planner's defaults
+    if planner == "gap" and (weights is None or config is None):
+        load = (len(starts), _landmarks_kept(occ_host, inflate_cells, guide, width, search_shape))
     if weights is None:
         weights = default_weights(planner, occ.shape, *load)
     validate_weights(weights)

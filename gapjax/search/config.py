@@ -8,6 +8,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from gapjax.core import validate as check
 from gapjax.search.registry import check_support
@@ -100,8 +101,13 @@ class AStarConfig:
         return self.path_capacity or 4 * (shape[0] + shape[1])
 
 
-def _leaf(value, dtype):
-    return jnp.asarray(value, dtype=dtype or jnp.result_type(float))
+def _leaves(values, dtype) -> tuple:
+    """Scalar weights as arrays of ``dtype`` (default: the float dtype); concrete values go
+    to the device in one transfer, not by eager conversions (each compiles a program)."""
+    dtype = dtype or jnp.result_type(float)
+    if any(isinstance(v, jax.core.Tracer) for v in values):
+        return tuple(jnp.asarray(v, dtype=dtype) for v in values)
+    return tuple(jax.device_put(tuple(np.asarray(v, dtype=dtype) for v in values)))
 
 
 class AStarWeights(NamedTuple):
@@ -191,7 +197,7 @@ class AStarWeights(NamedTuple):
     ):
         """Builds weights with an explicit dtype on every leaf (default: the float dtype)."""
         values = (h_grid, h_euclid, h_cheb, gap_ratio, ratio_cap, dynamic, gap_route, landmark)
-        return cls(*(_leaf(v, dtype) for v in (*values, clearance)))
+        return cls(*_leaves((*values, clearance), dtype))
 
     def with_clearance(self, weight) -> AStarWeights:
         """These weights with ``clearance = weight`` (same dtype)."""
