@@ -253,3 +253,9 @@ def test_the_gap_planner_computes_landmark_planes_only_where_the_call_repays_the
         np.testing.assert_array_equal(a, b)
     found = np.asarray(few.search.status) == 0
     np.testing.assert_array_equal(found, np.asarray(again.search.status) == 0)
+    map_data.clear_cache()  # landmark weights given, the settings left out: planes made
+    weights = {"weights": AStarWeights.landmarked()}
+    given, _ = solve_queries(occ, starts[:4], goals[:4], "gap", **weights)
+    assert kept(landmarked)
+    for a, b in zip(jax.tree.leaves(given), jax.tree.leaves(with_planes), strict=True):
+        np.testing.assert_array_equal(a, b)

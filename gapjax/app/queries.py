@@ -268,6 +268,8 @@ def solve_queries(
     validate_weights(weights)
     proximity = _proximity(occ, weights, inflate_cells, clearance_decay_cells, bucket)
     uses_eq6 = float(weights.dynamic) != 0.0
+    if float(weights.landmark) != 0.0:
+        load = (None, False)  # weights that read landmark planes: the settings that make them
     config = config or default_config(planner, occ.shape, uses_eq6, *load)
     if count_expanded:
         config = dataclasses.replace(config, count_expanded=True)
