@@ -21,7 +21,7 @@ from gapjax.search.config import AStarConfig, GapGuide
 from gapjax.search.landmarks import landmark_cells, landmark_keys
 
 # (cell, region) pairs the route bound computes at once (`_best_route`): rows of the grid
-# times all region slots; 2**20 measured fastest among 2**18-2**22 (docs/decisions.md)
+# times all region slots; 2**20 was the fastest or within 5% of it among 2**18-2**22
 ROUTE_BLOCK_CELLS = 2**20
 # up to this many used region slots the route bound's plane and `gap_rooms`' graph go one
 # region at a time, above it all slots at once
@@ -189,7 +189,8 @@ def _links(touches, region, valid) -> jax.Array:
     one lies in the 3 x 3 neighbourhood of a cell of the other (or k = j)."""
     n_slots = valid.shape[0]
     adjacent = _neighbours(region, region, n_slots + 1, n_slots + 1)[:n_slots, :n_slots]
-    adjacent = adjacent | jnp.diag(jnp.any(region[..., None] == jnp.arange(n_slots), (0, 1)))
+    has_cells = jnp.zeros(n_slots + 1, bool).at[region.ravel()].set(True)[:n_slots]
+    adjacent = adjacent | jnp.diag(has_cells)
     in_a_room = jnp.any(touches, axis=1)
     rows = jnp.nonzero(in_a_room, size=ROOM_ROWS, fill_value=touches.shape[0] - 1)[0]
     shared = jax.lax.cond(
@@ -311,9 +312,8 @@ def _route_by_rows(rooms: RoomGraph, cost, shape, connectivity: int, dtype, used
     pad = blocks * rows_per_block - height
     no_room = rooms.touches.shape[0] - 1  # the row of `touches` that touches nothing
     box = rooms.box.astype(dtype)
-    d_col = jnp.maximum(
-        jnp.maximum(box[:, 2] - _column(width, dtype), _column(width, dtype) - box[:, 3]), 0
-    )
+    cols = jnp.arange(width, dtype=dtype)[:, None]
+    d_col = jnp.maximum(jnp.maximum(box[:, 2] - cols, cols - box[:, 3]), 0)  # (W, K)
     slots = jnp.arange(n_slots)
 
     def block(part):
@@ -331,7 +331,3 @@ def _route_by_rows(rooms: RoomGraph, cost, shape, connectivity: int, dtype, used
     parts = (parts[0], *(x.reshape(blocks, rows_per_block, width) for x in parts[1:]))
     best = jax.lax.map(block, parts).reshape(blocks * rows_per_block, width)
     return best[:height]
-
-
-def _column(width: int, dtype) -> jax.Array:
-    return jnp.arange(width, dtype=dtype)[:, None]
