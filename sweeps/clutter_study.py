@@ -14,10 +14,12 @@ the average speed over the reference's length as a fraction of the speed limit
 10th percentile of the smallest clearance. No setting is chosen here: a report set only.
 Writes ``sweeps/results/clutter_study.json`` (``--name``).
 
-``--velocity`` overrides `DWAWeights.velocity` in every cell (for choosing it).
+``--velocity`` overrides `DWAWeights.velocity` and ``--horizon`` the DWA's prediction horizon
+(`DWAConfig.horizon_s`, its points one control period apart) in every cell (for choosing them).
 
 Usage: python sweeps/clutter_study.py [--seed S] [--count N] [--pipelines A,B]
-       [--robots 0.25,narrow] [--velocity W] [--jobs J] [--quick] [--name NAME] [--out DIR]
+       [--robots 0.25,narrow] [--velocity W] [--horizon S] [--jobs J] [--quick] [--name NAME]
+       [--out DIR]
 """
 
 from __future__ import annotations
@@ -63,10 +65,21 @@ def robot_radii(scenarios, robot: str) -> list[float]:
     return [round(largest_radius_m(s) - NARROWER_M, 4) for s in scenarios]
 
 
-def run_group(scenarios, radius_m: float, pipeline: str, samples: int, velocity=None):
+def with_horizon(config, horizon_s: float | None):
+    """``config`` with the DWA's horizon ``horizon_s`` [s] (points one control period apart);
+    None: unchanged."""
+    if horizon_s is None:
+        return config
+    steps = max(1, round(horizon_s / config.robot.dt))
+    dwa = dataclasses.replace(config.dwa, horizon_s=horizon_s, horizon_steps=steps)
+    return dataclasses.replace(config, dwa=dwa)
+
+
+def run_group(scenarios, radius_m, pipeline, samples, velocity=None, horizon_s=None):
     """Rows of the worlds of one robot radius for one pipeline, in one batch of slots
-    (``velocity``: `DWAWeights.velocity`, None = the pipeline's default)."""
-    config = episode_config(RobotConfig(radius_m=radius_m), samples)
+    (``velocity``: `DWAWeights.velocity`, ``horizon_s``: the DWA's horizon; None = the
+    defaults)."""
+    config = with_horizon(episode_config(RobotConfig(radius_m=radius_m), samples), horizon_s)
     prepared = [
         prepare_episode(
             s.grid,
@@ -107,14 +120,15 @@ def run_group(scenarios, radius_m: float, pipeline: str, samples: int, velocity=
     return rows
 
 
-def run_cell(seed: int, count: int, pipeline: str, robot: str, samples: int, velocity=None):
+def run_cell(seed, count, pipeline, robot, samples, velocity=None, horizon_s=None):
     """One row per world (in the generator's order) for one (pipeline, robot) cell."""
     scenarios = cluttered_scenarios(seed, count)
     radii = robot_radii(scenarios, robot)
     rows: list[dict | None] = [None] * len(scenarios)
     for radius in sorted(set(radii)):
         picked = [k for k, r in enumerate(radii) if r == radius]
-        group = run_group([scenarios[k] for k in picked], radius, pipeline, samples, velocity)
+        picked_scenarios = [scenarios[k] for k in picked]
+        group = run_group(picked_scenarios, radius, pipeline, samples, velocity, horizon_s)
         for k, row in zip(picked, group, strict=True):
             rows[k] = {"world": k, **row}
     return rows
@@ -124,6 +138,7 @@ def run_in_child(args, pipeline: str, robot: str) -> list[dict]:
     argv = [sys.executable, __file__, "--child", f"{pipeline}:{robot}", "--seed", str(args.seed)]
     argv += ["--count", str(args.count)] + (["--quick"] if args.quick else [])
     argv += [] if args.velocity is None else ["--velocity", str(args.velocity)]
+    argv += [] if args.horizon is None else ["--horizon", str(args.horizon)]
     return run_json_child(argv, f"{pipeline} with robot {robot}")
 
 
@@ -137,6 +152,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--robots", default="0.25,narrow", help="radii [m] or 'narrow', commas")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
     parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
+    parser.add_argument("--horizon", type=float, help="DWA horizon [s] (unset: default)")
     parser.add_argument("--name", default="clutter_study")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -146,7 +162,9 @@ def main(argv=None) -> dict:
     samples = 135 if args.quick else SAMPLES
     if args.child is not None:
         pipeline, robot = args.child.split(":")
-        rows = run_cell(args.seed, args.count, pipeline, robot, samples, args.velocity)
+        rows = run_cell(
+            args.seed, args.count, pipeline, robot, samples, args.velocity, args.horizon
+        )
         print(json.dumps(rows))
         return {}
     t0 = time.perf_counter()
@@ -162,6 +180,7 @@ def main(argv=None) -> dict:
         "worlds": args.count,
         "narrower_m": NARROWER_M,
         "velocity_weight": args.velocity,
+        "horizon_s": args.horizon,
         "summary": {n: arrival_summary(rows, rng) for n, rows in zip(names, results, strict=True)},
         "rows": dict(zip(names, results, strict=True)),
         "wall_s": time.perf_counter() - t0,

@@ -302,7 +302,7 @@ def test_start_in_collision_is_a_collision_at_step_zero():
 
 
 def test_metrics_on_a_scripted_trace():
-    config = EpisodeConfig(robot=RobotConfig(dt=0.5), max_steps=4)
+    config = EpisodeConfig(robot=RobotConfig(dt=0.5), dwa=DWAConfig(horizon_s=2.0), max_steps=4)
     start = start_state(_line_reference())._replace(xy=jnp.array([0.0, 0.0]))
     trace = Trace(
         xy=jnp.array([[1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 1.0]]),

@@ -90,7 +90,7 @@ def test_a_vmapped_batch_and_its_gradients_equal_the_point_lookups():
 
 
 def test_the_block_side_follows_the_cell_floor():
-    config = DWAConfig()  # 2 s horizon; the robot's window spans 0.2 m/s
+    config = DWAConfig(horizon_s=2.0, horizon_steps=20)  # the robot's window spans 0.2 m/s
     assert block_side(ROBOT, config, CellFloor(1.0)) == 2
     assert block_side(ROBOT, config, cell_floor_of(1 / 3)) == 3
     assert block_side(ROBOT, config, cell_floor_of(0.2)) == 4

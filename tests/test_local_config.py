@@ -64,5 +64,11 @@ def test_configs_are_hashable_and_validated():
 
     with pytest.raises(ValueError, match="clearance_field"):
         EpisodeConfig(clearance_field="centres")
+    # a horizon shorter than the time the robot needs to stop: 0.1 + 2 / (2 * 1) = 1.1 s
+    fast = RobotConfig(v_max=2.0)
+    assert fast.stopping_horizon_s == pytest.approx(1.1)
+    with pytest.raises(ValueError, match="stopping horizon"):
+        EpisodeConfig(robot=fast)
+    EpisodeConfig(robot=fast, dwa=DWAConfig(horizon_s=1.1, horizon_steps=11))
     with pytest.raises(ValueError, match="field"):
         local_world(make_grid(np.zeros((3, 3), bool), 1.0), field="centres")

@@ -25,10 +25,12 @@ from gapjax.local import (
     dynamic_window,
     local_world,
     predict,
+    recovery_command,
     score_samples,
     soft_command,
     window_samples,
 )
+from gapjax.local.model import advance
 from gapjax.local.world import clearance_at_grid
 from gapjax.maps import make_grid
 from gapjax.testing.local import clearance, loop_scores, reference_scores
@@ -326,6 +328,33 @@ def test_vmap_equals_loop_and_weights_do_not_retrace():
     assert traces.count <= 1  # the first call may trace; new weights and states do not
 
 
+def test_with_no_admissible_sample_the_robot_brakes_on_its_arc_then_turns_in_place():
+    """The command with no admissible sample: while moving, the slowest speed of the window
+    at the current arc's curvature, so that braking from 0.8 m/s at 0.4 rad/s keeps every
+    position on the circle that arc was checked on (radius 2 m); once the slowest speed is 0,
+    a turn in place toward the sub-goal (at most the heading error per period)."""
+    state = RobotState.make((1.0, 1.0), 0.0, 0.8, 0.4)
+    subgoal = jnp.asarray([0.0, -3.0])  # behind and to the right: the turn is clockwise
+    centre = np.array([1.0, 1.0 + 0.8 / 0.4])
+    speeds = []
+    for _ in range(12):
+        v, w = recovery_command(state, subgoal, ROBOT)
+        if float(v) == 0.0:
+            break
+        assert float(w) == pytest.approx(0.5 * float(v), rel=1e-9, abs=1e-15)
+        speeds.append(float(v))
+        state = advance(state, v, w, ROBOT.dt)
+        radius = np.linalg.norm(np.asarray(state.xy) - centre)
+        assert radius == pytest.approx(2.0, abs=1e-12)
+    expected = 0.8 - ROBOT.a_max * ROBOT.dt * np.arange(1, 9)  # the last 0 up to rounding
+    np.testing.assert_allclose(speeds, expected, atol=1e-12)
+    clockwise = float(state.w) - ROBOT.alpha_max * ROBOT.dt  # the window's fastest turn
+    assert float(v) == 0.0 and float(w) == pytest.approx(clockwise)
+    # a curvature the window cannot keep (yaw rate 1.5 at 0.2 m/s) is clipped into it
+    v, w = recovery_command(RobotState.make((1.0, 1.0), 0.0, 0.2, 1.5), subgoal, ROBOT)
+    assert float(v) == pytest.approx(0.1) and float(w) == pytest.approx(1.5 - 0.3)
+
+
 def test_braking_admissibility_is_fox_rule():
     """Straight at a wall about half a metre ahead: every straight arc reaches it within the
     2 s horizon ("horizon": out), but the robot can stop before it ("braking": in, as Fox et
@@ -333,7 +362,7 @@ def test_braking_admissibility_is_fox_rule():
     occ = np.zeros(SHAPE, bool)
     occ[:, 14:] = True  # wall from x = 3.5 m
     world = local_world(make_grid(occ, RES))
-    braking = dataclasses.replace(SMALL, admissibility="braking", num_w=3, num_v=5)
+    braking = dataclasses.replace(SMALL, admissibility="braking", num_w=3, num_v=5, horizon_s=2.0)
     horizon = dataclasses.replace(braking, admissibility="horizon")
     state = RobotState.make((2.7, 3.0), 0.0, 0.5, 0.0)
     weights = DWAWeights.classical(jnp.float64)

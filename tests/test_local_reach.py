@@ -100,7 +100,7 @@ def test_with_a_reach_an_arc_through_the_goal_scores_the_full_heading_term():
     state = RobotState(jnp.asarray(xy), jnp.float64(0.0), jnp.float64(0.6), jnp.float64(0.0))
     goal = xy + [0.6, 0.0]
     weights = DWAWeights.paper()
-    config = DWAConfig(num_v=9, num_w=15, horizon_steps=10)
+    config = DWAConfig(num_v=9, num_w=15, horizon_s=2.0, horizon_steps=10)
     heading = config.critics.index("heading")
     plain = dwa_step(state, jnp.asarray(goal), world, weights, ROBOT, config)
     reached = dwa_step(state, jnp.asarray(goal), world, weights, ROBOT, config, jnp.float64(0.2))

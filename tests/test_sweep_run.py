@@ -287,7 +287,8 @@ def test_each_row_equals_its_episode_run_alone_with_its_weights(swept):
         assert int(alone.metrics.steps) == row["steps"]
         assert float(alone.metrics.motion_time_s) == row["motion_time_s"]
         assert float(alone.metrics.min_clearance_m) == row["min_clearance_m"]
-    assert len({r["min_clearance_m"] for r in rows}) > 1  # the weights change the episode
+    outcomes = {(r["steps"], r["path_length_m"], r["min_clearance_m"]) for r in rows}
+    assert len(outcomes) > 1  # the weights change the episode
 
 
 def test_a_weights_file_sets_the_base_weights_of_its_pipeline(swept, tmp_path):

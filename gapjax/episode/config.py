@@ -146,6 +146,13 @@ class EpisodeConfig:
         check.one_of(self, "clearance_field", FIELDS)
         check.one_of(self, "reach_goal", (False, True))
         check.one_of(self, "auto_budget", (False, True))
+        if self.dwa.horizon_s < self.robot.stopping_horizon_s:
+            raise ValueError(
+                f"the DWA's horizon ({self.dwa.horizon_s} s) is shorter than the robot's"
+                f" stopping horizon ({self.robot.stopping_horizon_s:.3g} s at v_max: one"
+                " control period, then braking at a_max): it would drive at walls it cannot"
+                " stop before; lengthen DWAConfig.horizon_s or lower RobotConfig.v_max"
+            )
 
     @property
     def lookahead_slots(self) -> int:

@@ -25,7 +25,10 @@ class DWAConfig:
       num_v, num_w: the regular grid of samples over the dynamic window (endpoints
         included); one more sample is the current command, so ``num_v * num_w + 1`` arcs are
         scored at once.
-      horizon_s: prediction horizon of each constant-(v, w) arc [s].
+      horizon_s: prediction horizon of each constant-(v, w) arc [s]: at least the robot's
+        `RobotConfig.stopping_horizon_s` (the closed loop checks it), so that the robot can
+        always brake along the arc it chose; longer arcs reach obstacles the robot need not
+        avoid yet, and in clutter it drives slower (docs/decisions.md, "The DWA's horizon").
       horizon_steps: points checked along each arc (every ``horizon_s / horizon_steps`` s;
         keep that at most the control period, or a moving disc can pass between two points
         unseen, as can a wall corner at speed).
@@ -68,8 +71,8 @@ class DWAConfig:
 
     num_v: int = 64
     num_w: int = 64
-    horizon_s: float = 2.0
-    horizon_steps: int = 20
+    horizon_s: float = 0.8
+    horizon_steps: int = 8
     arc: str = "exact"
     scorer: str = "gap"
     critics: tuple[str, ...] = CRITICS

@@ -14,7 +14,8 @@ Execution uses the hard choice (`dwa_step`: argmax, ties to the lowest index); t
 (`soft_command`) is the softmax(score / temperature)-weighted mean of the admissible samples'
 commands (`Temperatures.choice`; the gap term's guidance angle its own softmax at
 `Temperatures.gap`), differentiable in the weights. With no admissible sample both return
-the recovery command: the slowest speed of the window, turning toward the sub-goal.
+the recovery command: the slowest speed of the window, braking along the current arc, then
+turning toward the sub-goal.
 """
 
 from __future__ import annotations
@@ -154,11 +155,18 @@ def _score(
 
 
 def recovery_command(state: RobotState, subgoal_xy, robot: RobotConfig):
-    """(v, w): the slowest speed of the window, turning toward the sub-goal as fast as the
-    window allows (at most the heading error per control period)."""
+    """(v, w): the slowest speed of the window. While it still moves, on the arc of the
+    current command (the yaw rate scaled with the speed, within the window): the robot brakes
+    along the arc the last step checked clear, instead of turning into what it could not see
+    from there. Once it stands (the slowest speed 0), turning toward the sub-goal as fast as
+    the window allows (at most the heading error per control period)."""
     window = dynamic_window(state, robot)
     error = wrap(bearing(jnp.asarray(subgoal_xy) - state.xy) - state.yaw)
-    return window.v_lo, jnp.clip(error / robot.dt, window.w_lo, window.w_hi)
+    toward = jnp.clip(error / robot.dt, window.w_lo, window.w_hi)
+    v = jnp.clip(state.v, robot.v_min, robot.v_max)
+    scale = window.v_lo / jnp.where(v > 0, v, 1.0)
+    on_arc = jnp.clip(state.w * scale, window.w_lo, window.w_hi)
+    return window.v_lo, jnp.where(window.v_lo > 0, on_arc, toward)
 
 
 def first_argmax(values: jax.Array) -> jax.Array:

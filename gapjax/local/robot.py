@@ -40,5 +40,14 @@ class RobotConfig:
             )
 
     @property
+    def stopping_horizon_s(self) -> float:
+        """The time at ``v_max`` [s] that covers the distance the robot needs to stop from
+        it: one control period at ``v_max`` (the command just chosen), then braking at
+        ``a_max`` (v_max^2 / (2 a_max), covered at v_max in v_max / (2 a_max)). A DWA whose
+        arcs are checked clear for at least this long can brake along the last one it chose
+        (`gapjax.local.recovery_command`)."""
+        return self.dt + self.v_max / (2.0 * self.a_max)
+
+    @property
     def width_m(self) -> float:
         return 2.0 * self.radius_m
