@@ -40,7 +40,6 @@ HEADER = ("what", "gap pipeline", "conventional", "results file")
 
 MOVINGAI_CELL_M = 1.0  # not in a results file: the MovingAI maps' cells (gapjax.maps.load_map)
 EPISODE_GOAL_PER_MIN = 1000  # not in a results file: issue 14's goal (sweeps/bench_episode.py)
-WALL_STUDY_VELOCITY = 0.3  # not in a results file: the speed weight of wall_study_seed2's run
 
 Row = tuple[str, str, str, str]
 
@@ -109,12 +108,14 @@ def paper_hybrid_row() -> Row:
     )
     generated = {r["case"] for r in rows if r["source_kind"] == "generator"}
     gap, conventional = _group(summary, "gap"), _group(summary, "conventional")
-    paired = _paired(summary, "gap")["motion_time_diff_pct"]
+    paired = _paired(summary, "gap")
+    low, high = paired["motion_time_diff_ci95"]
     return (
         f"closed loop, paper scenarios {papers[0]}-{papers[-1]} and {len(generated)} generated "
         "narrow-gap scenarios",
         f"{_arrived(gap)} arrivals, median {gap['median_motion_time_s']:.1f} s "
-        f"({paired:.1f}% paired)",
+        f"(paired {paired['motion_time_diff_s']:+.2f} s [{low:+.2f}, {high:+.2f}], "
+        f"{paired['motion_time_diff_pct']:.1f}%)",
         f"{_arrived(conventional)}, {conventional['median_motion_time_s']:.1f} s",
         "`paper_hybrid/` (`gapjax sweep`)",
     )
@@ -168,15 +169,16 @@ def clutter_row() -> Row:
     radius = report["rows"]["gap:0.25"][0]["radius_m"]
     narrower_cm = round(100 * 2 * report["narrower_m"])
 
+    def one(group: dict) -> str:
+        return f"{group['arrived']}/{group['worlds']} at {group['speed_fraction']:.2f}"
+
     def cell(pipeline: str) -> str:
-        return " / ".join(
-            f"{summary[f'{pipeline}:{robot}']['arrived']}/{summary[f'{pipeline}:{robot}']['worlds']}"
-            for robot in ("0.25", "narrow")
-        )
+        return " / ".join(one(summary[f"{pipeline}:{robot}"]) for robot in ("0.25", "narrow"))
 
     return (
         f"{report['worlds']} BARN-style cluttered worlds: {radius:g} m robot / "
-        f"{narrower_cm} cm narrower than each world admits",
+        f"{narrower_cm} cm narrower than each world admits (arrivals at a fraction of the "
+        "speed limit, over the reference)",
         cell("gap"),
         cell("conventional"),
         "`clutter_study.json`",
@@ -208,13 +210,11 @@ def clearance_row() -> Row:
     def p10(pipeline: str) -> float:
         return _p10([r["min_clearance_m"] for r in rows if r["pipeline"] == pipeline])
 
-    walls = results_json("wall_study_seed2.json")["summary"]["0.5"]  # the near-wall penalty on
     return (
         "smallest clearance, 10th percentile of arrivals",
-        f"{p10('gap'):.3f} m ({walls['min_clearance_m_p10']:.3f} m with the speed weighed "
-        f"{WALL_STUDY_VELOCITY:g})",
+        f"{p10('gap'):.3f} m",
         f"{p10('conventional'):.3f} m",
-        "`paper_hybrid/`, `wall_study_seed2.json`",
+        "`paper_hybrid/`",
     )
 
 
@@ -347,14 +347,16 @@ def _bullet(text: str) -> list[str]:
 
 def clutter_limit() -> list[str]:
     summary = results_json("clutter_study.json")["summary"]
-    speeds = [group["speed_fraction"] for group in summary.values()]
+    narrow = summary["gap:narrow"]
     near = [g["min_clearance_m_p10"] for name, g in summary.items() if name.startswith("gap:")]
     return _bullet(
-        f"In dense clutter both pipelines drive at {_span(speeds, 2)} of the speed limit, and "
-        f"the gap pipeline's arrivals come within {100 * max(near):.0f} cm of a wall (the DWA's "
-        "margin) at the 10th percentile (`clutter_study.json`). Shorter DWA horizons drive "
-        "faster but lose arrivals of the narrowest robots ([decisions](docs/decisions.md)). "
-        "The global search's clearance cost is off by default."
+        "In dense clutter a robot 3 cm narrower than the narrowest passage arrives in "
+        f"{narrow['arrived']} of {narrow['worlds']} worlds with the gap pipeline, at "
+        f"{narrow['speed_fraction']:.2f} of the speed limit (issue 30 asks 0.70), and the gap "
+        f"pipeline's arrivals come within {100 * max(near):.0f} cm of a wall (the DWA's margin) "
+        "at the 10th percentile (`clutter_study.json`): it reaches a corridor's mouth off its "
+        "axis and finds no admissible arc in ([decisions](docs/decisions.md)). The global "
+        "search's clearance cost is off by default."
     )
 
 

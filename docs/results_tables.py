@@ -24,6 +24,7 @@ import textwrap
 import numpy as np
 from headline import results_json, sweep_rows  # the README table's readers (docs/)
 
+from gapjax.local import DWAConfig
 from gapjax.sweep.stats import bootstrap_interval
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -122,7 +123,8 @@ def dwa_samples_horizon() -> list[str]:
         cells[row["s_samples"], row["s_horizon_s"], _family(row)].append(row)
     samples = sorted({k[0] for k in cells})
     horizons = sorted({k[1] for k in cells})
-    names = [f"horizon {_number(h)} s" + (" (default)" if h == 2.0 else "") for h in horizons]
+    default = DWAConfig().horizon_s
+    names = [f"horizon {_number(h)} s" + (" (default)" if h == default else "") for h in horizons]
     names[0] += ": narrow / clutter"
     lines = ["| samples | " + " | ".join(names) + " |", "|---" * (len(horizons) + 1) + "|"]
     for n in samples:
@@ -242,6 +244,32 @@ def clutter_study() -> list[str]:
             cells.append(_statuses(group["statuses"]))
             cells.append(f"{group['speed_fraction']:.3f} [{s_low:.3f}, {s_high:.3f}]")
             cells.append(f"{group['median_motion_time_s']:.1f} s")
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+TRAFFIC_LABELS = {
+    "crossing": "crossing (0.2 m, 0.5 m/s, across the path's middle)",
+    "head_on": "head-on (0.15 m, 0.3 m/s, through the gap nearest the middle)",
+}  # not in the results file: the discs of sweeps/traffic_study.py
+
+
+def traffic_study() -> list[str]:
+    summary = results_json("traffic_study.json")["summary"]
+    lines = [
+        "| traffic | pipeline | scenarios | arrived | 95% CI | disc collisions "
+        "| wall collisions | other ends |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for traffic, label in TRAFFIC_LABELS.items():
+        for pipeline in ("gap", "conventional"):
+            group = summary[traffic][pipeline]
+            low, high = group["success_ci95"]
+            others = {k: v for k, v in group["statuses"].items() if k != "COLLISION"}
+            cells = [label if pipeline == "gap" else traffic.replace("_", "-"), pipeline]
+            cells += [str(group["scenarios"]), f"{group['success_rate']:.3f}"]
+            cells += [f"[{low:.3f}, {high:.3f}]", str(group["disc_collisions"])]
+            cells += [str(group["wall_collisions"]), _statuses(others)]
             lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -516,6 +544,7 @@ TABLES = {
     "closed_loop_maps": closed_loop_maps,
     "closed_loop_radii": closed_loop_radii,
     "clutter_study": clutter_study,
+    "traffic_study": traffic_study,
     "reach_goal": reach_goal,
     "tuning_runs": tuning_runs,
     "tuning_held_out": tuning_held_out,

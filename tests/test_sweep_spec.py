@@ -253,6 +253,19 @@ def test_a_true_or_false_static_axis_sets_the_closed_loop(tmp_path):
     assert configs[0] == configs[1]  # the preparation's setting: one closed loop
 
 
+def test_a_horizon_axis_keeps_its_points_a_control_period_apart(tmp_path):
+    from gapjax.sweep.spec import episode_config, static_points
+
+    spec = load_spec(_spec(tmp_path, _with(static={"samples": 26, "horizon_s": [0.8, 2.0]})))
+    configs = [episode_config(spec, p) for p in static_points(spec)]
+    assert [(c.dwa.horizon_s, c.dwa.horizon_steps) for c in configs] == [(0.8, 8), (2.0, 20)]
+    assert all(c.dwa.step_s == pytest.approx(c.robot.dt) for c in configs)
+    raw = _with(static={"samples": 26, "horizon_s": 2.0, "horizon_steps": 10})
+    spec = load_spec(_spec(tmp_path, raw))
+    config = episode_config(spec, static_points(spec)[0])
+    assert config.dwa.horizon_steps == 10  # given steps are kept
+
+
 def test_a_weights_file_is_checked_when_the_spec_is_read(tmp_path):
     import jax.numpy as jnp
 

@@ -177,6 +177,8 @@ def _config(robot: RobotConfig, static: dict) -> EpisodeConfig:
         robot = dataclasses.replace(robot, radius_m=float(static["radius_m"]))
     num_v, num_w = grid_size(int(static.get("samples", DEFAULT_SAMPLES)))
     dwa = {k: v for k, v in static.items() if k in DWA_KEYS}
+    if "horizon_s" in dwa and "horizon_steps" not in dwa:  # points a control period apart
+        dwa["horizon_steps"] = max(1, round(float(dwa["horizon_s"]) / robot.dt))
     episode = {k: v for k, v in static.items() if k in EPISODE_KEYS}
     return EpisodeConfig(robot=robot, dwa=DWAConfig(num_v=num_v, num_w=num_w, **dwa), **episode)
 

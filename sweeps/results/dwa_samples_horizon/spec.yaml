@@ -11,5 +11,5 @@ scenarios:
 pipelines: [gap]
 static:
   samples: [257, 1025, 4097]
-  horizon_s: [1.0, 2.0, 3.0]
+  horizon_s: [0.8, 1.0, 2.0]
   max_steps: 1000
