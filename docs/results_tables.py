@@ -248,6 +248,42 @@ def clutter_study() -> list[str]:
     return lines
 
 
+SWEEP_WAYS = {
+    "direct": "the episode engine alone (`run_in_batches`, 16 slots)",
+    "in_process": "`gapjax sweep`, this process",
+    "dask_1": "`gapjax sweep --workers 1` (Dask)",
+    "dask_2": "`gapjax sweep --workers 2` (Dask)",
+    "loop": "a Python loop over `run_episode`",
+}  # not in the results file: what each way of sweeps/bench_sweep.py runs
+
+
+def bench_sweep() -> list[str]:
+    report = results_json("bench_sweep.json")
+    lines = [
+        "| way | episodes/s | arrived | closed loop | global half | writing rows | the rest |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for way, label in SWEEP_WAYS.items():
+        run = report[way]
+        loop = f"{run['local_s']:.1f} s" + (" over 2" if way == "dask_2" else "")
+        cells = [label, f"{run['episodes_per_s']:.2f}", f"{run['arrived']}/{run['episodes']}"]
+        cells += [loop, f"{run['global_s']:.2f} s"]
+        cells += [f"{run[k]:.2f} s" if k in run else "-" for k in ("write_s", "rest_s")]
+        lines.append("| " + " | ".join(cells) + " |")
+    ratios, met = report["ratios"], report["goals_met"]
+    goals = {"in_process_vs_direct": 0.9, "two_vs_one_worker": 1.7, "vs_loop": 4.0}
+    words = {
+        "in_process_vs_direct": "the sweep in this process / the engine alone",
+        "two_vs_one_worker": "two workers / one",
+        "vs_loop": "the fastest sweep / the one-at-a-time loop",
+    }
+    lines.append("")
+    for key, goal in goals.items():
+        verdict = "met" if met[key] else "**not met**"
+        lines.append(f"- {words[key]}: {ratios[key]:.2f}x (goal >= {goal:g}x, {verdict})")
+    return lines
+
+
 TRAFFIC_LABELS = {
     "crossing": "crossing (0.2 m, 0.5 m/s, across the path's middle)",
     "head_on": "head-on (0.15 m, 0.3 m/s, through the gap nearest the middle)",
@@ -545,6 +581,7 @@ TABLES = {
     "closed_loop_radii": closed_loop_radii,
     "clutter_study": clutter_study,
     "traffic_study": traffic_study,
+    "bench_sweep": bench_sweep,
     "reach_goal": reach_goal,
     "tuning_runs": tuning_runs,
     "tuning_held_out": tuning_held_out,

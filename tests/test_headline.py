@@ -22,13 +22,14 @@ def test_the_readme_table_matches_the_results_files():
 
 def test_the_check_fails_on_a_changed_number(tmp_path):
     text = (ROOT / "README.md").read_text()
-    row = "| 1,201 (goal 1,000) |"
-    assert text.count(row) == 1
+    found = re.search(r"\| whole episodes per minute[^|]*\| ([\d,]+) \(goal 1,000\) \|", text)
+    assert found is not None
+    changed = f"{int(found.group(1).replace(',', '')) + 49:,}"
     readme = tmp_path / "README.md"
-    readme.write_text(text.replace(row, "| 1,250 (goal 1,000) |"))
+    readme.write_text(text.replace(found.group(0), found.group(0).replace(found.group(1), changed)))
     child = check("--readme", str(readme))
     assert child.returncode == 1
-    assert "whole episodes per minute" in child.stderr and "1,250" in child.stderr
+    assert "whole episodes per minute" in child.stderr and changed in child.stderr
 
 
 def test_the_check_fails_on_a_changed_limit(tmp_path):
