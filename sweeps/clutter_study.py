@@ -44,6 +44,7 @@ from gapjax.app.episode_run import episode_config, step_budget  # noqa: E402
 from gapjax.core.status import status_name  # noqa: E402
 from gapjax.episode import pipeline_weights, prepare_episode, run_in_batches  # noqa: E402
 from gapjax.local import RobotConfig  # noqa: E402
+from gapjax.local.config import horizon_points  # noqa: E402
 from gapjax.maps.generators import cluttered_scenarios, largest_radius_m  # noqa: E402
 from gapjax.sweep.summary import arrival_summary  # noqa: E402
 from gapjax.testing.bench import (  # noqa: E402
@@ -70,7 +71,7 @@ def with_horizon(config, horizon_s: float | None):
     None: unchanged."""
     if horizon_s is None:
         return config
-    steps = max(1, round(horizon_s / config.robot.dt))
+    steps = horizon_points(horizon_s, config.robot.dt)
     dwa = dataclasses.replace(config.dwa, horizon_s=horizon_s, horizon_steps=steps)
     return dataclasses.replace(config, dwa=dwa)
 

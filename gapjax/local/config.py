@@ -114,6 +114,12 @@ class DWAConfig:
         return self.horizon_s / self.horizon_steps
 
 
+def horizon_points(horizon_s: float, period_s: float) -> int:
+    """Points of an arc held for ``horizon_s`` [s] when they are checked one control period
+    ``period_s`` [s] apart (at least 1): the ``horizon_steps`` that goes with ``horizon_s``."""
+    return max(1, round(horizon_s / period_s))
+
+
 def _check_critics(critics) -> None:
     """A non-empty tuple of distinct names (whether each is registered is checked when the
     step is traced: the registry lives with the critics, which import this module)."""
