@@ -350,13 +350,13 @@ def clutter_limit() -> list[str]:
     narrow = summary["gap:narrow"]
     near = [g["min_clearance_m_p10"] for name, g in summary.items() if name.startswith("gap:")]
     return _bullet(
-        "In dense clutter a robot 3 cm narrower than the narrowest passage arrives in "
-        f"{narrow['arrived']} of {narrow['worlds']} worlds with the gap pipeline, at "
-        f"{narrow['speed_fraction']:.2f} of the speed limit (issue 30 asks 0.70), and the gap "
-        f"pipeline's arrivals come within {100 * max(near):.0f} cm of a wall (the DWA's margin) "
-        "at the 10th percentile (`clutter_study.json`): it reaches a corridor's mouth off its "
-        "axis and finds no admissible arc in ([decisions](docs/decisions.md)). The global "
-        "search's clearance cost is off by default."
+        "In dense clutter the gap pipeline's robot 3 cm narrower than the narrowest passage "
+        f"arrives in {narrow['arrived']} of {narrow['worlds']} worlds, at "
+        f"{narrow['speed_fraction']:.2f} of the speed limit (issue 30 asks 0.70): it can reach "
+        "a corridor's mouth off the corridor's axis and find no admissible arc into it "
+        f"([decisions](docs/decisions.md)). Its arrivals come within {100 * max(near):.0f} cm "
+        "of a wall (the DWA's margin) at the 10th percentile (`clutter_study.json`). The "
+        "global search's clearance cost is off by default."
     )
 
 

@@ -45,7 +45,8 @@ class RobotConfig:
         it: one control period at ``v_max`` (the command just chosen), then braking at
         ``a_max`` (v_max^2 / (2 a_max), covered at v_max in v_max / (2 a_max)). A DWA whose
         arcs are checked clear for at least this long can brake along the last one it chose
-        (`gapjax.local.recovery_command`)."""
+        (`gapjax.local.recovery_command`), where the window can keep that arc's curvature
+        while braking (|w / v| <= alpha_max / a_max)."""
         return self.dt + self.v_max / (2.0 * self.a_max)
 
     @property
