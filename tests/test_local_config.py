@@ -70,5 +70,14 @@ def test_configs_are_hashable_and_validated():
     with pytest.raises(ValueError, match="stopping horizon"):
         EpisodeConfig(robot=fast)
     EpisodeConfig(robot=fast, dwa=DWAConfig(horizon_s=1.1, horizon_steps=11))
+    # the horizon `gapjax run` and the sweep specs give a robot: the default, or longer
+    from gapjax.local.config import robot_horizon
+
+    assert robot_horizon(RobotConfig()) == {"horizon_s": 0.8, "horizon_steps": 8}
+    longer = robot_horizon(fast)
+    assert longer["horizon_s"] == pytest.approx(1.1) and longer["horizon_steps"] == 11
+    EpisodeConfig(robot=fast, dwa=DWAConfig(**longer))
+    coarse = RobotConfig(dt=0.25, v_max=1.5)  # 0.25 + 0.75 = 1.0 s: four periods
+    assert robot_horizon(coarse) == {"horizon_s": 1.0, "horizon_steps": 4}
     with pytest.raises(ValueError, match="field"):
         local_world(make_grid(np.zeros((3, 3), bool), 1.0), field="centres")

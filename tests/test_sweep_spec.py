@@ -264,6 +264,10 @@ def test_a_horizon_axis_keeps_its_points_a_control_period_apart(tmp_path):
     spec = load_spec(_spec(tmp_path, raw))
     config = episode_config(spec, static_points(spec)[0])
     assert config.dwa.horizon_steps == 10  # given steps are kept
+    fast = _with(static={"samples": 26}, robot={"v_max": 2.0})  # it needs 1.1 s to stop
+    spec = load_spec(_spec(tmp_path, fast))
+    config = episode_config(spec, static_points(spec)[0])
+    assert config.dwa.horizon_s == pytest.approx(1.1) and config.dwa.horizon_steps == 11
 
 
 def test_a_weights_file_is_checked_when_the_spec_is_read(tmp_path):

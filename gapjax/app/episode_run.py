@@ -15,6 +15,7 @@ from gapjax.core.status import status_name
 from gapjax.episode import Episode, EpisodeConfig, Prepared, prepare_episode, run_in_batches
 from gapjax.episode.config import step_budget  # noqa: F401  (re-exported)
 from gapjax.local import DWAConfig, DWAWeights, RobotConfig
+from gapjax.local.config import robot_horizon
 from gapjax.local.samples import grid_size
 from gapjax.maps.grid import Grid
 
@@ -30,10 +31,12 @@ class RunReport(NamedTuple):
 
 
 def episode_config(robot: RobotConfig, samples: int, max_steps: int | None = None):
-    """The `EpisodeConfig` of a run: the DWA's grid of about ``samples`` arcs, and the step
-    budget (None: set later from the reference, `step_budget`)."""
+    """The `EpisodeConfig` of a run: the DWA's grid of about ``samples`` arcs, its horizon
+    for the robot (`gapjax.local.config.robot_horizon`: longer for a robot that needs longer
+    to stop), and the step budget (None: set later from the reference, `step_budget`)."""
     num_v, num_w = grid_size(samples)
-    config = EpisodeConfig(robot=robot, dwa=DWAConfig(num_v=num_v, num_w=num_w))
+    dwa = DWAConfig(num_v=num_v, num_w=num_w, **robot_horizon(robot))
+    config = EpisodeConfig(robot=robot, dwa=dwa)
     return config if max_steps is None else dataclasses.replace(config, max_steps=max_steps)
 
 

@@ -24,6 +24,7 @@ from gapjax.local import (
     score_samples,
     term_names,
 )
+from gapjax.local.config import robot_horizon
 from gapjax.local.samples import grid_size  # noqa: F401  (re-exported)
 from gapjax.maps.grid import Grid
 
@@ -50,7 +51,8 @@ def dwa_report(
 ) -> StepReport:
     """Runs one step (compiled once, then timed over repeated calls) and its row."""
     num_v, num_w = grid_size(samples)
-    config = pipeline_dwa(pipeline, DWAConfig(num_v=num_v, num_w=num_w))
+    dwa = DWAConfig(num_v=num_v, num_w=num_w, **robot_horizon(robot))
+    config = pipeline_dwa(pipeline, dwa)
     gaps = "gap" in config.critics and config.scorer == "gap"
     gapmap = gap_map(grid.occupied, gap_config_for(grid, robot)) if gaps else None
     dtype = jnp.result_type(float)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from gapjax.core import validate as check
+from gapjax.local.robot import RobotConfig
 
 SCORERS = ("gap", "pythonrobotics")
 ARCS = ("exact", "euler")
@@ -118,6 +120,16 @@ def horizon_points(horizon_s: float, period_s: float) -> int:
     """Points of an arc held for ``horizon_s`` [s] when they are checked one control period
     ``period_s`` [s] apart (at least 1): the ``horizon_steps`` that goes with ``horizon_s``."""
     return max(1, round(horizon_s / period_s))
+
+
+def robot_horizon(robot: RobotConfig) -> dict:
+    """``horizon_s`` and ``horizon_steps`` for ``robot`` when the user gave none: the default
+    horizon, or the robot's `RobotConfig.stopping_horizon_s` rounded up to whole control
+    periods where that is longer (a faster robot looks further ahead), its points one
+    control period apart."""
+    periods = math.ceil(robot.stopping_horizon_s / robot.dt - 1e-9)
+    horizon_s = max(DWAConfig.horizon_s, periods * robot.dt)
+    return {"horizon_s": horizon_s, "horizon_steps": horizon_points(horizon_s, robot.dt)}
 
 
 def _check_critics(critics) -> None:

@@ -19,7 +19,7 @@ import yaml
 from gapjax.episode.config import EpisodeConfig
 from gapjax.episode.pipelines import PIPELINES
 from gapjax.episode.weights_file import WeightsFileError, read_weights
-from gapjax.local.config import DWAConfig, horizon_points
+from gapjax.local.config import DWAConfig, horizon_points, robot_horizon
 from gapjax.local.robot import RobotConfig
 from gapjax.local.samples import grid_size
 from gapjax.local.weights import DWAWeights
@@ -179,6 +179,8 @@ def _config(robot: RobotConfig, static: dict) -> EpisodeConfig:
     dwa = {k: v for k, v in static.items() if k in DWA_KEYS}
     if "horizon_s" in dwa and "horizon_steps" not in dwa:  # points a control period apart
         dwa["horizon_steps"] = horizon_points(float(dwa["horizon_s"]), robot.dt)
+    if "horizon_s" not in dwa and "horizon_steps" not in dwa:  # as gapjax run sets it
+        dwa.update(robot_horizon(robot))
     episode = {k: v for k, v in static.items() if k in EPISODE_KEYS}
     return EpisodeConfig(robot=robot, dwa=DWAConfig(num_v=num_v, num_w=num_w, **dwa), **episode)
 
