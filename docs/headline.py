@@ -371,7 +371,18 @@ def maze_limit() -> list[str]:
     )
 
 
-LIMITS = (clutter_limit, maze_limit)
+def real_maps_limit() -> list[str]:
+    paired = _paired(results_json("closed_loop_maps/summary.json"), "gap")
+    low, high = paired["motion_time_diff_ci95"]
+    return _bullet(
+        f"On the {paired['pairs']} real-map queries both pipelines arrive, and the gap pipeline "
+        f"is the slower: paired {paired['motion_time_diff_s']:+.2f} s [{low:+.2f}, {high:+.2f}] "
+        f"({paired['motion_time_diff_pct']:+.1f}%, `closed_loop_maps/`). Its DWA gap weight "
+        "was chosen with the DWA's earlier, longer horizon ([decisions](docs/decisions.md))."
+    )
+
+
+LIMITS = (clutter_limit, real_maps_limit, maze_limit)
 
 
 def limits() -> list[str]:
