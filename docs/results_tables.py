@@ -271,6 +271,7 @@ def bench_sweep() -> list[str]:
         cells += [f"{run[k]:.2f} s" if k in run else "-" for k in ("write_s", "rest_s")]
         lines.append("| " + " | ".join(cells) + " |")
     ratios, met = report["ratios"], report["goals_met"]
+    # not in the results file (which says only whether each was met): bench_sweep.py's GOALS
     goals = {"in_process_vs_direct": 0.9, "two_vs_one_worker": 1.7, "vs_loop": 4.0}
     words = {
         "in_process_vs_direct": "the sweep in this process / the engine alone",
