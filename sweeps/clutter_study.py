@@ -14,11 +14,12 @@ the average speed over the reference's length as a fraction of the speed limit
 10th percentile of the smallest clearance. No setting is chosen here: a report set only.
 Writes ``sweeps/results/clutter_study.json`` (``--name``).
 
-``--velocity`` overrides `DWAWeights.velocity` and ``--horizon`` the DWA's prediction horizon
-(`DWAConfig.horizon_s`, its points one control period apart) in every cell (for choosing them).
+``--velocity`` and ``--gap`` override `DWAWeights.velocity` and `DWAWeights.gap`, and
+``--horizon`` the DWA's prediction horizon (`DWAConfig.horizon_s`, its points one control
+period apart), in every cell (for choosing them).
 
 Usage: python sweeps/clutter_study.py [--seed S] [--count N] [--pipelines A,B]
-       [--robots 0.25,narrow] [--velocity W] [--horizon S] [--jobs J] [--quick] [--name NAME]
+       [--robots 0.25,narrow] [--velocity W] [--gap W] [--horizon S] [--jobs J] [--quick] [--name NAME]
        [--out DIR]
 """
 
@@ -76,9 +77,9 @@ def with_horizon(config, horizon_s: float | None):
     return dataclasses.replace(config, dwa=dwa)
 
 
-def run_group(scenarios, radius_m, pipeline, samples, velocity=None, horizon_s=None):
+def run_group(scenarios, radius_m, pipeline, samples, overrides=None, horizon_s=None):
     """Rows of the worlds of one robot radius for one pipeline, in one batch of slots
-    (``velocity``: `DWAWeights.velocity`, ``horizon_s``: the DWA's horizon; None = the
+    (``overrides``: `DWAWeights` field -> value, ``horizon_s``: the DWA's horizon; None = the
     defaults)."""
     config = with_horizon(episode_config(RobotConfig(radius_m=radius_m), samples), horizon_s)
     prepared = [
@@ -96,8 +97,8 @@ def run_group(scenarios, radius_m, pipeline, samples, velocity=None, horizon_s=N
     budget = dataclasses.replace(prepared[0].config, max_steps=step_budget(max(lengths), config))
     prepared = [p._replace(config=budget) for p in prepared]
     weights = pipeline_weights(pipeline, jnp.float64)
-    if velocity is not None:
-        weights = weights._replace(velocity=jnp.asarray(velocity, jnp.float64))
+    for name, value in (overrides or {}).items():
+        weights = weights._replace(**{name: jnp.asarray(value, jnp.float64)})
     episodes = run_in_batches(prepared, weights, 16)
     v_max = config.robot.v_max
     rows = []
@@ -121,7 +122,7 @@ def run_group(scenarios, radius_m, pipeline, samples, velocity=None, horizon_s=N
     return rows
 
 
-def run_cell(seed, count, pipeline, robot, samples, velocity=None, horizon_s=None):
+def run_cell(seed, count, pipeline, robot, samples, overrides=None, horizon_s=None):
     """One row per world (in the generator's order) for one (pipeline, robot) cell."""
     scenarios = cluttered_scenarios(seed, count)
     radii = robot_radii(scenarios, robot)
@@ -129,16 +130,23 @@ def run_cell(seed, count, pipeline, robot, samples, velocity=None, horizon_s=Non
     for radius in sorted(set(radii)):
         picked = [k for k, r in enumerate(radii) if r == radius]
         picked_scenarios = [scenarios[k] for k in picked]
-        group = run_group(picked_scenarios, radius, pipeline, samples, velocity, horizon_s)
+        group = run_group(picked_scenarios, radius, pipeline, samples, overrides, horizon_s)
         for k, row in zip(picked, group, strict=True):
             rows[k] = {"world": k, **row}
     return rows
+
+
+def weight_overrides(args) -> dict:
+    """The `DWAWeights` fields the command line sets: name -> value."""
+    given = {"velocity": args.velocity, "gap": args.gap}
+    return {name: value for name, value in given.items() if value is not None}
 
 
 def run_in_child(args, pipeline: str, robot: str) -> list[dict]:
     argv = [sys.executable, __file__, "--child", f"{pipeline}:{robot}", "--seed", str(args.seed)]
     argv += ["--count", str(args.count)] + (["--quick"] if args.quick else [])
     argv += [] if args.velocity is None else ["--velocity", str(args.velocity)]
+    argv += [] if args.gap is None else ["--gap", str(args.gap)]
     argv += [] if args.horizon is None else ["--horizon", str(args.horizon)]
     return run_json_child(argv, f"{pipeline} with robot {robot}")
 
@@ -153,6 +161,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--robots", default="0.25,narrow", help="radii [m] or 'narrow', commas")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
     parser.add_argument("--velocity", type=float, help="DWAWeights.velocity (unset: default)")
+    parser.add_argument("--gap", type=float, help="DWAWeights.gap (unset: default)")
     parser.add_argument("--horizon", type=float, help="DWA horizon [s] (unset: default)")
     parser.add_argument("--name", default="clutter_study")
     parser.add_argument("--child", help=argparse.SUPPRESS)
@@ -164,7 +173,7 @@ def main(argv=None) -> dict:
     if args.child is not None:
         pipeline, robot = args.child.split(":")
         rows = run_cell(
-            args.seed, args.count, pipeline, robot, samples, args.velocity, args.horizon
+            args.seed, args.count, pipeline, robot, samples, weight_overrides(args), args.horizon
         )
         print(json.dumps(rows))
         return {}
@@ -181,6 +190,7 @@ def main(argv=None) -> dict:
         "worlds": args.count,
         "narrower_m": NARROWER_M,
         "velocity_weight": args.velocity,
+        "gap_weight": args.gap,
         "horizon_s": args.horizon,
         "summary": {n: arrival_summary(rows, rng) for n, rows in zip(names, results, strict=True)},
         "rows": dict(zip(names, results, strict=True)),

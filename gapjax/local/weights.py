@@ -19,6 +19,7 @@ def _leaf(value, dtype=jnp.float32) -> jax.Array:
 
 WALL_WEIGHT = 0.5  # the gap pipeline's near-wall penalty weight (docs/decisions.md)
 VELOCITY_WEIGHT = 1.0  # the gap pipeline's speed weight (docs/decisions.md, dense clutter)
+GAP_WEIGHT = 0.25  # the gap pipeline's gap-angle weight, eta (docs/decisions.md)
 
 
 class DWAWeights(NamedTuple):
@@ -61,11 +62,11 @@ class DWAWeights(NamedTuple):
     @classmethod
     def paper(cls, dtype=jnp.float32) -> DWAWeights:
         """The gap pipeline's weights: the classical ones with the speed weighed
-        `VELOCITY_WEIGHT` (1.0, not 0.3: chosen in dense clutter), plus the gap-angle term and
-        the near-wall penalty (`WALL_WEIGHT`)."""
+        `VELOCITY_WEIGHT` (1.0, not 0.3: chosen in dense clutter), plus the gap-angle term
+        weighed `GAP_WEIGHT` (0.25) and the near-wall penalty (`WALL_WEIGHT`)."""
         return cls.classical(dtype)._replace(
             velocity=_leaf(VELOCITY_WEIGHT, dtype),
-            gap=_leaf(0.5, dtype),
+            gap=_leaf(GAP_WEIGHT, dtype),
             wall=_leaf(WALL_WEIGHT, dtype),
         )
 
