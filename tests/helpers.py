@@ -11,8 +11,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from gapjax.local import predict, score_samples, window_samples
 from gapjax.maps import load_map, load_scen
 from gapjax.search import AStarWeights, plan
+
+# The local half's entry points compiled whole (called eagerly, each of their hundreds of
+# operations is compiled on its own: seconds a call in a fresh test process).
+predict_jit = jax.jit(predict, static_argnums=(3, 4))
+score_samples_jit = jax.jit(score_samples, static_argnums=(4, 5))
+window_samples_jit = jax.jit(window_samples, static_argnums=(1, 2))
 
 
 def scen_queries(data_dir, map_rel, scen_rel, rows):

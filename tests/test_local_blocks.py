@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import predict_jit, window_samples_jit
 
 from gapjax.local import DWAConfig, RobotConfig, RobotState, local_world, predict, window_samples
 from gapjax.local.blocks import MAX_BLOCK, block_side
@@ -122,9 +123,9 @@ def test_worlds_with_discs_look_every_point_up():
     discs = make_discs([(2.6, 2.0, 2.6, 3.0, 0.1, 0.3)])  # just ahead of the robot
     world = local_world(grid, discs=discs)
     state = RobotState.make((2.0, 2.0), 0.3, 0.5, 0.0)
-    samples = window_samples(state, ROBOT, BRAKING)
-    blocks = predict(state, samples, world, ROBOT, BRAKING)
-    points = predict(state, samples, world, ROBOT, POINTS)
+    samples = window_samples_jit(state, ROBOT, BRAKING)
+    blocks = predict_jit(state, samples, world, ROBOT, BRAKING)
+    points = predict_jit(state, samples, world, ROBOT, POINTS)
     np.testing.assert_array_equal(blocks.clearance_m, points.clearance_m)
-    static = predict(state, samples, world._replace(discs=None, time_s=None), ROBOT, BRAKING)
+    static = predict_jit(state, samples, world._replace(discs=None, time_s=None), ROBOT, BRAKING)
     assert float(jnp.max(static.clearance_m - blocks.clearance_m)) > 0.5  # the disc is seen

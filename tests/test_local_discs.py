@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import predict_jit, window_samples_jit
 
 from gapjax.local import (
     DWAConfig,
@@ -12,8 +13,6 @@ from gapjax.local import (
     local_world,
     make_discs,
     pad_discs,
-    predict,
-    window_samples,
 )
 from gapjax.maps.grid import make_grid
 from gapjax.testing.local import clearance as field_clearance
@@ -90,8 +89,8 @@ def test_predicted_arcs_meet_the_discs_where_they_will_be():
     world = local_world(make_grid(occupied, 0.25), discs=discs)._replace(time_s=np.float64(1.3))
     robot, config = RobotConfig(), DWAConfig(num_v=6, num_w=7, horizon_steps=12, horizon_s=3.0)
     state = RobotState.make([2.5, 3.0], 0.3, 0.6, 0.2)
-    samples = window_samples(state, robot, config)
-    got = np.asarray(predict(state, samples, world, robot, config).clearance_m)
+    samples = window_samples_jit(state, robot, config)
+    got = np.asarray(predict_jit(state, samples, world, robot, config).clearance_m)
     v, w = np.asarray(samples.v), np.asarray(samples.w)
     numpy_world = world._replace(discs=None)
     lowest = np.full(v.shape, np.inf)
@@ -109,5 +108,5 @@ def test_predicted_arcs_meet_the_discs_where_they_will_be():
         lowest = np.minimum(lowest, np.minimum(field, rim))
     np.testing.assert_allclose(got, lowest - robot.radius_m - config.margin_m, atol=1e-9)
     assert (got <= 0).any() and (got > 0).any()  # some arcs meet a disc or the block, some not
-    static = np.asarray(predict(state, samples, numpy_world, robot, config).clearance_m)
+    static = np.asarray(predict_jit(state, samples, numpy_world, robot, config).clearance_m)
     assert (got < static - 1e-6).sum() >= 5  # the discs come nearer than the map on some arcs

@@ -10,6 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import predict_jit, score_samples_jit
 
 from gapjax.core import Status
 from gapjax.gaps import GapConfig, gap_map
@@ -366,10 +367,10 @@ def test_braking_admissibility_is_fox_rule():
     horizon = dataclasses.replace(braking, admissibility="horizon")
     state = RobotState.make((2.7, 3.0), 0.0, 0.5, 0.0)
     weights = DWAWeights.classical(jnp.float64)
-    fox = score_samples(state, (5.0, 3.0), world, weights, ROBOT, braking)
-    plain = score_samples(state, (5.0, 3.0), world, weights, ROBOT, horizon)
+    fox = score_samples_jit(state, (5.0, 3.0), world, weights, ROBOT, braking)
+    plain = score_samples_jit(state, (5.0, 3.0), world, weights, ROBOT, horizon)
     straight = np.asarray(fox.samples.w) == 0.0
-    hit = np.asarray(predict(state, fox.samples, world, ROBOT, braking).hit_distance_m)
+    hit = np.asarray(predict_jit(state, fox.samples, world, ROBOT, braking).hit_distance_m)
     assert np.all(np.isfinite(hit[straight]))  # the straight arcs reach the wall
     v = np.asarray(fox.samples.v)
     assert np.all(v[straight] ** 2 <= 2 * ROBOT.a_max * hit[straight])
@@ -497,8 +498,9 @@ def test_wall_term_falls_steeply_near_walls_and_is_not_window_normalized():
     world = _doors_world()
     state = RobotState.make((2.0, 1.0), 0.5, 0.3, 0.0)
     config = dataclasses.replace(SMALL, critics=("wall",), wall_decay_m=0.2)
-    scored = score_samples(state, jnp.asarray([5.0, 5.0]), world, DWAWeights.paper(), ROBOT, config)
-    prediction = predict(state, scored.samples, world, ROBOT, config)
+    goal = jnp.asarray([5.0, 5.0])
+    scored = score_samples_jit(state, goal, world, DWAWeights.paper(), ROBOT, config)
+    prediction = predict_jit(state, scored.samples, world, ROBOT, config)
     clearance = np.maximum(np.asarray(prediction.clearance_m), 0.0)
     expected = 1.0 - np.exp(-clearance / 0.2)
     np.testing.assert_allclose(np.asarray(scored.terms[:, 0]), expected, rtol=1e-5, atol=1e-6)
