@@ -150,6 +150,21 @@ def closed_loop_depot_row() -> Row:
     )
 
 
+def real_maps_time_row() -> Row:
+    summary = results_json("closed_loop_maps/summary.json")
+    gap, conventional = _group(summary, "gap"), _group(summary, "conventional")
+    paired = _paired(summary, "gap")
+    low, high = paired["motion_time_diff_ci95"]
+    return (
+        f"closed loop, the {paired['pairs']} real-map queries above (0.25 m robot): median "
+        "motion time",
+        f"{gap['median_motion_time_s']:.1f} s (paired {paired['motion_time_diff_s']:+.2f} s "
+        f"[{low:+.2f}, {high:+.2f}], {paired['motion_time_diff_pct']:.1f}%)",
+        f"{conventional['median_motion_time_s']:.1f} s",
+        "`closed_loop_maps/` (`gapjax sweep`)",
+    )
+
+
 def closed_loop_narrow_row() -> Row:
     report = results_json("closed_loop_maps_r0485.json")
     maps = _movingai(report)
@@ -297,8 +312,9 @@ def sweep_row() -> Row:
 ROWS = (
     paper_hybrid_row,
     closed_loop_movingai_row,
-    closed_loop_depot_row,
     closed_loop_narrow_row,
+    closed_loop_depot_row,
+    real_maps_time_row,
     clutter_row,
     traffic_row,
     clearance_row,
@@ -372,13 +388,16 @@ def maze_limit() -> list[str]:
 
 
 def real_maps_limit() -> list[str]:
+    """A bullet only while the gap pipeline is the slower on the real maps (the paired
+    interval above zero)."""
     paired = _paired(results_json("closed_loop_maps/summary.json"), "gap")
     low, high = paired["motion_time_diff_ci95"]
+    if low <= 0:
+        return []
     return _bullet(
         f"On the {paired['pairs']} real-map queries both pipelines arrive, and the gap pipeline "
         f"is the slower: paired {paired['motion_time_diff_s']:+.2f} s [{low:+.2f}, {high:+.2f}] "
-        f"({paired['motion_time_diff_pct']:+.1f}%, `closed_loop_maps/`). Its DWA gap weight "
-        "was chosen with the DWA's earlier, longer horizon ([decisions](docs/decisions.md))."
+        f"({paired['motion_time_diff_pct']:+.1f}%, `closed_loop_maps/`)."
     )
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from headline import results_json, sweep_rows  # the README table's readers (docs/)
 
 from gapjax.local import DWAConfig
+from gapjax.local.weights import GAP_WEIGHT
 from gapjax.sweep.stats import bootstrap_interval
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -109,7 +110,7 @@ def gap_weight() -> list[str]:
     for weight in sorted(by_point):
         narrow, clutter = by_point[weight]["narrow_gaps"], by_point[weight]["clutter"]
         clearance = np.mean([r["min_clearance_m"] for r in narrow if r["success"]])
-        label = _number(weight) + (" (default)" if weight == 0.5 else "")
+        label = _number(weight) + (" (default)" if weight == GAP_WEIGHT else "")
         cells = [label, _arrived(narrow), _median_time(narrow), f"{clearance:.3f} m"]
         cells += [_arrived(clutter), _median_time(clutter)]
         lines.append("| " + " | ".join(cells) + " |")

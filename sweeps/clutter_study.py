@@ -19,8 +19,8 @@ Writes ``sweeps/results/clutter_study.json`` (``--name``).
 period apart), in every cell (for choosing them).
 
 Usage: python sweeps/clutter_study.py [--seed S] [--count N] [--pipelines A,B]
-       [--robots 0.25,narrow] [--velocity W] [--gap W] [--horizon S] [--jobs J] [--quick] [--name NAME]
-       [--out DIR]
+       [--robots 0.25,narrow] [--velocity W] [--gap W] [--horizon S] [--jobs J] [--quick]
+       [--name NAME] [--out DIR]
 """
 
 from __future__ import annotations

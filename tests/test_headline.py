@@ -51,10 +51,10 @@ def test_the_results_pages_sweep_tables_are_the_sweeps_and_a_changed_cell_is_cau
     fails, and its diff shows that cell alone (so every other generated line, of all the
     tables, equals the page's)."""
     text = (ROOT / "docs" / "results.md").read_text()
-    (line,) = [x for x in text.splitlines() if x.startswith("| 0.5 (default) | 100/100 |")]
-    row = "| 0.5 (default) | 100/100 |"  # the gap weight table's default row
+    row = "| 0.25 (default) | 100/100 |"  # the gap weight table's default row
+    (line,) = [x for x in text.splitlines() if x.startswith(row)]
     page = tmp_path / "results.md"
-    page.write_text(text.replace(line, line.replace(row, "| 0.5 (default) | 99/100 |")))
+    page.write_text(text.replace(line, line.replace(row, "| 0.25 (default) | 99/100 |")))
     command = [sys.executable, str(ROOT / "docs" / "results_tables.py"), "--check"]
     child = subprocess.run([*command, "--page", str(page)], capture_output=True, text=True)
     assert child.returncode == 1
