@@ -10,10 +10,12 @@ scenarios without such a gap are left out of that set), and both pipelines drive
 same discs, float64, with the default `EpisodeConfig` (recoveries on). Each (traffic,
 pipeline) runs in a child process, ``--jobs`` at a time. Reported per (traffic, pipeline):
 success rate with a 95% bootstrap interval, collisions with the map and with discs,
-statuses, recoveries started, and the mean motion time over arrivals. Writes
-``sweeps/results/traffic_study.json``.
+statuses, recoveries started, and the mean motion time over arrivals. ``--disc-dwell S``
+sets `DWAConfig.disc_dwell_s` (unset: the default; for choosing it). Writes
+``sweeps/results/traffic_study.json`` (``--name``).
 
-Usage: python sweeps/traffic_study.py [--count N] [--seed S] [--jobs J] [--quick] [--out DIR]
+Usage: python sweeps/traffic_study.py [--count N] [--seed S] [--disc-dwell S] [--jobs J]
+       [--quick] [--name NAME] [--out DIR]
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from __future__ import annotations
 import argparse
 import collections
 import concurrent.futures
+import dataclasses
 import json
 import pathlib
 import sys
@@ -58,10 +61,13 @@ PIPELINES = ("gap", "conventional")
 BATCH = 16
 
 
-def episode_config(quick: bool) -> EpisodeConfig:
-    if quick:
-        return EpisodeConfig(dwa=DWAConfig(num_v=9, num_w=15, horizon_steps=20))
-    return EpisodeConfig()
+def episode_config(quick: bool, disc_dwell_s: float | None = None) -> EpisodeConfig:
+    config = EpisodeConfig(dwa=DWAConfig(num_v=9, num_w=15)) if quick else EpisodeConfig()
+    if disc_dwell_s is None:
+        return config
+    return dataclasses.replace(
+        config, dwa=dataclasses.replace(config.dwa, disc_dwell_s=disc_dwell_s)
+    )
 
 
 def _ends(scenario):
@@ -79,9 +85,9 @@ def disc_rows(scenario, traffic: str, config: EpisodeConfig):
     return head_on_disc(gap.reference, gap.world.gap_center_xy, gap.world.gap_valid)
 
 
-def run_cell(seed: int, count: int, traffic: str, pipeline: str, quick: bool) -> dict:
+def run_cell(seed, count, traffic: str, pipeline: str, quick: bool, disc_dwell_s=None) -> dict:
     """{scenario index: row} of one (traffic, pipeline)."""
-    config = episode_config(quick)
+    config = episode_config(quick, disc_dwell_s)
     names, prepared = [], []
     for k, scenario in enumerate(narrow_gap_scenarios(seed, count)):
         row = disc_rows(scenario, traffic, config)
@@ -129,6 +135,7 @@ def run_in_child(args, traffic: str, pipeline: str) -> dict:
     argv = [sys.executable, __file__, "--child", f"{traffic}:{pipeline}"]
     argv += ["--seed", str(args.seed), "--count", str(args.count)]
     argv += ["--quick"] if args.quick else []
+    argv += [] if args.disc_dwell is None else ["--disc-dwell", str(args.disc_dwell)]
     return run_json_child(argv, f"{traffic}:{pipeline}")
 
 
@@ -137,6 +144,8 @@ def main(argv=None) -> dict:
     parser.add_argument("--count", type=int, default=200, help="generated scenarios")
     parser.add_argument("--seed", type=int, default=2, help="generator seed (2: report set)")
     parser.add_argument("--jobs", type=int, default=2, help="cells run at once (processes)")
+    parser.add_argument("--disc-dwell", type=float, help="DWAConfig.disc_dwell_s (unset: default)")
+    parser.add_argument("--name", default="traffic_study")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     jax.config.update("jax_enable_x64", True)
@@ -144,10 +153,11 @@ def main(argv=None) -> dict:
         args.count = 2
     if args.child:
         traffic, pipeline = args.child.split(":")
-        print(json.dumps(run_cell(args.seed, args.count, traffic, pipeline, args.quick)))
+        rows = run_cell(args.seed, args.count, traffic, pipeline, args.quick, args.disc_dwell)
+        print(json.dumps(rows))
         return {}
     t0 = time.perf_counter()
-    config = episode_config(args.quick)
+    config = episode_config(args.quick, args.disc_dwell)
     cells = [(t, p) for t in TRAFFIC for p in PIPELINES]
     with concurrent.futures.ThreadPoolExecutor(max(1, args.jobs)) as pool:
         results = list(pool.map(lambda cell: run_in_child(args, *cell), cells))
@@ -162,7 +172,11 @@ def main(argv=None) -> dict:
         "machine": machine(),
         "seed": args.seed,
         "scenarios": args.count,
-        "config": {"samples": config.dwa.num_samples, "max_steps": config.max_steps},
+        "config": {
+            "samples": config.dwa.num_samples,
+            "max_steps": config.max_steps,
+            "disc_dwell_s": config.dwa.disc_dwell_s,
+        },
         "summary": summary,
         "rows": rows,
         "wall_s": time.perf_counter() - t0,
@@ -177,7 +191,7 @@ def main(argv=None) -> dict:
                 f"{ci:>15}{s['wall_collisions']:>6}  discs {s['disc_collisions']}"
                 f"  recoveries {s['recoveries']}  {s['statuses']}"
             )
-    write_report(report, args.out, "traffic_study.json")
+    write_report(report, args.out, f"{args.name}.json")
     return report
 
 

@@ -118,8 +118,13 @@ def _blocked_corridor(speed_mps: float):
 
 
 def _episode(speed_mps: float, recoveries: int):
+    """The blocked corridor's episode; its DWA holds each arc's end against the discs for 2 s
+    past the horizon (`DWAConfig.disc_dwell_s`): without that, the 0.8 s horizon lets the
+    robot stop in the way of the disc coming down, which runs into it (docs/decisions.md,
+    "Moving discs past the horizon")."""
     grid, discs = _blocked_corridor(speed_mps)
-    config = dataclasses.replace(CONFIG, max_recoveries=recoveries)
+    dwa = dataclasses.replace(CONFIG.dwa, disc_dwell_s=2.0)
+    config = dataclasses.replace(CONFIG, dwa=dwa, max_recoveries=recoveries)
     prepared = prepare_episode(grid, (6, 3), (6, 36), 0.0, "gap", config, discs=discs)
     weights = pipeline_weights("gap", jnp.float64)
     return run_episode(prepared.world, prepared.reference, prepared.config, weights)

@@ -1,5 +1,7 @@
 """Scripted moving discs: their motion, their clearance, and the DWA's arcs against them."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from helpers import predict_jit, window_samples_jit
@@ -76,6 +78,42 @@ def test_disc_clearance_is_the_nearest_rim_and_padding_is_inf():
 def test_make_discs_rejects_bad_rows(row):
     with pytest.raises(ValueError):
         make_discs([row])
+
+
+def test_an_arc_ending_where_a_disc_will_come_is_held_against_it_for_the_dwell():
+    """``disc_dwell_s``: each arc's last point also meets the discs at the ``disc_dwell_steps``
+    periods after the horizon (numpy, point by point); the other points do not change."""
+    grid = make_grid(np.zeros((30, 30), bool), 0.25)
+    discs = make_discs([(4.0, 6.0, 4.0, 2.0, 0.8, 0.3)])  # coming down toward the robot's way
+    world = local_world(grid, discs=discs)._replace(time_s=np.float64(0.5))
+    robot = RobotConfig()
+    plain = DWAConfig(num_v=6, num_w=7, horizon_steps=8, horizon_s=0.8)
+    held = dataclasses.replace(plain, disc_dwell_s=1.25)
+    assert held.disc_dwell_steps == 13  # 1.25 s in 0.1 s periods, rounded up
+    state = RobotState.make([2.5, 3.0], 0.0, 0.6, 0.0)
+    samples = window_samples_jit(state, robot, held)
+    got = np.asarray(predict_jit(state, samples, world, robot, held).clearance_m)
+    before = np.asarray(predict_jit(state, samples, world, robot, plain).clearance_m)
+    v, w = np.asarray(samples.v), np.asarray(samples.w)
+    t_end = plain.horizon_s
+    half = w * t_end / 2
+    end = np.stack(
+        [
+            2.5 + v * t_end * np.sinc(half / np.pi) * np.cos(half),
+            3.0 + v * t_end * np.sinc(half / np.pi) * np.sin(half),
+        ],
+        axis=-1,
+    )
+    later = 0.5 + t_end + 0.1 * np.arange(1, 14)
+    centres = np.asarray(disc_centers(discs, later))  # (13, 1, 2)
+    rim = np.hypot(
+        end[:, None, 0] - centres[None, :, 0, 0], end[:, None, 1] - centres[None, :, 0, 1]
+    )
+    lowest_later = (rim - 0.3).min(axis=1) - robot.radius_m - held.margin_m
+    np.testing.assert_allclose(got, np.minimum(before, lowest_later), atol=1e-9)
+    assert (got < before - 1e-6).any()  # the disc comes after the horizon to some arcs' ends
+    with pytest.raises(ValueError, match="disc_dwell_s"):
+        DWAConfig(disc_dwell_s=-1.0)
 
 
 def test_predicted_arcs_meet_the_discs_where_they_will_be():

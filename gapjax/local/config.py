@@ -69,6 +69,10 @@ class DWAConfig:
         larger than ``RobotConfig.radius_m`` (admissibility and the clearance term), so that
         the chosen arc keeps the margin and float rounding cannot graze a wall (with no
         margin, a float32 episode crept along a wall at 1 mm and touched it).
+      disc_dwell_s: how long [s] past the horizon each arc's end point must stay clear of
+        the moving discs (checked ``step_s`` apart), as if the robot
+        stopped there: an arc that ends in a disc's way is out before the disc arrives. 0:
+        the horizon's points only.
     """
 
     num_v: int = 64
@@ -88,6 +92,7 @@ class DWAConfig:
     gap_eps: float = 0.1
     lookup: str = "auto"
     margin_m: float = 0.01
+    disc_dwell_s: float = 0.0
 
     def __post_init__(self):
         for name in ("num_v", "num_w"):
@@ -96,6 +101,7 @@ class DWAConfig:
         for name in ("horizon_s", "clearance_cap_m", "sensor_range_m", "gap_eps", "wall_decay_m"):
             check.number(self, name, positive=True)
         check.number(self, "margin_m", low=0)
+        check.number(self, "disc_dwell_s", low=0)
         check.one_of(self, "arc", ARCS)
         check.one_of(self, "scorer", SCORERS)
         check.one_of(self, "normalize", NORMALIZE)
@@ -104,6 +110,12 @@ class DWAConfig:
         check.one_of(self, "gap_reward", GAP_REWARDS)
         check.one_of(self, "lookup", LOOKUPS)
         _check_critics(self.critics)
+
+    @property
+    def disc_dwell_steps(self) -> int:
+        """Points past the horizon at which the arcs' end points are checked against the
+        discs: ``disc_dwell_s`` in whole ``step_s``, rounded up."""
+        return math.ceil(self.disc_dwell_s / self.step_s - 1e-9)
 
     @property
     def num_samples(self) -> int:

@@ -156,11 +156,19 @@ def _block_clearance(samples, world, start_rc, per_yaw_rate, side, robot, config
 
 
 def _disc_clearance(state, speed, cells, world: LocalWorld, config: DWAConfig) -> jax.Array:
-    """(K, T) clearance of the arcs' points to the moving discs at the points' times."""
+    """(K, T) clearance of the arcs' points to the moving discs at the points' times; the last
+    point's is also its smallest over the ``disc_dwell_steps`` periods after the horizon."""
     step = speed * world.resolution  # grid coordinates back to metres
     xy = state.xy + jnp.stack([step * cells[..., 1], -step * cells[..., 0]], axis=-1)
     times = world.time_s + config.step_s * jnp.arange(1, config.horizon_steps + 1)
-    return disc_clearance(world.discs, xy, times)
+    clear = disc_clearance(world.discs, xy, times)
+    dwell = config.disc_dwell_steps
+    if dwell == 0:
+        return clear
+    later = times[-1] + config.step_s * jnp.arange(1, dwell + 1)
+    end = jnp.broadcast_to(xy[..., -1:, :], (*xy.shape[:-2], dwell, 2))  # (K, E, 2)
+    held = smallest(disc_clearance(world.discs, end, later))  # (K,)
+    return clear.at[..., -1].min(held)
 
 
 def admissible(prediction: Prediction, samples: Samples, robot: RobotConfig, config: DWAConfig):
