@@ -70,9 +70,9 @@ class DWAConfig:
         the chosen arc keeps the margin and float rounding cannot graze a wall (with no
         margin, a float32 episode crept along a wall at 1 mm and touched it).
       disc_dwell_s: how long [s] past the horizon each arc's end point must stay clear of
-        the moving discs (checked ``step_s`` apart), as if the robot
-        stopped there: an arc that ends in a disc's way is out before the disc arrives. 0:
-        the horizon's points only.
+        the moving discs (checked ``step_s`` apart), as if the robot stopped there: an arc
+        that ends in a disc's way is out before the disc arrives. 0 (the default): the
+        horizon's points only (docs/decisions.md, "Moving discs past the horizon").
     """
 
     num_v: int = 64
