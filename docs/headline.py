@@ -64,6 +64,17 @@ def _paired(summary: dict, pipeline: str) -> dict:
     return next(p for p in summary["paired"] if p["pipeline"] == pipeline)
 
 
+def _paired_time(summary: dict, pipeline: str) -> str:
+    """``pipeline``'s paired motion time to the conventional pipeline, as the table states it:
+    the difference [s] with its 95% interval and the percentage."""
+    paired = _paired(summary, pipeline)
+    low, high = paired["motion_time_diff_ci95"]
+    return (
+        f"paired {paired['motion_time_diff_s']:+.2f} s [{low:+.2f}, {high:+.2f}], "
+        f"{paired['motion_time_diff_pct']:.1f}%"
+    )
+
+
 def _arrived(group: dict) -> str:
     """``arrived/episodes`` of a sweep summary's group."""
     return f"{group['statuses'].get('OK', 0)}/{group['episodes']}"
@@ -108,14 +119,11 @@ def paper_hybrid_row() -> Row:
     )
     generated = {r["case"] for r in rows if r["source_kind"] == "generator"}
     gap, conventional = _group(summary, "gap"), _group(summary, "conventional")
-    paired = _paired(summary, "gap")
-    low, high = paired["motion_time_diff_ci95"]
     return (
         f"closed loop, paper scenarios {papers[0]}-{papers[-1]} and {len(generated)} generated "
         "narrow-gap scenarios",
         f"{_arrived(gap)} arrivals, median {gap['median_motion_time_s']:.1f} s "
-        f"(paired {paired['motion_time_diff_s']:+.2f} s [{low:+.2f}, {high:+.2f}], "
-        f"{paired['motion_time_diff_pct']:.1f}%)",
+        f"({_paired_time(summary, 'gap')})",
         f"{_arrived(conventional)}, {conventional['median_motion_time_s']:.1f} s",
         "`paper_hybrid/` (`gapjax sweep`)",
     )
@@ -153,13 +161,10 @@ def closed_loop_depot_row() -> Row:
 def real_maps_time_row() -> Row:
     summary = results_json("closed_loop_maps/summary.json")
     gap, conventional = _group(summary, "gap"), _group(summary, "conventional")
-    paired = _paired(summary, "gap")
-    low, high = paired["motion_time_diff_ci95"]
+    pairs = _paired(summary, "gap")["pairs"]
     return (
-        f"closed loop, the {paired['pairs']} real-map queries above (0.25 m robot): median "
-        "motion time",
-        f"{gap['median_motion_time_s']:.1f} s (paired {paired['motion_time_diff_s']:+.2f} s "
-        f"[{low:+.2f}, {high:+.2f}], {paired['motion_time_diff_pct']:.1f}%)",
+        f"closed loop, the {pairs} real-map queries above (0.25 m robot): median motion time",
+        f"{gap['median_motion_time_s']:.1f} s ({_paired_time(summary, 'gap')})",
         f"{conventional['median_motion_time_s']:.1f} s",
         "`closed_loop_maps/` (`gapjax sweep`)",
     )
