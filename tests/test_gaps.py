@@ -379,19 +379,28 @@ def test_ros_passages_found(data_dir, name):
 # --------------------------------------------------------------------------- transforms
 
 
-def test_jit_equals_eager_and_vmap_equals_loop():
+def _vmap_batch():
     rng = np.random.default_rng(7)
     batch = rng.random((4, 5, 6)) < 0.35
     batch[0, :, 2] = True
     batch[0, 2, 2] = False
     config = _cfg(5.0, 1.0, max_regions=4)
-    batched = jax.vmap(functools.partial(gap_map, config=config))(jnp.asarray(batch))
+    return batch, config, jax.vmap(functools.partial(gap_map, config=config))(jnp.asarray(batch))
+
+
+@pytest.mark.slow  # op by op: ~10 s; the vmap and the single maps below stay in make test
+def test_jit_equals_eager():
+    batch, config, batched = _vmap_batch()
     with jax.disable_jit():
         eager = gap_map(batch[0], config)
     for name in eager._fields:
         np.testing.assert_array_equal(
             np.asarray(getattr(batched, name))[0], np.asarray(getattr(eager, name))
         )
+
+
+def test_vmap_equals_loop():
+    batch, config, batched = _vmap_batch()
     for b, occ in enumerate(batch):
         single = gap_map(occ, config)
         for name in single._fields:

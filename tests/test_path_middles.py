@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 
+import jax
 import numpy as np
 import pytest
 
@@ -12,9 +13,10 @@ from gapjax.core import Status
 from gapjax.gaps import GapConfig, gap_map
 from gapjax.maps import inflate
 from gapjax.maps.clearance import segment_keeps
-from gapjax.path import GapCrossings, PruneConfig, prune_path, with_clearance
+from gapjax.path import GapCrossings, PruneConfig, prune_path, shared_radius, with_clearance
 from gapjax.search import AStarConfig, AStarWeights, plan
 from gapjax.testing.prune import keeps_reference, prune_reference
+from gapjax.testing.traces import count_traces
 
 
 def _walls(rng, shape=(24, 26)):
@@ -114,6 +116,36 @@ def test_middle_moves_the_crossing_to_the_door_middle():
     assert [10, 18] not in np.asarray(cells.waypoints_ij)[: int(cells.count)].tolist()
     with pytest.raises(ValueError, match="crossings"):
         prune_path(occ, *ends, PruneConfig(gap_points="middle"))
+
+
+def test_radii_of_one_window_share_one_program_and_keep_the_loop_references_waypoints():
+    """`shared_radius`: two robot radii whose window is ``ceil(r + slack)`` = 1 cell run one
+    traced program (the radius traced), each with the waypoints of the plain-loop reference
+    of its own exact radius; a traced radius in `segment_keeps` agrees with the reference."""
+    rng = np.random.default_rng(13)
+    programs, counts = set(), []
+    with count_traces("prune_path") as traces:
+        for radius in (0.4, 0.7):
+            config, keep = shared_radius(with_clearance(PruneConfig(), radius))
+            programs.add(config)
+            assert float(keep) == radius and config.keep_clearance >= radius
+            occ, inflated, gaps, result = _case(rng, radius)
+            ends = (result.path_ij, result.path_len, gaps.gap_mask)
+            got = prune_path(inflated, *ends, config, None, occ, keep)
+            exact = with_clearance(PruneConfig(), radius)
+            path = np.asarray(result.path_ij)[: int(result.path_len)]
+            want = prune_reference(inflated, path, np.asarray(gaps.gap_mask), exact, None, occ)
+            k = int(got.count)
+            assert [tuple(p) for p in np.asarray(got.waypoints_ij)[:k].tolist()] == want
+            counts.append(traces.count)
+    assert len(programs) == 1 and counts[0] == counts[1]  # the second radius: no new trace
+    keeps = jax.jit(segment_keeps, static_argnames="reach_cells")
+    for _ in range(20):
+        occ = rng.random((12, 12)) < 0.12
+        a, b = rng.integers(0, 12, (2, 2))
+        radius = float(rng.choice([0.2, 0.45, 0.9, 1.6]))
+        got = bool(keeps(occ, a, b, radius, reach_cells=2))
+        assert got == keeps_reference(occ, a, b, radius)
 
 
 def test_keep_clearance_keeps_the_radius_where_cell_sight_does_not():

@@ -27,7 +27,7 @@ from gapjax.episode import GlobalPath, plan_paths
 from gapjax.episode.global_half import replan_overflows
 from gapjax.maps.clearance import DEFAULT_CAP_CELLS, pieces_bound, polylines_clearance
 from gapjax.maps.grid import proximity_field
-from gapjax.path import PruneConfig, with_clearance
+from gapjax.path import PruneConfig, shared_radius, with_clearance
 from gapjax.search import PLANNERS, AStarConfig, AStarWeights, GapGuide, registry
 from gapjax.search.defaults import default_config, default_weights
 
@@ -285,6 +285,7 @@ def solve_queries(
     shared, _ = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
     occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
+    prune_config, keep_radius = shared_radius(prune_config)  # one program for every radius
     obstacles = None
     if prune_config.keep_clearance is not None:
         obstacles = _pad_free(occ, bucket_shape(occ.shape)) if bucket else occ
@@ -292,6 +293,7 @@ def solve_queries(
     share = _interleaved_parts(len(starts), threads)[0]
     shares = (starts[share], goals[share])
     costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}
+    costs["keep_radius"] = keep_radius
     compiled = plan_paths.precompile(occ_inflated, *shares, weights, guide, *static, **costs)
 
     def run_share(index):

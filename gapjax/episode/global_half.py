@@ -28,6 +28,7 @@ from gapjax.path import (
     PruneConfig,
     PrunedPath,
     prune_path,
+    shared_radius,
     simplify_line_of_sight,
     turning_points,
     with_clearance,
@@ -51,7 +52,7 @@ class GlobalPath(NamedTuple):
     turning_points: jax.Array
 
 
-def _one_query(occ_inflated, obstacles, proximity, ends, weights, guide, rooms, *static):
+def _one_query(occ_inflated, obstacles, proximity, ends, weights, guide, rooms, keep, *static):
     """Search, prune (gap points or plain line of sight), count turning points."""
     config, prune_config, pruning = static
     result = plan(occ_inflated, *ends, config, weights, guide, rooms, proximity)
@@ -60,10 +61,13 @@ def _one_query(occ_inflated, obstacles, proximity, ends, weights, guide, rooms, 
         crossings = None
         if prune_config.gap_points == "middle":
             crossings = GapCrossings(guide.region_label, guide.gap_width, guide.gap_middle_offset)
-        pruned = prune_path(occ_inflated, *path, guide.gap_mask, prune_config, crossings, obstacles)
+        mask = guide.gap_mask
+        pruned = prune_path(occ_inflated, *path, mask, prune_config, crossings, obstacles, keep)
     else:
         shortest = _shortest_paths(config, weights, proximity)
-        pruned = simplify_line_of_sight(occ_inflated, *path, prune_config, obstacles, shortest)
+        pruned = simplify_line_of_sight(
+            occ_inflated, *path, prune_config, obstacles, shortest, keep
+        )
     return GlobalPath(result, pruned, turning_points(pruned.waypoints_ij, pruned.count))
 
 
@@ -92,6 +96,7 @@ def plan_paths(
     obstacles=None,
     proximity=None,
     rooms=None,
+    keep_radius=None,
 ) -> GlobalPath:
     """Plans and prunes N queries on one map, one after another (`jax.lax.map`).
 
@@ -112,6 +117,9 @@ def plan_paths(
       rooms: the gap route's `gapjax.search.RoomGraph` of (``occupied_inflated``, ``guide``,
         ``config``) (traced), to share it between calls; None computes it here once for the
         map (gap mode).
+      keep_radius: the radius [cells] the pruned segments keep in place of
+        ``prune_config.keep_clearance`` (traced, at most it), or None: with
+        `gapjax.path.shared_radius`'s split, robots and resolutions share one program.
 
     Returns:
       `GlobalPath` with a leading axis of N. The gap route's room graph is shared by the
@@ -124,7 +132,15 @@ def plan_paths(
     def query(ends):
         static = (config, prune_config, pruning)
         return _one_query(
-            occupied_inflated, obstacles, proximity, ends, weights, guide, rooms, *static
+            occupied_inflated,
+            obstacles,
+            proximity,
+            ends,
+            weights,
+            guide,
+            rooms,
+            keep_radius,
+            *static,
         )
 
     return jax.lax.map(query, (starts_ij, goals_ij))
@@ -156,6 +172,7 @@ def replan_overflows(
     obstacles=None,
     proximity=None,
     rooms=None,
+    keep_radius=None,
 ):
     """``paths`` (numpy, leading query axis, from `plan_paths` with ``static`` = (config,
     prune_config, planner[, pruning])) with every PATH_OVERFLOW query planned again with
@@ -163,8 +180,8 @@ def replan_overflows(
     their lengths), so that every path the search finds comes out whole; the
     path and waypoint buffers of all queries grow to the new length (padded with their last
     cell, as they are), and their pruning looks a default buffer's length ahead at each jump
-    (`gapjax.path.PruneConfig.sight_window`); ``obstacles``, ``proximity`` and ``rooms`` as
-    for `plan_paths`.
+    (`gapjax.path.PruneConfig.sight_window`); ``obstacles``, ``proximity``, ``rooms`` and
+    ``keep_radius`` as for `plan_paths`.
     Returns (paths, seconds of the new plans, compile excluded)."""
     overflow = np.flatnonzero(np.asarray(paths.search.status) == Status.PATH_OVERFLOW)
     if overflow.size == 0:
@@ -178,6 +195,7 @@ def replan_overflows(
     ends = (np.asarray(starts_ij)[overflow], np.asarray(goals_ij)[overflow])
     arrays = (occupied_inflated, *ends, weights, guide)
     costs = {"obstacles": obstacles, "proximity": proximity, "rooms": rooms}
+    costs["keep_radius"] = keep_radius
     compiled = plan_paths.precompile(*arrays, *whole, **costs)
     start = time.perf_counter()
     again = jax.block_until_ready(compiled(*arrays, *costs.values()))
@@ -348,12 +366,13 @@ def plan_global(grid: Grid, start_ij, goal_ij, config: PipelineConfig) -> Global
     occupied = inflate(grid.occupied, radius_cells) if radius_cells > 0 else grid.occupied
     weights = config.search_weights(grid.shape)
     ends = (np.asarray(start_ij, np.int32)[None], np.asarray(goal_ij, np.int32)[None])
-    prune = with_clearance(config.prune, radius_cells)
+    prune, keep_radius = shared_radius(with_clearance(config.prune, radius_cells))
     static = (config.search_config(grid.shape), prune, config.planner, config.pruning)
     costs = {
         "obstacles": grid.occupied if prune.keep_clearance is not None else None,
         "proximity": config.proximity(grid),
         "rooms": None,
+        "keep_radius": keep_radius,
     }
     arrays = (occupied, *ends, weights, guide)
     compiled = plan_paths.precompile(*arrays, *static, **costs)

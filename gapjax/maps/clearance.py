@@ -166,21 +166,25 @@ def pieces_bound(lengths, counts) -> int:
     return 1 << (need - 1).bit_length()
 
 
-def segment_keeps(occupied, a_ij, b_ij, radius_cells: float) -> jax.Array:
+def segment_keeps(occupied, a_ij, b_ij, radius_cells, reach_cells: int | None = None) -> jax.Array:
     """Whether every point of the segment a -> b (cell centres, (2,)) lies at least
-    ``radius_cells`` (static) from every obstacle cell's square, and outside every square
-    (off the map: free): the rule of `gapjax.maps.inflate`'s exact reach, along a segment.
+    ``radius_cells`` from every obstacle cell's square, and outside every square (off the
+    map: free): the rule of `gapjax.maps.inflate`'s exact reach, along a segment.
 
     Exact: the segment is walked in pieces of at most one cell, each measured against the
-    squares of a window that holds every square within ``radius_cells`` of it, in a
-    `lax.while_loop` that stops at the first piece that comes too close. `jit`/`vmap`-able.
+    squares of a window that holds every square within ``reach_cells`` (static, an int >=
+    ``radius_cells``; None: ``ceil(radius_cells)``, which then must be a number) of it, in a
+    `lax.while_loop` that stops at the first piece that comes too close. With ``reach_cells``
+    given, ``radius_cells`` may be traced (one program for every radius up to the reach).
+    `jit`/`vmap`-able.
     """
     occupied = jnp.asarray(occupied, bool)
     dtype = jnp.result_type(float)
     a = jnp.asarray(a_ij, dtype)
     b = jnp.asarray(b_ij, dtype)
     pieces = jnp.maximum(jnp.ceil(jnp.max(jnp.abs(b - a))), 1.0)
-    offsets = _window(math.ceil(radius_cells), 0.5)  # a piece's points: within 1/2 of its middle
+    reach = math.ceil(radius_cells) if reach_cells is None else int(reach_cells)
+    offsets = _window(reach, 0.5)  # a piece's points: within 1/2 of its middle
     step = (b - a) / pieces
 
     def going(state):

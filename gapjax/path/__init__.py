@@ -7,6 +7,7 @@ from gapjax.path.prune import (
     gap_points,
     polyline_length,
     prune_path,
+    shared_radius,
     simplify_line_of_sight,
     with_clearance,
 )
@@ -21,6 +22,7 @@ __all__ = [
     "line_of_sight",
     "polyline_length",
     "prune_path",
+    "shared_radius",
     "simplify_line_of_sight",
     "turning_points",
     "with_clearance",

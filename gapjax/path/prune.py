@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from gapjax.core import validate as check
 from gapjax.core.gather import segment_op
@@ -65,8 +67,9 @@ class PruneConfig:
       keep_clearance: robot radius [cells]: a segment counts as in sight only if every point
         of it also lies at least this plus ``sight_slack`` from every obstacle cell's square
         of the un-inflated grid (`gapjax.maps.clearance.segment_keeps`; needs
-        ``obstacles``); None: the inflated grid's cells alone decide. Static (one program
-        per radius).
+        ``obstacles``); None: the inflated grid's cells alone decide. Static; `shared_radius`
+        splits it into a static bound and the exact radius, traced (one program for the
+        radii of one measuring window, ``ceil(keep_clearance + sight_slack)`` cells).
       sight_window: each jump looks at the next ``sight_window`` path nodes only (their
         lines of sight, one window of the buffer), so a walk over a path of P nodes costs
         O(P * sight_window) rays, not O(P^2); a node farther along the path, even in
@@ -129,14 +132,34 @@ class GapCrossings(NamedTuple):
         return cls(*(getattr(gap_map, name) for name in cls._fields))
 
 
+def shared_radius(config: PruneConfig) -> tuple[PruneConfig, np.ndarray | None]:
+    """(``config`` with ``keep_clearance`` raised to the largest radius its measuring window
+    holds, the exact ``keep_clearance`` as an array, or None without one): pass the first
+    as the static config and the second as ``keep_radius`` (traced), and every radius with
+    the same window, ``ceil(keep_clearance + sight_slack)`` cells, runs one program (robots
+    of other radii, maps of other resolutions). The same waypoints as ``config`` alone."""
+    if config.keep_clearance is None:
+        return config, None
+    bound = _reach(config) - config.sight_slack
+    return dataclasses.replace(config, keep_clearance=bound), np.asarray(config.keep_clearance)
+
+
+def _reach(config: PruneConfig) -> int:
+    """The window [cells] of the clearance tests: every square within the radius plus the
+    slack of a segment piece."""
+    return math.ceil(config.keep_clearance + config.sight_slack)
+
+
 class _Sight(NamedTuple):
     """What decides whether a segment is free: the inflated grid's cells, and optionally the
-    continuous clearance to the un-inflated grid's squares."""
+    continuous clearance (radius [cells], traced) to the un-inflated grid's squares within
+    ``reach`` cells (static)."""
 
     inflated: jax.Array
     obstacles: jax.Array | None
-    radius: float | None
+    radius: jax.Array | float | None
     slack: float = 0.0
+    reach: int = 0
 
     def keeps(self, a_ij, b_ij) -> jax.Array:
         """Whether the segment a -> b keeps the radius, plus the slack unless it is one grid
@@ -147,19 +170,22 @@ class _Sight(NamedTuple):
         exempt = (jnp.max(delta) <= 1) | (jnp.min(delta) == 0)  # one step, or along an axis
         return jax.lax.cond(
             exempt,
-            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius),
-            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius + self.slack),
+            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius, self.reach),
+            lambda: segment_keeps(self.obstacles, a_ij, b_ij, self.radius + self.slack, self.reach),
         )
 
 
-def _sight(occupied, obstacles, config: PruneConfig) -> _Sight:
+def _sight(occupied, obstacles, config: PruneConfig, keep_radius=None) -> _Sight:
+    """The segment test of ``config``; ``keep_radius`` (traced, at most
+    ``config.keep_clearance``) replaces the radius, as `shared_radius` splits it."""
     occupied = jnp.asarray(occupied, bool)
     if config.keep_clearance is None:
         return _Sight(occupied, None, None)
     if obstacles is None:
         raise ValueError("PruneConfig.keep_clearance needs the un-inflated grid (obstacles=...)")
-    radius = float(config.keep_clearance)
-    return _Sight(occupied, jnp.asarray(obstacles, bool), radius, float(config.sight_slack))
+    radius = config.keep_clearance if keep_radius is None else keep_radius
+    obstacles = jnp.asarray(obstacles, bool)
+    return _Sight(occupied, obstacles, radius, float(config.sight_slack), _reach(config))
 
 
 class PrunedPath(NamedTuple):
@@ -333,6 +359,7 @@ def simplify_line_of_sight(
     config: PruneConfig = PruneConfig(),
     obstacles=None,
     shortest=False,
+    keep_radius=None,
 ):
     """Baseline: greedy farthest-in-sight jumps over all path nodes.
 
@@ -346,13 +373,15 @@ def simplify_line_of_sight(
         (the exact classical search's). Then no ray is cast to a node farther along the path
         from the anchor than their Manhattan distance (it cannot be in sight): the same
         waypoints for far fewer rays on winding paths (`_along`). False checks every node.
+      keep_radius: the radius [cells] the segments keep in place of
+        ``config.keep_clearance`` (traced, at most it; `shared_radius`), or None.
 
     Returns:
       `PrunedPath`.
     """
     path_ij = jnp.asarray(path_ij, jnp.int32)
     candidate = jnp.arange(path_ij.shape[0]) < path_len
-    sight = _sight(occupied, obstacles, config)
+    sight = _sight(occupied, obstacles, config, keep_radius)
     walk = dataclasses.replace(config, walk="farthest")
     return _greedy(sight, path_ij, path_len, candidate, walk, shortest)
 
@@ -425,6 +454,7 @@ def prune_path(
     config: PruneConfig = PruneConfig(),
     crossings: GapCrossings | None = None,
     obstacles=None,
+    keep_radius=None,
 ) -> PrunedPath:
     """Gap-point path optimization (Sec 2.1.3).
 
@@ -436,6 +466,8 @@ def prune_path(
       config: `PruneConfig` (static): which gap points, which walk, which clearance.
       crossings: `GapCrossings` of the grid, needed for ``gap_points="middle"``.
       obstacles: (H, W) bool un-inflated grid, needed for ``config.keep_clearance``.
+      keep_radius: the radius [cells] the segments keep in place of
+        ``config.keep_clearance`` (traced, at most it; `shared_radius`), or None.
 
     Returns:
       `PrunedPath` whose waypoints are start, some gap points, re-inserted path nodes where
@@ -443,7 +475,7 @@ def prune_path(
       them whose neighbours do not see each other.
     """
     path_ij = jnp.asarray(path_ij, jnp.int32)
-    sight = _sight(occupied_inflated, obstacles, config)
+    sight = _sight(occupied_inflated, obstacles, config, keep_radius)
     if config.gap_points == "middle":
         if crossings is None:
             raise ValueError('PruneConfig(gap_points="middle") needs crossings=GapCrossings(...)')
