@@ -285,7 +285,7 @@ def solve_queries(
     shared, _ = map_data(occ_host, inflate_cells, guide, width, config, search_shape)
     occ_inflated, guide, rooms = shared
     prune_config = with_clearance(prune_config or PruneConfig(), inflate_cells)
-    prune_config, keep_radius = shared_radius(prune_config)  # one program for every radius
+    prune_config, keep_radius = shared_radius(prune_config)  # radii of one window: one program
     obstacles = None
     if prune_config.keep_clearance is not None:
         obstacles = _pad_free(occ, bucket_shape(occ.shape)) if bucket else occ
