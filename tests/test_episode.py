@@ -407,8 +407,7 @@ def test_a_disc_crossing_the_corridor_is_avoided_and_counted_in_the_clearance():
     lane: the robot arrives without touching it, and every trace row's clearance is the
     smaller of the map's and the disc's at that step's time (numpy)."""
     grid = _corridor(length=40, height=13)  # the lane (row 6) at y = 1.3 m
-    # arc points 0.04 s apart (20 over the 0.8 s horizon), so that the disc cannot pass
-    # between two
+    # arc points 0.04 s apart (20 over the 0.8 s horizon): the disc cannot pass between two
     dwa = dataclasses.replace(SMALL.dwa, horizon_steps=20)
     config = dataclasses.replace(SMALL, max_steps=400, dwa=dwa)
     x = float(cell_to_world(grid, np.array([6.0, 20.0]))[0])
